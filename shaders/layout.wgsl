@@ -1,0 +1,68 @@
+// Shared records and bindings. Twin: src/gpu/layout.rs, where each struct is
+// defined once with the same member names; the layout test checks every
+// offset and size against naga's layout of these declarations.
+
+struct Primitive {
+    object_from_world: mat4x4<f32>,
+    world_from_object: mat4x4<f32>,
+    normal_from_object: mat3x3<f32>,
+    kind: u32,
+    material: u32,
+    flags: u32,
+    _pad: u32,
+    params: vec4<f32>,
+}
+
+struct Material {
+    color: vec4<f32>,
+    ambient: f32,
+    diffuse: f32,
+    specular: f32,
+    shininess: f32,
+    reflection: f32,
+    transparency: f32,
+    ior: f32,
+    _pad: f32,
+}
+
+struct Light {
+    vector: vec4<f32>,
+    radiance: vec4<f32>,
+    kind: u32,
+    _pad: array<u32, 3>,
+}
+
+struct Frame {
+    camera_origin: vec4<f32>,
+    camera_forward: vec4<f32>,
+    camera_right: vec4<f32>,
+    camera_up: vec4<f32>,
+    background: vec4<f32>,
+    ambient_light: vec4<f32>,
+    width: u32,
+    height: u32,
+    tile_x: u32,
+    tile_y: u32,
+    tile_width: u32,
+    tile_height: u32,
+    spp: u32,
+    sample_base: u32,
+    max_depth: u32,
+    num_primitives: u32,
+    num_lights: u32,
+    min_weight: f32,
+}
+
+// 64-bit counters as (low, high) words: WGSL has no 64-bit atomics.
+struct RayCounters {
+    primary: array<atomic<u32>, 2>,
+    shadow: array<atomic<u32>, 2>,
+    secondary: array<atomic<u32>, 2>,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> primitives: array<Primitive>;
+@group(0) @binding(2) var<storage, read> materials: array<Material>;
+@group(0) @binding(3) var<storage, read> lights: array<Light>;
+@group(0) @binding(4) var<storage, read_write> tile_pixels: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> ray_counters: RayCounters;

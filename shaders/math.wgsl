@@ -1,0 +1,70 @@
+// Ray and scalar helpers. Twin: src/math.rs (same names, same operations in
+// the same order; see its comments for the reasoning behind each).
+
+struct Ray {
+    origin: vec3<f32>,
+    direction: vec3<f32>,
+}
+
+struct QuadraticRoots {
+    found: bool,
+    t0: f32,
+    t1: f32,
+}
+
+struct Refraction {
+    valid: bool,
+    direction: vec3<f32>,
+}
+
+fn ray_at(ray: Ray, t: f32) -> vec3<f32> {
+    return ray.origin + t * ray.direction;
+}
+
+fn solve_quadratic(a: f32, half_b: f32, c: f32) -> QuadraticRoots {
+    // Compute the discriminant of the half-b form
+    let disc = half_b * half_b - a * c;
+    return quadratic_roots(a, half_b, c, disc);
+}
+
+fn quadratic_roots(a: f32, half_b: f32, c: f32, disc: f32) -> QuadraticRoots {
+    if disc < 0.0 || a == 0.0 {
+        return QuadraticRoots(false, 0.0, 0.0);
+    }
+    // Take the root that adds magnitudes, then the other by Vieta
+    let sign = select(-1.0, 1.0, half_b >= 0.0);
+    let q = -(half_b + sign * sqrt(disc));
+    if q == 0.0 {
+        // half_b = 0 and disc = 0, so c = 0: a double root at the origin
+        return QuadraticRoots(true, 0.0, 0.0);
+    }
+    let r0 = q / a;
+    let r1 = c / q;
+    if r0 <= r1 {
+        return QuadraticRoots(true, r0, r1);
+    }
+    return QuadraticRoots(true, r1, r0);
+}
+
+fn max_component(v: vec3<f32>) -> f32 {
+    return max(max(v.x, v.y), v.z);
+}
+
+fn reflect_dir(d: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return d - 2.0 * dot(d, n) * n;
+}
+
+fn refract_dir(d: vec3<f32>, n: vec3<f32>, eta: f32) -> Refraction {
+    let cos_i = -dot(d, n);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    if k < 0.0 {
+        return Refraction(false, vec3<f32>(0.0));
+    }
+    return Refraction(true, eta * d + (eta * cos_i - sqrt(k)) * n);
+}
+
+fn offset_ray_origin(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
+    let distance = OFFSET_SCALE * max_component(p_mag);
+    let offset = select(distance, -distance, dot(w, n) < 0.0);
+    return p + offset * n;
+}

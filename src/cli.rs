@@ -1,0 +1,324 @@
+//! The `glint` command line: argument parsing and printing only; the work is
+//! done by the library modules it calls.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::compare::{self, Diff};
+use crate::cpu::{self, RayCounts};
+use crate::error::Error;
+use crate::gpu::context::{self, GpuContext};
+use crate::gpu::renderer::GpuRenderer;
+use crate::image::{save_rgba8_png, Image};
+use crate::scene::build::{RenderOptions, SceneData};
+use crate::scene::validate::MAX_IMAGE_SIDE;
+use crate::scene::{Scene, MAX_TRACE_DEPTH};
+
+/// Largest samples-per-pixel count accepted.
+pub const MAX_SPP: u32 = 65536;
+
+/// glint: a Whitted-style GPU ray tracer with a CPU reference path.
+#[derive(Debug, Parser)]
+#[command(name = "glint", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene to a PNG.
+    Render(RenderArgs),
+    /// Render a scene on the GPU and the CPU and report how far apart they are.
+    Compare(CompareArgs),
+    /// List the adapters wgpu sees and say which one glint uses.
+    Info,
+}
+
+/// Image size overrides shared by the subcommands.
+#[derive(Debug, Args, Clone, Copy)]
+pub struct SizeArgs {
+    /// Image width in pixels (default: the scene's camera.width).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels (default: the scene's camera.height).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel: 1 traces each pixel centre, more is stratified jitter.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Longest ray path (default: the scene's render.max_depth).
+    #[arg(long = "max-depth")]
+    pub max_depth: Option<u32>,
+}
+
+/// `glint render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Output PNG (default: the scene's file stem with .png, in the current folder).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub size: SizeArgs,
+    /// Render on the CPU reference path.
+    #[arg(long, conflicts_with = "gpu")]
+    pub cpu: bool,
+    /// Render on the GPU; fail if there is no Vulkan adapter.
+    #[arg(long)]
+    pub gpu: bool,
+    /// Print the time split, ray counts and Mrays/s.
+    #[arg(long)]
+    pub stats: bool,
+}
+
+/// `glint compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub size: SizeArgs,
+    /// Write an image of the per-channel differences (scaled 16x) here.
+    #[arg(long)]
+    pub diff: Option<PathBuf>,
+    /// Print the figures as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<i32, Error> {
+    match cli.command {
+        Command::Render(args) => render(&args),
+        Command::Compare(args) => compare_paths(&args),
+        Command::Info => info(),
+    }
+}
+
+/// Checks the flags and turns them into render options.
+pub fn render_options(size: &SizeArgs) -> Result<RenderOptions, Error> {
+    let check = |v: Option<u32>, flag: &str, max: u32| match v {
+        Some(x) if x < 1 || x > max => Err(Error::Usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
+        _ => Ok(v),
+    };
+    Ok(RenderOptions {
+        width: check(size.width, "width", MAX_IMAGE_SIDE)?,
+        height: check(size.height, "height", MAX_IMAGE_SIDE)?,
+        spp: check(size.spp, "spp", MAX_SPP)?,
+        max_depth: check(size.max_depth, "max-depth", MAX_TRACE_DEPTH)?,
+    })
+}
+
+/// The default output of a scene: its file stem with `.png`, in the
+/// current folder.
+pub fn default_output(scene: &Path) -> PathBuf {
+    let stem = scene.file_stem().map(|s| s.to_os_string()).unwrap_or_else(|| "render".into());
+    let mut name = stem;
+    name.push(".png");
+    PathBuf::from(name)
+}
+
+fn check_png_path(path: &Path) -> Result<(), Error> {
+    let ok = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::Usage(format!("{}: output must be a .png file", path.display())))
+    }
+}
+
+/// A progress bar on stderr when it is a terminal (hidden otherwise).
+fn progress_bar(what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_owned());
+    bar
+}
+
+/// A device when one exists. `Err` only when `required` and there is none.
+fn gpu_context(required: bool) -> Result<Option<GpuContext>, Error> {
+    match context::acquire() {
+        Ok(ctx) => Ok(Some(ctx)),
+        Err(e) if required => Err(e),
+        Err(e) => {
+            eprintln!("warning: {e}; rendering on the CPU");
+            Ok(None)
+        }
+    }
+}
+
+/// Renders on the GPU, returning the image, the counts, the pipeline
+/// creation seconds and the tracing seconds.
+fn render_gpu(ctx: &GpuContext, data: &SceneData, bar: &indicatif::ProgressBar) -> Result<(Image, RayCounts, f64, f64), Error> {
+    let t = Instant::now();
+    let renderer = GpuRenderer::new(&ctx.device)?;
+    let pipeline_secs = t.elapsed().as_secs_f64();
+    let out = renderer.render(&ctx.device, &ctx.queue, data, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    Ok((out.image, out.counts, pipeline_secs, out.trace_secs))
+}
+
+fn render_cpu(data: &SceneData, bar: &indicatif::ProgressBar) -> (Image, RayCounts, f64) {
+    let t = Instant::now();
+    let (image, counts) = cpu::render(data, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    (image, counts, t.elapsed().as_secs_f64())
+}
+
+fn render(args: &RenderArgs) -> Result<i32, Error> {
+    let options = render_options(&args.size)?;
+    let output = args.output.clone().unwrap_or_else(|| default_output(&args.scene));
+    check_png_path(&output)?;
+
+    let t = Instant::now();
+    let scene = Scene::load(&args.scene)?;
+    let data = SceneData::build(&scene, &options);
+    let load_secs = t.elapsed().as_secs_f64();
+
+    let ctx = if args.cpu { None } else { gpu_context(args.gpu)? };
+    let bar = progress_bar("tracing");
+    let (image, counts, pipeline_secs, trace_secs, adapter) = match &ctx {
+        Some(ctx) => {
+            let (image, counts, p, tr) = render_gpu(ctx, &data, &bar)?;
+            (image, counts, p, tr, context::describe(&ctx.info))
+        }
+        None => {
+            let (image, counts, tr) = render_cpu(&data, &bar);
+            (image, counts, 0.0, tr, format!("CPU reference path ({} threads)", rayon::current_num_threads()))
+        }
+    };
+    bar.finish_and_clear();
+
+    let t = Instant::now();
+    image.save_png(&output)?;
+    let write_secs = t.elapsed().as_secs_f64();
+
+    println!("adapter: {adapter}");
+    println!(
+        "rendered {}x{} at {} spp in {:.3} s -> {}",
+        data.width(),
+        data.height(),
+        data.frame.spp,
+        load_secs + pipeline_secs + trace_secs + write_secs,
+        output.display()
+    );
+    if args.stats {
+        println!("  scene load and build  {:>9.3} ms", load_secs * 1e3);
+        println!("  pipeline creation     {:>9.3} ms", pipeline_secs * 1e3);
+        println!("  tracing               {:>9.3} ms", trace_secs * 1e3);
+        println!("  image writing         {:>9.3} ms", write_secs * 1e3);
+        println!("  primary rays          {:>12}", counts.primary);
+        println!("  shadow rays           {:>12}", counts.shadow);
+        println!("  secondary rays        {:>12}", counts.secondary);
+        println!("  total rays            {:>12}", counts.total());
+        println!("  Mrays/s               {:>12.2}", counts.total() as f64 / trace_secs.max(1e-9) / 1e6);
+    }
+    Ok(0)
+}
+
+/// Renders `scene` on both paths and measures the difference; also returns
+/// both images' sRGB bytes and the two tracing times in milliseconds.
+pub fn compare_scene(ctx: &GpuContext, scene: &Scene, options: &RenderOptions) -> Result<(Diff, Vec<u8>, Vec<u8>, f64, f64), Error> {
+    let data = SceneData::build(scene, options);
+    let renderer = GpuRenderer::new(&ctx.device)?;
+    let gpu = renderer.render(&ctx.device, &ctx.queue, &data, &|_, _| {})?;
+    let t = Instant::now();
+    let (cpu_image, _) = cpu::render(&data, &|_, _| {});
+    let cpu_ms = t.elapsed().as_secs_f64() * 1e3;
+    let (a, b) = (gpu.image.to_srgb8(), cpu_image.to_srgb8());
+    Ok((compare::compare_srgb8(&a, &b), a, b, gpu.trace_secs * 1e3, cpu_ms))
+}
+
+fn json_number(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        // JSON has no infinity; identical images have unbounded PSNR
+        "null".into()
+    }
+}
+
+fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
+    let options = render_options(&args.size)?;
+    if let Some(d) = &args.diff {
+        check_png_path(d)?;
+    }
+    let scene = Scene::load(&args.scene)?;
+    let ctx = context::acquire()?;
+    let (diff, a, b, gpu_ms, cpu_ms) = compare_scene(&ctx, &scene, &options)?;
+    if let Some(path) = &args.diff {
+        let data = SceneData::build(&scene, &options);
+        save_rgba8_png(path, data.width(), data.height(), &compare::diff_image(&a, &b, 16))?;
+    }
+    let pass = diff.within_tolerance();
+    if args.json {
+        println!(
+            "{{\"mean_abs_diff\": {}, \"max_abs_diff\": {}, \"frac_over_4\": {}, \"psnr_db\": {}, \"gpu_ms\": {}, \"cpu_ms\": {}, \"pass\": {}}}",
+            json_number(diff.mean_abs_diff),
+            json_number(diff.max_abs_diff),
+            json_number(diff.frac_over_4),
+            json_number(diff.psnr_db),
+            json_number(gpu_ms),
+            json_number(cpu_ms),
+            pass
+        );
+    } else {
+        println!("adapter:        {}", context::describe(&ctx.info));
+        println!("mean abs diff:  {:.6} ({:.3}/255)", diff.mean_abs_diff, diff.mean_abs_diff * 255.0);
+        println!("max abs diff:   {:.6} ({:.0}/255)", diff.max_abs_diff, diff.max_abs_diff * 255.0);
+        println!("pixels > 4/255: {:.4}%", diff.frac_over_4 * 100.0);
+        println!("PSNR:           {:.2} dB", diff.psnr_db);
+        println!("GPU tracing:    {gpu_ms:.1} ms");
+        println!("CPU tracing:    {cpu_ms:.1} ms");
+        println!(
+            "{}",
+            if pass { "PASS: within tolerances" } else { "FAIL: outside tolerances (mean <= 0.5/255, <= 0.1% of pixels over 4/255)" }
+        );
+    }
+    Ok(if pass { 0 } else { 1 })
+}
+
+fn info() -> Result<i32, Error> {
+    let (infos, chosen) = context::list_adapters();
+    if infos.is_empty() {
+        println!("no Vulkan adapters found; glint renders on the CPU (install a Vulkan driver: apt-get install mesa-vulkan-drivers)");
+        return Ok(0);
+    }
+    for (i, info) in infos.iter().enumerate() {
+        let mark = if Some(i) == chosen { "*" } else { " " };
+        println!("{mark} [{i}] {}", context::describe(info));
+    }
+    match chosen {
+        Some(i) => println!("glint uses adapter [{i}]"),
+        None => println!("no adapter matches WGPU_ADAPTER_NAME; glint would fail"),
+    }
+    Ok(0)
+}

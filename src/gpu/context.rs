@@ -1,0 +1,99 @@
+//! Acquiring a wgpu adapter and device. Only the binary and test set-up call
+//! this; library code takes `&wgpu::Device` and `&wgpu::Queue`.
+//!
+//! Adapter choice: the Vulkan backend (or those named by `WGPU_BACKEND`);
+//! among its adapters, the first whose name contains `WGPU_ADAPTER_NAME`
+//! (case-insensitive) when that is set, otherwise the best by device type:
+//! discrete, integrated, virtual, CPU (lavapipe), other.
+
+use crate::error::Error;
+
+/// A device ready to render, with the adapter it came from.
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter's description.
+    pub info: wgpu::AdapterInfo,
+}
+
+/// The backends glint looks at: `WGPU_BACKEND` when set, else Vulkan.
+fn backends() -> wgpu::Backends {
+    wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN)
+}
+
+fn instance() -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = backends();
+    wgpu::Instance::new(desc)
+}
+
+/// Preference rank of a device type (lower is better).
+fn rank(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    }
+}
+
+/// Every adapter the instance sees, and the index of the one glint would
+/// choose (if any).
+pub fn list_adapters() -> (Vec<wgpu::AdapterInfo>, Option<usize>) {
+    let adapters = pollster::block_on(instance().enumerate_adapters(backends()));
+    let infos: Vec<_> = adapters.iter().map(|a| a.get_info()).collect();
+    let chosen = choose(&infos).ok();
+    (infos, chosen)
+}
+
+fn choose(infos: &[wgpu::AdapterInfo]) -> Result<usize, Error> {
+    if infos.is_empty() {
+        return Err(Error::NoAdapter(
+            "no Vulkan adapter found (install a Vulkan driver; on a machine without a GPU: apt-get install mesa-vulkan-drivers)".into(),
+        ));
+    }
+    if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
+        let wanted = wanted.to_lowercase();
+        return infos
+            .iter()
+            .position(|i| i.name.to_lowercase().contains(&wanted))
+            .ok_or_else(|| Error::NoAdapter(format!("no adapter name contains WGPU_ADAPTER_NAME={wanted:?}")));
+    }
+    Ok((0..infos.len()).min_by_key(|&i| rank(infos[i].device_type)).unwrap_or(0))
+}
+
+/// Acquires the chosen adapter's device, with the adapter's own limits (not
+/// wgpu's lower defaults), so large scenes get the largest buffers the
+/// hardware allows.
+pub fn acquire() -> Result<GpuContext, Error> {
+    let instance = instance();
+    let adapters = pollster::block_on(instance.enumerate_adapters(backends()));
+    let infos: Vec<_> = adapters.iter().map(|a| a.get_info()).collect();
+    let index = choose(&infos)?;
+    let adapter = &adapters[index];
+    let desc = wgpu::DeviceDescriptor {
+        label: Some("glint"),
+        required_features: wgpu::Features::empty(),
+        required_limits: adapter.limits(),
+        experimental_features: wgpu::ExperimentalFeatures::disabled(),
+        memory_hints: wgpu::MemoryHints::Performance,
+        trace: wgpu::Trace::Off,
+    };
+    let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+        .map_err(|e| Error::Gpu(format!("cannot open device on {}: {e}", infos[index].name)))?;
+    Ok(GpuContext { device, queue, info: infos[index].clone() })
+}
+
+/// A one-line description of an adapter: name, backend, type, driver.
+pub fn describe(info: &wgpu::AdapterInfo) -> String {
+    let driver = match (info.driver.is_empty(), info.driver_info.is_empty()) {
+        (false, false) => format!("{} {}", info.driver, info.driver_info),
+        (false, true) => info.driver.clone(),
+        (true, false) => info.driver_info.clone(),
+        (true, true) => "unknown driver".into(),
+    };
+    format!("{} ({:?}, {:?}, {})", info.name, info.backend, info.device_type, driver)
+}

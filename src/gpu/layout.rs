@@ -1,0 +1,178 @@
+//! The records shared by the host, the CPU reference path and the WGSL
+//! shaders, defined once here.
+//!
+//! Twin: `shaders/layout.wgsl`, which declares the same structs with the same
+//! member names. Each type is `#[repr(C)]` and Pod with explicit padding and
+//! a compile-time size assertion; the `layout` test compares every member
+//! offset and struct size with naga's layout of the WGSL declarations.
+//! Storage structs use `vec4` rather than `vec3` members.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec4};
+
+/// One primitive: a canonical shape placed by its matrices.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuPrimitive {
+    /// World space to object space (the inverse placement).
+    pub object_from_world: Mat4,
+    /// Object space to world space (the placement), for surface points.
+    pub world_from_object: Mat4,
+    /// The inverse transpose of the placement's linear part: object-space
+    /// normals to world space. Columns; `w` unused (WGSL `mat3x3<f32>`).
+    pub normal_from_object: [Vec4; 3],
+    /// Shape kind tag (`shapes::SHAPE_*`).
+    pub kind: u32,
+    /// Index into the material buffer.
+    pub material: u32,
+    /// Reserved for per-primitive flags.
+    pub flags: u32,
+    /// Padding.
+    pub _pad: u32,
+    /// Shape parameters (unused by sphere and plane).
+    pub params: Vec4,
+}
+
+/// One material.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuMaterial {
+    /// Linear RGB colour; `w` unused.
+    pub color: Vec4,
+    /// Ambient coefficient.
+    pub ambient: f32,
+    /// Diffuse coefficient.
+    pub diffuse: f32,
+    /// Specular coefficient.
+    pub specular: f32,
+    /// Phong exponent.
+    pub shininess: f32,
+    /// Mirror reflection weight.
+    pub reflection: f32,
+    /// Transmission weight.
+    pub transparency: f32,
+    /// Index of refraction.
+    pub ior: f32,
+    /// Padding.
+    pub _pad: f32,
+}
+
+/// One light.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuLight {
+    /// Point light: position. Directional light: unit vector towards the light.
+    pub vector: Vec4,
+    /// Colour times intensity; `w` unused.
+    pub radiance: Vec4,
+    /// `LIGHT_POINT` or `LIGHT_DIRECTIONAL`.
+    pub kind: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
+}
+
+/// Camera and render settings for one dispatch (a uniform buffer).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuFrame {
+    /// Eye point.
+    pub camera_origin: Vec4,
+    /// Unit view direction.
+    pub camera_forward: Vec4,
+    /// Image-plane right vector, scaled to half the image width at distance 1.
+    pub camera_right: Vec4,
+    /// Image-plane up vector, scaled to half the image height at distance 1.
+    pub camera_up: Vec4,
+    /// Background radiance.
+    pub background: Vec4,
+    /// Ambient light.
+    pub ambient_light: Vec4,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Left column of the tile being rendered.
+    pub tile_x: u32,
+    /// Top row of the tile being rendered.
+    pub tile_y: u32,
+    /// Tile width in pixels.
+    pub tile_width: u32,
+    /// Tile height in pixels.
+    pub tile_height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Index of the first sample (for progressive rendering).
+    pub sample_base: u32,
+    /// Longest ray path; the primary ray is depth 1.
+    pub max_depth: u32,
+    /// Number of primitives in the primitive buffer.
+    pub num_primitives: u32,
+    /// Number of lights in the light buffer.
+    pub num_lights: u32,
+    /// Weight below which secondary rays are not traced.
+    pub min_weight: f32,
+}
+
+/// Counters of traced rays, kept as 64-bit values split into two u32 words
+/// (WGSL has no 64-bit atomics).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
+pub struct GpuRayCounters {
+    /// Primary rays: low word, high word.
+    pub primary: [u32; 2],
+    /// Shadow rays: low word, high word.
+    pub shadow: [u32; 2],
+    /// Reflected and refracted rays: low word, high word.
+    pub secondary: [u32; 2],
+}
+
+/// Light kind tag of a point light.
+pub const LIGHT_POINT: u32 = 0;
+/// Light kind tag of a directional light.
+pub const LIGHT_DIRECTIONAL: u32 = 1;
+
+const _: () = assert!(std::mem::size_of::<GpuPrimitive>() == 208);
+const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
+const _: () = assert!(std::mem::size_of::<GpuLight>() == 48);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 144);
+const _: () = assert!(std::mem::size_of::<GpuRayCounters>() == 24);
+
+/// The layout of one struct as Rust sees it: name, size, and each member's
+/// name and byte offset. The `layout` test checks these against naga.
+pub struct StructLayout {
+    /// Struct name, identical in Rust and WGSL.
+    pub name: &'static str,
+    /// Size in bytes.
+    pub size: usize,
+    /// Members in declaration order: name and offset.
+    pub members: Vec<(&'static str, usize)>,
+}
+
+macro_rules! layout_of {
+    ($wgsl:literal, $ty:ty { $($field:ident),* $(,)? }) => {
+        StructLayout {
+            name: $wgsl,
+            size: std::mem::size_of::<$ty>(),
+            members: vec![$((stringify!($field), std::mem::offset_of!($ty, $field))),*],
+        }
+    };
+}
+
+/// Every shared struct, with the WGSL name it must match.
+pub fn struct_layouts() -> Vec<StructLayout> {
+    vec![
+        layout_of!("Primitive", GpuPrimitive {
+            object_from_world, world_from_object, normal_from_object, kind, material, flags, _pad, params
+        }),
+        layout_of!("Material", GpuMaterial {
+            color, ambient, diffuse, specular, shininess, reflection, transparency, ior, _pad
+        }),
+        layout_of!("Light", GpuLight { vector, radiance, kind, _pad }),
+        layout_of!("Frame", GpuFrame {
+            camera_origin, camera_forward, camera_right, camera_up, background, ambient_light,
+            width, height, tile_x, tile_y, tile_width, tile_height, spp, sample_base,
+            max_depth, num_primitives, num_lights, min_weight
+        }),
+        layout_of!("RayCounters", GpuRayCounters { primary, shadow, secondary }),
+    ]
+}

@@ -1,0 +1,12 @@
+//! The GPU renderer: WGSL compute shaders driven through wgpu.
+//!
+//! [`context`] acquires an adapter and device (only the binary and test
+//! set-up call it); [`renderer::GpuRenderer`] builds the pipeline once for a
+//! `&wgpu::Device` and renders [`SceneData`](crate::scene::build::SceneData)
+//! in tiles; [`layout`] holds the records shared with WGSL; [`shader`]
+//! assembles the program.
+
+pub mod context;
+pub mod layout;
+pub mod renderer;
+pub mod shader;

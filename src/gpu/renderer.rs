@@ -1,0 +1,272 @@
+//! The GPU render: buffers from [`SceneData`], one compute dispatch per
+//! tile, and the readback of each tile into the image.
+//!
+//! Tiles keep every submission short (no driver watchdog trips on a long
+//! dispatch) and let the CLI show progress. Each tile writes linear RGBA f32
+//! into a storage buffer the size of one tile, which is copied buffer to
+//! buffer into a mappable one; no texture copies, so the 256-byte row
+//! alignment of texture copies never applies.
+
+use std::time::Instant;
+
+use wgpu::util::DeviceExt;
+
+use super::layout::{GpuFrame, GpuRayCounters};
+use super::shader::{self, WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y};
+use crate::cpu::RayCounts;
+use crate::error::Error;
+use crate::image::Image;
+use crate::scene::build::SceneData;
+
+/// The side of a square tile for `spp` samples per pixel: 256 pixels up to
+/// 4 spp, halving as the samples grow, so one submission traces at most
+/// about 2^18 camera rays.
+pub fn tile_size(spp: u32) -> u32 {
+    match spp {
+        0..=4 => 256,
+        5..=16 => 128,
+        17..=64 => 64,
+        _ => 32,
+    }
+}
+
+/// The compute pipeline, built once per device.
+pub struct GpuRenderer {
+    pipeline: wgpu::ComputePipeline,
+    bind_group_layout: wgpu::BindGroupLayout,
+}
+
+/// What a GPU render produced.
+pub struct GpuRender {
+    /// The image, linear radiance.
+    pub image: Image,
+    /// Rays traced, counted on the GPU.
+    pub counts: RayCounts,
+    /// Seconds from the first submission to the last readback.
+    pub trace_secs: f64,
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// Blocks until `buffer` is mapped for reading.
+fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<(), Error> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+    rx.recv()
+        .map_err(|_| Error::Gpu("buffer mapping was dropped".into()))?
+        .map_err(|e| Error::Gpu(format!("cannot map readback buffer: {e}")))
+}
+
+impl GpuRenderer {
+    /// Compiles the shader and builds the pipeline. Shader or pipeline
+    /// validation errors come back as [`Error::Gpu`].
+    pub fn new(device: &wgpu::Device) -> Result<Self, Error> {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("glint render"),
+            source: wgpu::ShaderSource::Wgsl(shader::source().into()),
+        });
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("glint render"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage_entry(1, true),
+                storage_entry(2, true),
+                storage_entry(3, true),
+                storage_entry(4, false),
+                storage_entry(5, false),
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("glint render"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("glint render"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some(shader::ENTRY_POINT),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!("building the render pipeline: {e}")));
+        }
+        Ok(Self { pipeline, bind_group_layout })
+    }
+
+    /// Renders `data`, calling `progress(done, total)` after each tile.
+    pub fn render(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        data: &SceneData,
+        progress: &dyn Fn(u32, u32),
+    ) -> Result<GpuRender, Error> {
+        let (width, height) = (data.width(), data.height());
+        let tile = tile_size(data.frame.spp).min(width.max(height));
+        let tile_bytes = (tile as u64) * (tile as u64) * 16;
+
+        // Check the buffers against the device's limits before creating them
+        let limits = device.limits();
+        let sizes = [
+            ("primitive", std::mem::size_of_val(data.primitives.as_slice()) as u64),
+            ("material", std::mem::size_of_val(data.materials.as_slice()) as u64),
+            ("light", std::mem::size_of_val(data.lights.as_slice()) as u64),
+            ("tile", tile_bytes),
+        ];
+        for (what, size) in sizes {
+            if size > limits.max_storage_buffer_binding_size as u64 || size > limits.max_buffer_size {
+                return Err(Error::DeviceLimits(format!(
+                    "the {what} buffer needs {size} bytes; this device allows {} per storage binding",
+                    limits.max_storage_buffer_binding_size
+                )));
+            }
+        }
+
+        // Upload the scene; empty arrays get one zeroed element (bindings
+        // cannot be empty) that the counts in the frame never reach
+        let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let storage = |label: &str, bytes: &[u8], min: usize| {
+            let zeros = vec![0u8; min];
+            let contents = if bytes.is_empty() { zeros.as_slice() } else { bytes };
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let primitives = storage("primitives", bytemuck::cast_slice(&data.primitives), 208);
+        let materials = storage("materials", bytemuck::cast_slice(&data.materials), 48);
+        let lights = storage("lights", bytemuck::cast_slice(&data.lights), 48);
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame"),
+            size: std::mem::size_of::<GpuFrame>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let tile_pixels = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tile pixels"),
+            size: tile_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let tile_readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tile readback"),
+            size: tile_bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let counters = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("ray counters"),
+            contents: bytemuck::bytes_of(&GpuRayCounters::default()),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+        let counters_readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ray counters readback"),
+            size: std::mem::size_of::<GpuRayCounters>() as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::DeviceLimits(format!("cannot allocate the scene's GPU buffers: {e}")));
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("glint render"),
+            layout: &self.bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: primitives.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: materials.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: lights.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: tile_pixels.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: counters.as_entire_binding() },
+            ],
+        });
+
+        // Render tile by tile, reading each back into the image
+        let tiles_x = width.div_ceil(tile);
+        let tiles_y = height.div_ceil(tile);
+        let total = tiles_x * tiles_y;
+        let mut pixels = vec![[0f32; 4]; (width * height) as usize];
+        let start = Instant::now();
+        for ty in 0..tiles_y {
+            for tx in 0..tiles_x {
+                let mut frame = data.frame;
+                frame.tile_x = tx * tile;
+                frame.tile_y = ty * tile;
+                frame.tile_width = tile.min(width - frame.tile_x);
+                frame.tile_height = tile.min(height - frame.tile_y);
+                queue.write_buffer(&frame_buffer, 0, bytemuck::bytes_of(&frame));
+
+                let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tile") });
+                {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("tile"), timestamp_writes: None });
+                    pass.set_pipeline(&self.pipeline);
+                    pass.set_bind_group(0, &bind_group, &[]);
+                    pass.dispatch_workgroups(
+                        frame.tile_width.div_ceil(WORKGROUP_SIZE_X),
+                        frame.tile_height.div_ceil(WORKGROUP_SIZE_Y),
+                        1,
+                    );
+                }
+                let used = (frame.tile_width * frame.tile_height) as u64 * 16;
+                encoder.copy_buffer_to_buffer(&tile_pixels, 0, &tile_readback, 0, used);
+                queue.submit([encoder.finish()]);
+
+                map_read(device, &tile_readback)?;
+                {
+                    let view = tile_readback.slice(..used).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+                    let tile_data: &[[f32; 4]] = bytemuck::cast_slice(&view);
+                    for row in 0..frame.tile_height {
+                        let src = (row * frame.tile_width) as usize;
+                        let dst = ((frame.tile_y + row) * width + frame.tile_x) as usize;
+                        let n = frame.tile_width as usize;
+                        pixels[dst..dst + n].copy_from_slice(&tile_data[src..src + n]);
+                    }
+                }
+                tile_readback.unmap();
+                progress(ty * tiles_x + tx + 1, total);
+            }
+        }
+
+        // Read the ray counters back
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("counters") });
+        encoder.copy_buffer_to_buffer(&counters, 0, &counters_readback, 0, None);
+        queue.submit([encoder.finish()]);
+        map_read(device, &counters_readback)?;
+        let c: GpuRayCounters = {
+            let view = counters_readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+            *bytemuck::from_bytes(&view)
+        };
+        counters_readback.unmap();
+        let trace_secs = start.elapsed().as_secs_f64();
+        let word = |w: [u32; 2]| (w[1] as u64) << 32 | w[0] as u64;
+        let counts = RayCounts { primary: word(c.primary), shadow: word(c.shadow), secondary: word(c.secondary) };
+        Ok(GpuRender { image: Image { width, height, pixels }, counts, trace_secs })
+    }
+}

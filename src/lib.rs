@@ -1,0 +1,23 @@
+//! glint: a Whitted-style ray tracer whose renderer runs as WGSL compute
+//! shaders through wgpu, with a CPU reference path in Rust that implements
+//! the same algorithm function for function.
+//!
+//! The pipeline is: a scene file ([`scene::format`]) is deserialised with
+//! source spans, validated into a [`scene::Scene`] ([`scene::validate`]),
+//! built into flat GPU-layout records ([`scene::build`]), and rendered either
+//! by [`cpu`] or by [`gpu`]; both return an [`image::Image`] of linear
+//! radiance that [`image`] encodes to sRGB PNG and [`compare`] measures.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod compare;
+pub mod cpu;
+pub mod error;
+pub mod gpu;
+pub mod image;
+pub mod math;
+pub mod sampling;
+pub mod scene;
+pub mod shapes;
+
+pub use error::Error;

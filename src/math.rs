@@ -1,0 +1,204 @@
+//! Ray and scalar helpers shared by every shape and by the shading code.
+//!
+//! Twin: `shaders/math.wgsl`. Each function here has a WGSL function of the
+//! same name with the same operations in the same order, so that the CPU
+//! reference path and the GPU path round alike.
+
+use glam::Vec3;
+
+/// The "infinite" ray extent. WGSL may assume finite math, so no shader
+/// relies on `inf`; this large finite value stands in for it on both paths.
+pub const T_FAR: f32 = 1.0e30;
+
+/// Returned by the intersection routines when the ray misses.
+pub const NO_HIT: f32 = -1.0;
+
+/// Relative size of the offset that moves a secondary ray's origin off the
+/// surface it starts on, as a fraction of the magnitude of the terms that
+/// produced the hit point (see [`offset_ray_origin`]). 2^-14 is about 500
+/// f32 ulps: large enough to dominate the rounding of the object-space
+/// transform and the quadratic for transforms with a condition number of up
+/// to a few hundred, small enough to be invisible at any image resolution
+/// (a shift of 6e-5 of the object's own size).
+pub const OFFSET_SCALE: f32 = 1.0 / 16384.0;
+
+/// A ray `origin + t * direction`. World-space directions are unit length,
+/// so that `t` is a distance; object-space directions are not renormalised,
+/// so that `t` means the same in both spaces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    /// Where the ray starts.
+    pub origin: Vec3,
+    /// Where it goes.
+    pub direction: Vec3,
+}
+
+impl Ray {
+    /// A ray from `origin` along `direction`.
+    pub fn new(origin: Vec3, direction: Vec3) -> Self {
+        Self { origin, direction }
+    }
+
+    /// The point at parameter `t`.
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.origin + t * self.direction
+    }
+}
+
+/// The two real roots `t0 <= t1` of `a t^2 + 2 half_b t + c = 0`, or `None`.
+///
+/// Solved in the stable form (Numerical Recipes 5.6; pbrt-v4 `Quadratic`):
+/// `q = -(half_b + sign(half_b) sqrt(disc))`, `t0 = q / a`, `t1 = c / q`,
+/// which never subtracts two nearly equal numbers.
+pub fn solve_quadratic(a: f32, half_b: f32, c: f32) -> Option<(f32, f32)> {
+    // Compute the discriminant of the half-b form
+    let disc = half_b * half_b - a * c;
+    quadratic_roots(a, half_b, c, disc)
+}
+
+/// The roots of `a t^2 + 2 half_b t + c = 0` given its (quarter)
+/// discriminant `disc = half_b^2 - a c`, which callers may compute in a more
+/// accurate shape-specific way (see `intersect_sphere`).
+pub fn quadratic_roots(a: f32, half_b: f32, c: f32, disc: f32) -> Option<(f32, f32)> {
+    if disc < 0.0 || a == 0.0 {
+        return None;
+    }
+    // Take the root that adds magnitudes, then the other by Vieta
+    let sign = if half_b >= 0.0 { 1.0 } else { -1.0 };
+    let q = -(half_b + sign * disc.sqrt());
+    if q == 0.0 {
+        // half_b = 0 and disc = 0, so c = 0: a double root at the origin
+        return Some((0.0, 0.0));
+    }
+    let r0 = q / a;
+    let r1 = c / q;
+    if r0 <= r1 {
+        Some((r0, r1))
+    } else {
+        Some((r1, r0))
+    }
+}
+
+/// The largest component of `v`.
+pub fn max_component(v: Vec3) -> f32 {
+    v.x.max(v.y).max(v.z)
+}
+
+/// `d` reflected about the unit normal `n`.
+pub fn reflect_dir(d: Vec3, n: Vec3) -> Vec3 {
+    d - 2.0 * d.dot(n) * n
+}
+
+/// `d` refracted through a surface with unit normal `n` facing against `d`,
+/// where `eta` is the ratio of the refractive index on the incident side to
+/// that on the transmitted side (Snell's law). `None` on total internal
+/// reflection.
+pub fn refract_dir(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = -d.dot(n);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    if k < 0.0 {
+        return None;
+    }
+    Some(eta * d + (eta * cos_i - k.sqrt()) * n)
+}
+
+/// Moves a hit point `p` off its surface to the side of the unit geometric
+/// normal `n` that direction `w` leaves by, so that the ray from it does not
+/// hit the same surface again (shadow acne, speckles).
+///
+/// `p_mag` is the componentwise sum of the magnitudes of the terms that
+/// produced `p` (`|world_from_object| * |p_object|`), which bounds the
+/// rounding error of `p` the way pbrt-v4's error intervals do; the offset is
+/// [`OFFSET_SCALE`] times its largest component, so it scales with the scene
+/// (tiny scenes get tiny offsets, huge ones large) and with the placement of
+/// the object, and does not depend on the angle of the incoming ray.
+pub fn offset_ray_origin(p: Vec3, p_mag: Vec3, n: Vec3, w: Vec3) -> Vec3 {
+    let distance = OFFSET_SCALE * max_component(p_mag);
+    let offset = if w.dot(n) < 0.0 { -distance } else { distance };
+    p + offset * n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Roots of a t^2 + 2 h t + c = 0 in f64, for reference.
+    fn roots_f64(a: f64, h: f64, c: f64) -> Option<(f64, f64)> {
+        let disc = h * h - a * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let s = disc.sqrt();
+        Some(((-h - s) / a, (-h + s) / a))
+    }
+
+    #[test]
+    fn quadratic_matches_f64_on_ordinary_coefficients() {
+        for &(a, h, c) in &[(1.0, -3.0, 2.0), (2.0, 0.5, -4.0), (0.25, 1.0, 0.5)] {
+            let (t0, t1) = solve_quadratic(a as f32, h as f32, c as f32).unwrap();
+            let (r0, r1) = roots_f64(a, h, c).unwrap();
+            assert!((t0 as f64 - r0).abs() <= 1e-6 * r0.abs().max(1.0), "{t0} vs {r0}");
+            assert!((t1 as f64 - r1).abs() <= 1e-6 * r1.abs().max(1.0), "{t1} vs {r1}");
+        }
+    }
+
+    #[test]
+    fn quadratic_is_stable_when_roots_differ_greatly() {
+        // t^2 - 2e4 t + 1 = 0: roots near 2e4 and 5e-5. The textbook
+        // (-b + sqrt(b^2 - 4ac)) / 2a loses every digit of the small root in f32.
+        let (t0, t1) = solve_quadratic(1.0, -1.0e4, 1.0).unwrap();
+        let small = 1.0e4 - (1.0e8f64 - 1.0).sqrt();
+        assert!(((t0 as f64) - small).abs() / small < 1e-6, "small root {t0} vs {small}");
+        assert!(((t1 as f64) - 2.0e4).abs() / 2.0e4 < 1e-6);
+        // The naive formula, for contrast, is badly wrong here
+        let naive = -(-1.0e4f32) - ((1.0e4f32 * 1.0e4f32) - 1.0).sqrt();
+        assert!(((naive as f64) - small).abs() / small > 0.5);
+    }
+
+    #[test]
+    fn quadratic_reports_no_real_roots_and_double_roots() {
+        assert_eq!(solve_quadratic(1.0, 0.0, 1.0), None);
+        assert_eq!(solve_quadratic(1.0, 0.0, 0.0), Some((0.0, 0.0)));
+        let (t0, t1) = solve_quadratic(1.0, -2.0, 4.0).unwrap();
+        assert_eq!((t0, t1), (2.0, 2.0));
+    }
+
+    #[test]
+    fn snell_law_holds_and_total_internal_reflection_is_detected() {
+        let n = Vec3::Y;
+        let theta_i = 30f32.to_radians();
+        let d = Vec3::new(theta_i.sin(), -theta_i.cos(), 0.0);
+        // Air into glass
+        let t = refract_dir(d, n, 1.0 / 1.5).unwrap();
+        assert!((t.length() - 1.0).abs() < 1e-6);
+        let sin_t = t.x;
+        assert!((sin_t - theta_i.sin() / 1.5).abs() < 1e-6);
+        // Glass into air beyond the critical angle asin(1/1.5) = 41.8 degrees
+        let theta = 45f32.to_radians();
+        let d = Vec3::new(theta.sin(), -theta.cos(), 0.0);
+        assert_eq!(refract_dir(d, n, 1.5), None);
+        let theta = 40f32.to_radians();
+        let d = Vec3::new(theta.sin(), -theta.cos(), 0.0);
+        assert!(refract_dir(d, n, 1.5).is_some());
+        // Normal incidence passes straight through
+        let t = refract_dir(-Vec3::Y, n, 1.0 / 1.33).unwrap();
+        assert!((t - -Vec3::Y).length() < 1e-6);
+    }
+
+    #[test]
+    fn reflection_mirrors_about_the_normal() {
+        let r = reflect_dir(Vec3::new(1.0, -1.0, 0.0), Vec3::Y);
+        assert_eq!(r, Vec3::new(1.0, 1.0, 0.0));
+    }
+
+    #[test]
+    fn offset_moves_to_the_side_of_the_outgoing_direction_and_scales() {
+        let p = Vec3::new(1.0, 0.0, 0.0);
+        let up = offset_ray_origin(p, Vec3::splat(2.0), Vec3::Y, Vec3::new(0.0, 1.0, 0.0));
+        let down = offset_ray_origin(p, Vec3::splat(2.0), Vec3::Y, Vec3::new(0.0, -1.0, 0.0));
+        assert!(up.y > 0.0 && down.y < 0.0);
+        assert_eq!(up.y, 2.0 * OFFSET_SCALE);
+        let big = offset_ray_origin(p * 1e6, Vec3::splat(2e6), Vec3::Y, Vec3::Y);
+        assert_eq!(big.y, 2e6 * OFFSET_SCALE);
+    }
+}

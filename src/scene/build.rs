@@ -1,0 +1,142 @@
+//! The build step: a validated [`Scene`] plus per-render options become the
+//! flat records that both renderers read. The CPU reference path reads the
+//! very same records that are uploaded to the GPU, so the two consume
+//! identical data.
+
+use glam::Vec4;
+
+use super::transform::normal_from_object;
+use super::{Light, Scene};
+use crate::gpu::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT};
+
+/// Per-render settings that override the scene file (command-line flags).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RenderOptions {
+    /// Image width; the scene's `camera.width` when `None`.
+    pub width: Option<u32>,
+    /// Image height; the scene's `camera.height` when `None`.
+    pub height: Option<u32>,
+    /// Samples per pixel; 1 when `None`.
+    pub spp: Option<u32>,
+    /// Longest ray path; the scene's `render.max_depth` when `None`.
+    pub max_depth: Option<u32>,
+}
+
+/// Everything one render reads, in GPU layout.
+#[derive(Debug, Clone)]
+pub struct SceneData {
+    /// Primitives in scene order.
+    pub primitives: Vec<GpuPrimitive>,
+    /// Materials; index 0 is the default material.
+    pub materials: Vec<GpuMaterial>,
+    /// Lights.
+    pub lights: Vec<GpuLight>,
+    /// Camera and settings; the tile fields cover the whole image.
+    pub frame: GpuFrame,
+}
+
+impl SceneData {
+    /// Builds the render records of `scene` with `options` applied.
+    /// The options must already be valid (see `cli`): sizes in
+    /// `1..=MAX_IMAGE_SIDE`, spp >= 1, max_depth in `1..=MAX_TRACE_DEPTH`.
+    pub fn build(scene: &Scene, options: &RenderOptions) -> SceneData {
+        let width = options.width.unwrap_or(scene.camera.width);
+        let height = options.height.unwrap_or(scene.camera.height);
+
+        // Compute the camera basis in f64, then store it in f32
+        let cam = &scene.camera;
+        let forward = (cam.look_at - cam.position).normalize();
+        let right = forward.cross(cam.up).normalize();
+        let up = right.cross(forward);
+        let half_height = (cam.fov_deg.to_radians() * 0.5).tan();
+        let half_width = half_height * width as f64 / height as f64;
+
+        let frame = GpuFrame {
+            camera_origin: cam.position.as_vec3().extend(1.0),
+            camera_forward: forward.as_vec3().extend(0.0),
+            camera_right: (right * half_width).as_vec3().extend(0.0),
+            camera_up: (up * half_height).as_vec3().extend(0.0),
+            background: scene.render.background.extend(0.0),
+            ambient_light: scene.render.ambient_light.extend(0.0),
+            width,
+            height,
+            tile_x: 0,
+            tile_y: 0,
+            tile_width: width,
+            tile_height: height,
+            spp: options.spp.unwrap_or(1),
+            sample_base: 0,
+            max_depth: options.max_depth.unwrap_or(scene.render.max_depth),
+            num_primitives: scene.objects.len() as u32,
+            num_lights: scene.lights.len() as u32,
+            min_weight: scene.render.min_weight,
+        };
+
+        // Invert each placement in f64, then store the matrices in f32
+        let primitives = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let object_from_world = o.world_from_object.inverse();
+                let n = normal_from_object(&object_from_world).as_mat3();
+                GpuPrimitive {
+                    object_from_world: object_from_world.as_mat4(),
+                    world_from_object: o.world_from_object.as_mat4(),
+                    normal_from_object: [n.x_axis.extend(0.0), n.y_axis.extend(0.0), n.z_axis.extend(0.0)],
+                    kind: o.shape.kind(),
+                    material: o.material,
+                    flags: 0,
+                    _pad: 0,
+                    params: Vec4::ZERO,
+                }
+            })
+            .collect();
+
+        let materials = scene
+            .materials
+            .iter()
+            .map(|m| GpuMaterial {
+                color: m.color.extend(0.0),
+                ambient: m.ambient,
+                diffuse: m.diffuse,
+                specular: m.specular,
+                shininess: m.shininess,
+                reflection: m.reflection,
+                transparency: m.transparency,
+                ior: m.ior,
+                _pad: 0.0,
+            })
+            .collect();
+
+        let lights = scene
+            .lights
+            .iter()
+            .map(|l| match *l {
+                Light::Point { position, radiance } => GpuLight {
+                    vector: position.as_vec3().extend(1.0),
+                    radiance: radiance.extend(0.0),
+                    kind: LIGHT_POINT,
+                    _pad: [0; 3],
+                },
+                Light::Directional { direction, radiance } => GpuLight {
+                    vector: (-direction).as_vec3().extend(0.0),
+                    radiance: radiance.extend(0.0),
+                    kind: LIGHT_DIRECTIONAL,
+                    _pad: [0; 3],
+                },
+            })
+            .collect();
+
+        SceneData { primitives, materials, lights, frame }
+    }
+
+    /// Image width in pixels.
+    pub fn width(&self) -> u32 {
+        self.frame.width
+    }
+
+    /// Image height in pixels.
+    pub fn height(&self) -> u32 {
+        self.frame.height
+    }
+}

@@ -1,0 +1,206 @@
+//! The scene file as written: plain serde types that keep the source span of
+//! every value that validation may need to point at. Nothing here checks
+//! meaning; [`super::validate`] does.
+//!
+//! Every table denies unknown keys, so a misspelt key is an error with its
+//! line and column rather than a silently ignored setting. The keys, units
+//! and defaults are documented in `scenes/README.md`.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A whole scene file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// `[camera]`.
+    pub camera: Option<CameraDesc>,
+    /// `[render]`.
+    pub render: Option<RenderDesc>,
+    /// `[[light]]` entries.
+    #[serde(default)]
+    pub light: Vec<Spanned<LightDesc>>,
+    /// `[material.NAME]` tables.
+    #[serde(default)]
+    pub material: BTreeMap<String, Spanned<MaterialDesc>>,
+    /// `[[object]]` entries.
+    #[serde(default)]
+    pub object: Vec<Spanned<ObjectDesc>>,
+}
+
+/// `[camera]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    /// Eye point.
+    pub position: Option<Spanned<[f64; 3]>>,
+    /// The point the camera looks at.
+    pub look_at: Option<Spanned<[f64; 3]>>,
+    /// The up direction (need not be orthogonal to the view direction).
+    pub up: Option<Spanned<[f64; 3]>>,
+    /// Vertical field of view in degrees.
+    pub fov: Option<Spanned<f64>>,
+    /// Default image width in pixels.
+    pub width: Option<Spanned<i64>>,
+    /// Default image height in pixels.
+    pub height: Option<Spanned<i64>>,
+}
+
+/// `[render]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    /// Longest ray path, counting the primary ray as depth 1.
+    pub max_depth: Option<Spanned<i64>>,
+    /// Weight below which a secondary ray is not traced.
+    pub min_weight: Option<Spanned<f64>>,
+    /// Radiance of rays that leave the scene.
+    pub background: Option<Spanned<Color>>,
+    /// Ambient light, scaled by each material's `ambient`.
+    pub ambient_light: Option<Spanned<Color>>,
+}
+
+/// `[[light]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightDesc {
+    /// `"point"` or `"directional"`; inferred from `position`/`direction`
+    /// when absent.
+    #[serde(rename = "type")]
+    pub kind: Option<Spanned<String>>,
+    /// Position of a point light.
+    pub position: Option<Spanned<[f64; 3]>>,
+    /// Direction a directional light shines in (from the light to the scene).
+    pub direction: Option<Spanned<[f64; 3]>>,
+    /// Linear RGB colour.
+    pub color: Option<Spanned<Color>>,
+    /// Scale of `color`.
+    pub intensity: Option<Spanned<f64>>,
+}
+
+/// `[material.NAME]`, or an inline `material = { ... }` table.
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDesc {
+    /// Linear RGB surface colour.
+    pub color: Option<Spanned<Color>>,
+    /// Ambient coefficient.
+    pub ambient: Option<Spanned<f64>>,
+    /// Diffuse (Lambert) coefficient.
+    pub diffuse: Option<Spanned<f64>>,
+    /// Phong specular coefficient.
+    pub specular: Option<Spanned<f64>>,
+    /// Phong exponent.
+    pub shininess: Option<Spanned<f64>>,
+    /// Weight of the mirror-reflected ray.
+    pub reflection: Option<Spanned<f64>>,
+    /// Weight of the refracted ray.
+    pub transparency: Option<Spanned<f64>>,
+    /// Index of refraction of the material's inside.
+    pub ior: Option<Spanned<f64>>,
+}
+
+/// `[[object]]`: a primitive, its material and its placement. The keys valid
+/// for each `type` are checked in validation.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    /// Shape name: `"sphere"`, `"plane"`.
+    #[serde(rename = "type")]
+    pub kind: Spanned<String>,
+    /// Optional label used in error messages.
+    pub name: Option<Spanned<String>>,
+    /// A material name or an inline material table.
+    pub material: Option<Spanned<MaterialRef>>,
+    /// Transforms applied in the order written.
+    pub transform: Option<Vec<Spanned<TransformOp>>>,
+    /// Sphere: centre.
+    pub center: Option<Spanned<[f64; 3]>>,
+    /// Sphere: radius.
+    pub radius: Option<Spanned<f64>>,
+    /// Plane: normal.
+    pub normal: Option<Spanned<[f64; 3]>>,
+    /// Plane: signed distance from the origin along `normal`.
+    pub distance: Option<Spanned<f64>>,
+}
+
+/// An object's material: the name of a `[material.NAME]` table, or a table.
+#[derive(Debug)]
+pub enum MaterialRef {
+    /// `material = "glass"`.
+    Name(String),
+    /// `material = { color = [1, 0, 0] }`.
+    Inline(Box<MaterialDesc>),
+}
+
+/// One step of a transform list: a single-key table.
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TransformOp {
+    /// `{ translate = [x, y, z] }`.
+    Translate([f64; 3]),
+    /// `{ scale = s }` or `{ scale = [sx, sy, sz] }`.
+    Scale(Triple),
+    /// `{ rotate_x = degrees }`.
+    RotateX(f64),
+    /// `{ rotate_y = degrees }`.
+    RotateY(f64),
+    /// `{ rotate_z = degrees }`.
+    RotateZ(f64),
+    /// `{ matrix = [[...], [...], [...], [...]] }`, row-major, affine.
+    Matrix([[f64; 4]; 4]),
+}
+
+/// A colour: `[r, g, b]`, or one number for grey.
+pub type Color = Triple;
+
+/// Three numbers, written as an array or as one number meaning all three.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Triple(pub [f64; 3]);
+
+impl<'de> Deserialize<'de> for Triple {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct TripleVisitor;
+        impl<'de> Visitor<'de> for TripleVisitor {
+            type Value = Triple;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or an array of three numbers")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Triple, E> {
+                Ok(Triple([v; 3]))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Triple, E> {
+                Ok(Triple([v as f64; 3]))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Triple, A::Error> {
+                let v = <[f64; 3]>::deserialize(de::value::SeqAccessDeserializer::new(seq))?;
+                Ok(Triple(v))
+            }
+        }
+        deserializer.deserialize_any(TripleVisitor)
+    }
+}
+
+impl<'de> Deserialize<'de> for MaterialRef {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct RefVisitor;
+        impl<'de> Visitor<'de> for RefVisitor {
+            type Value = MaterialRef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a material name or a material table")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<MaterialRef, E> {
+                Ok(MaterialRef::Name(v.to_owned()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<MaterialRef, A::Error> {
+                let m = MaterialDesc::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(MaterialRef::Inline(Box::new(m)))
+            }
+        }
+        deserializer.deserialize_any(RefVisitor)
+    }
+}

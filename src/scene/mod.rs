@@ -1,0 +1,157 @@
+//! Scenes: the file format, its validation, and the build step that turns a
+//! validated scene into the flat records both renderers read.
+//!
+//! Data flows one way: [`format::SceneFile`] (as written, with spans) ->
+//! [`validate::validate`] -> [`Scene`] (meaningful, checked) ->
+//! [`build::SceneData`] (GPU-layout records for one render). Nothing
+//! downstream of validation re-checks the input.
+
+pub mod build;
+pub mod format;
+pub mod transform;
+pub mod validate;
+
+use std::path::{Path, PathBuf};
+
+use glam::{DMat4, DVec3, Vec3};
+
+use crate::error::SceneError;
+use crate::shapes::Shape;
+
+/// The deepest ray tree the renderers support: the size of the GPU's
+/// explicit ray stack. `render.max_depth` above it is refused at load.
+pub const MAX_TRACE_DEPTH: u32 = 16;
+
+/// A validated scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file it was loaded from.
+    pub path: PathBuf,
+    /// The camera and default image size.
+    pub camera: Camera,
+    /// Render settings.
+    pub render: RenderSettings,
+    /// The lights.
+    pub lights: Vec<Light>,
+    /// Materials, indexed by [`Object::material`].
+    pub materials: Vec<Material>,
+    /// The objects.
+    pub objects: Vec<Object>,
+}
+
+/// A pinhole camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Eye point.
+    pub position: DVec3,
+    /// Point looked at.
+    pub look_at: DVec3,
+    /// Up direction.
+    pub up: DVec3,
+    /// Vertical field of view in degrees.
+    pub fov_deg: f64,
+    /// Default image width in pixels.
+    pub width: u32,
+    /// Default image height in pixels.
+    pub height: u32,
+}
+
+/// `[render]` settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderSettings {
+    /// Longest ray path; the primary ray is depth 1.
+    pub max_depth: u32,
+    /// Secondary rays whose weight (largest channel) falls below this are not traced.
+    pub min_weight: f32,
+    /// Radiance of rays that leave the scene.
+    pub background: Vec3,
+    /// Ambient light.
+    pub ambient_light: Vec3,
+}
+
+/// A light source. `radiance` is colour times intensity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Light {
+    /// A point light, not attenuated with distance.
+    Point {
+        /// Where it is.
+        position: DVec3,
+        /// Colour times intensity.
+        radiance: Vec3,
+    },
+    /// A light at infinity.
+    Directional {
+        /// Unit direction the light travels in.
+        direction: DVec3,
+        /// Colour times intensity.
+        radiance: Vec3,
+    },
+}
+
+/// A Phong material with mirror reflection and refraction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// Linear RGB colour.
+    pub color: Vec3,
+    /// Ambient coefficient.
+    pub ambient: f32,
+    /// Diffuse coefficient.
+    pub diffuse: f32,
+    /// Specular coefficient.
+    pub specular: f32,
+    /// Phong exponent.
+    pub shininess: f32,
+    /// Mirror reflection weight.
+    pub reflection: f32,
+    /// Transmission weight.
+    pub transparency: f32,
+    /// Index of refraction inside the object.
+    pub ior: f32,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            color: Vec3::splat(0.8),
+            ambient: 0.1,
+            diffuse: 0.9,
+            specular: 0.0,
+            shininess: 50.0,
+            reflection: 0.0,
+            transparency: 0.0,
+            ior: 1.0,
+        }
+    }
+}
+
+/// A primitive placed in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    /// The canonical shape.
+    pub shape: Shape,
+    /// Index into [`Scene::materials`].
+    pub material: u32,
+    /// Placement of the canonical shape.
+    pub world_from_object: DMat4,
+}
+
+impl Scene {
+    /// Reads, parses and validates the scene file at `path`.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let source = std::fs::read_to_string(path).map_err(|e| SceneError {
+            path: path.to_path_buf(),
+            location: None,
+            message: format!("cannot read scene file: {e}"),
+        })?;
+        Scene::parse(path, &source)
+    }
+
+    /// Parses and validates `source`, reporting errors against `path`.
+    pub fn parse(path: &Path, source: &str) -> Result<Scene, SceneError> {
+        let file: format::SceneFile = toml::from_str(source).map_err(|e| {
+            let message = e.message().trim().replace('\n', " ");
+            SceneError::at(path, source, e.span().map(|s| s.start), message)
+        })?;
+        validate::validate(path, source, file)
+    }
+}

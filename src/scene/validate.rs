@@ -1,0 +1,334 @@
+//! Turns a [`SceneFile`] into a [`Scene`], or into the first problem found,
+//! located at the offending value.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::{DMat4, DQuat, DVec3, Vec3};
+use toml::Spanned;
+
+use super::format::{Color, LightDesc, MaterialDesc, MaterialRef, ObjectDesc, SceneFile};
+use super::transform::{check_placement, op_matrix, TransformProblem};
+use super::{Camera, Light, Material, Object, RenderSettings, Scene, MAX_TRACE_DEPTH};
+use crate::error::SceneError;
+use crate::shapes::Shape;
+
+/// The largest image side accepted, in pixels.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+/// Validation context: where errors point.
+struct Ctx<'a> {
+    path: &'a Path,
+    source: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err<T>(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> Result<T, SceneError> {
+        Err(SceneError::at(self.path, self.source, Some(span.start), message))
+    }
+
+    fn finite3(&self, v: &Spanned<[f64; 3]>, what: &str) -> Result<DVec3, SceneError> {
+        let d = DVec3::from(*v.get_ref());
+        if !d.is_finite() {
+            return self.err(v.span(), format!("{what} must be finite"));
+        }
+        Ok(d)
+    }
+
+    fn color(&self, v: &Spanned<Color>, what: &str) -> Result<Vec3, SceneError> {
+        let c = DVec3::from(v.get_ref().0);
+        if !c.is_finite() || c.min_element() < 0.0 {
+            return self.err(v.span(), format!("{what} must be finite and not negative"));
+        }
+        Ok(c.as_vec3())
+    }
+
+    /// A number in `[lo, hi]` (`hi` may be infinite), or the default.
+    fn number(&self, v: &Option<Spanned<f64>>, what: &str, default: f64, lo: f64, hi: f64) -> Result<f64, SceneError> {
+        let Some(v) = v else { return Ok(default) };
+        let x = *v.get_ref();
+        if !x.is_finite() || x < lo || x > hi {
+            let range = if hi.is_infinite() { format!("at least {lo}") } else { format!("between {lo} and {hi}") };
+            return self.err(v.span(), format!("{what} must be {range}, not {x}"));
+        }
+        Ok(x)
+    }
+}
+
+/// Validates a parsed scene file.
+pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, SceneError> {
+    let ctx = Ctx { path, source };
+    let camera = validate_camera(&ctx, &file)?;
+    let render = validate_render(&ctx, &file)?;
+    let lights = file.light.iter().map(|l| validate_light(&ctx, l)).collect::<Result<Vec<_>, _>>()?;
+
+    // Named materials first, in file order of their names; index 0 is the
+    // default material for objects that name none.
+    let mut materials = vec![Material::default()];
+    let mut by_name = HashMap::new();
+    for (name, desc) in &file.material {
+        let m = validate_material(&ctx, desc.get_ref())?;
+        by_name.insert(name.clone(), materials.len() as u32);
+        materials.push(m);
+    }
+
+    let mut objects = Vec::with_capacity(file.object.len());
+    for (index, obj) in file.object.iter().enumerate() {
+        objects.push(validate_object(&ctx, index, obj, &mut materials, &by_name)?);
+    }
+
+    Ok(Scene { path: path.to_path_buf(), camera, render, lights, materials, objects })
+}
+
+fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
+    let Some(cam) = &file.camera else {
+        return Err(SceneError::at(ctx.path, ctx.source, None, "missing [camera] table (position, look_at, fov)"));
+    };
+    let position = match &cam.position {
+        Some(p) => ctx.finite3(p, "camera.position")?,
+        None => DVec3::new(0.0, 0.0, 5.0),
+    };
+    let look_at = match &cam.look_at {
+        Some(p) => ctx.finite3(p, "camera.look_at")?,
+        None => DVec3::ZERO,
+    };
+    let up = match &cam.up {
+        Some(p) => ctx.finite3(p, "camera.up")?,
+        None => DVec3::Y,
+    };
+    let forward = look_at - position;
+    let at = |s: &Option<Spanned<[f64; 3]>>| s.as_ref().map(|s| s.span().start);
+    if forward.length() < 1e-12 {
+        let off = at(&cam.look_at).or(at(&cam.position));
+        return Err(SceneError::at(ctx.path, ctx.source, off, "camera.look_at must differ from camera.position"));
+    }
+    if up.length() < 1e-12 || forward.normalize().cross(up.normalize()).length() < 1e-9 {
+        let off = at(&cam.up).or(at(&cam.look_at));
+        return Err(SceneError::at(ctx.path, ctx.source, off, "camera.up must be non-zero and not parallel to the view direction"));
+    }
+    let fov_deg = match &cam.fov {
+        Some(f) => {
+            let x = *f.get_ref();
+            if !(x > 0.0 && x < 180.0) {
+                return ctx.err(f.span(), format!("camera.fov must be between 0 and 180 degrees (exclusive), not {x}"));
+            }
+            x
+        }
+        None => 60.0,
+    };
+    let side = |v: &Option<Spanned<i64>>, what: &str, default: u32| -> Result<u32, SceneError> {
+        match v {
+            Some(s) => {
+                let x = *s.get_ref();
+                if x < 1 || x > MAX_IMAGE_SIDE as i64 {
+                    return ctx.err(s.span(), format!("{what} must be between 1 and {MAX_IMAGE_SIDE} pixels, not {x}"));
+                }
+                Ok(x as u32)
+            }
+            None => Ok(default),
+        }
+    };
+    Ok(Camera {
+        position,
+        look_at,
+        up,
+        fov_deg,
+        width: side(&cam.width, "camera.width", 640)?,
+        height: side(&cam.height, "camera.height", 480)?,
+    })
+}
+
+fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSettings, SceneError> {
+    let mut settings = RenderSettings {
+        max_depth: 5,
+        min_weight: 1.0 / 255.0,
+        background: Vec3::ZERO,
+        ambient_light: Vec3::ONE,
+    };
+    let Some(r) = &file.render else { return Ok(settings) };
+    if let Some(d) = &r.max_depth {
+        let x = *d.get_ref();
+        if x < 1 || x > MAX_TRACE_DEPTH as i64 {
+            return ctx.err(
+                d.span(),
+                format!("render.max_depth must be between 1 and {MAX_TRACE_DEPTH} (the GPU ray stack holds {MAX_TRACE_DEPTH}), not {x}"),
+            );
+        }
+        settings.max_depth = x as u32;
+    }
+    settings.min_weight = ctx.number(&r.min_weight, "render.min_weight", settings.min_weight as f64, 0.0, 1.0)? as f32;
+    if let Some(c) = &r.background {
+        settings.background = ctx.color(c, "render.background")?;
+    }
+    if let Some(c) = &r.ambient_light {
+        settings.ambient_light = ctx.color(c, "render.ambient_light")?;
+    }
+    Ok(settings)
+}
+
+fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneError> {
+    let l = light.get_ref();
+    let color = match &l.color {
+        Some(c) => ctx.color(c, "light.color")?,
+        None => Vec3::ONE,
+    };
+    let intensity = ctx.number(&l.intensity, "light.intensity", 1.0, 0.0, f64::INFINITY)?;
+    let radiance = color * intensity as f32;
+    let kind = match &l.kind {
+        Some(k) => match k.get_ref().as_str() {
+            "point" | "directional" => k.get_ref().as_str(),
+            other => return ctx.err(k.span(), format!("unknown light type `{other}` (expected `point` or `directional`)")),
+        },
+        None => match (&l.position, &l.direction) {
+            (Some(_), None) => "point",
+            (None, Some(_)) => "directional",
+            (Some(_), Some(d)) => return ctx.err(d.span(), "a light has either `position` (point) or `direction` (directional), not both"),
+            (None, None) => return ctx.err(light.span(), "a light needs `position` (point light) or `direction` (directional light)"),
+        },
+    };
+    if kind == "point" {
+        if let Some(d) = &l.direction {
+            return ctx.err(d.span(), "a point light has no `direction`");
+        }
+        let Some(p) = &l.position else {
+            return ctx.err(light.span(), "a point light needs `position`");
+        };
+        Ok(Light::Point { position: ctx.finite3(p, "light.position")?, radiance })
+    } else {
+        if let Some(p) = &l.position {
+            return ctx.err(p.span(), "a directional light has no `position`");
+        }
+        let Some(d) = &l.direction else {
+            return ctx.err(light.span(), "a directional light needs `direction`");
+        };
+        let dir = ctx.finite3(d, "light.direction")?;
+        if dir.length() < 1e-12 {
+            return ctx.err(d.span(), "light.direction must not be zero");
+        }
+        Ok(Light::Directional { direction: dir.normalize(), radiance })
+    }
+}
+
+fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material, SceneError> {
+    let d = Material::default();
+    let inf = f64::INFINITY;
+    Ok(Material {
+        color: match &m.color {
+            Some(c) => ctx.color(c, "material color")?,
+            None => d.color,
+        },
+        ambient: ctx.number(&m.ambient, "ambient", d.ambient as f64, 0.0, inf)? as f32,
+        diffuse: ctx.number(&m.diffuse, "diffuse", d.diffuse as f64, 0.0, inf)? as f32,
+        specular: ctx.number(&m.specular, "specular", d.specular as f64, 0.0, inf)? as f32,
+        shininess: ctx.number(&m.shininess, "shininess", d.shininess as f64, 0.0, 1e6)? as f32,
+        reflection: ctx.number(&m.reflection, "reflection", d.reflection as f64, 0.0, 1.0)? as f32,
+        transparency: ctx.number(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)? as f32,
+        ior: ctx.number(&m.ior, "ior", d.ior as f64, 0.01, 100.0)? as f32,
+    })
+}
+
+fn validate_object(
+    ctx: &Ctx,
+    index: usize,
+    obj: &Spanned<ObjectDesc>,
+    materials: &mut Vec<Material>,
+    by_name: &HashMap<String, u32>,
+) -> Result<Object, SceneError> {
+    let o = obj.get_ref();
+    let label = match &o.name {
+        Some(n) => format!("object `{}`", n.get_ref()),
+        None => format!("object {}", index + 1),
+    };
+    let shape = match o.kind.get_ref().as_str() {
+        "sphere" => Shape::Sphere,
+        "plane" => Shape::Plane,
+        other => return ctx.err(o.kind.span(), format!("{label}: unknown object type `{other}` (expected `sphere` or `plane`)")),
+    };
+
+    // Keys that belong to the other shape are mistakes, not ignored
+    let foreign: &[(&str, Option<std::ops::Range<usize>>)] = match shape {
+        Shape::Sphere => &[("normal", o.normal.as_ref().map(|s| s.span())), ("distance", o.distance.as_ref().map(|s| s.span()))],
+        Shape::Plane => &[("center", o.center.as_ref().map(|s| s.span())), ("radius", o.radius.as_ref().map(|s| s.span()))],
+    };
+    for (key, span) in foreign {
+        if let Some(span) = span {
+            return ctx.err(span.clone(), format!("{label}: `{key}` is not a key of a {}", shape.name()));
+        }
+    }
+
+    // Build the shape's own placement from its convenience keys
+    let shape_placement = match shape {
+        Shape::Sphere => {
+            let center = match &o.center {
+                Some(c) => ctx.finite3(c, "center")?,
+                None => DVec3::ZERO,
+            };
+            let radius = match &o.radius {
+                Some(r) => {
+                    let x = *r.get_ref();
+                    if !(x.is_finite() && x > 0.0) {
+                        return ctx.err(r.span(), format!("{label}: radius must be positive, not {x}"));
+                    }
+                    x
+                }
+                None => 1.0,
+            };
+            DMat4::from_translation(center) * DMat4::from_scale(DVec3::splat(radius))
+        }
+        Shape::Plane => {
+            let normal = match &o.normal {
+                Some(n) => {
+                    let v = ctx.finite3(n, "normal")?;
+                    if v.length() < 1e-12 {
+                        return ctx.err(n.span(), format!("{label}: normal must not be zero"));
+                    }
+                    v.normalize()
+                }
+                None => DVec3::Y,
+            };
+            let distance = ctx.number(&o.distance, "distance", 0.0, f64::NEG_INFINITY, f64::INFINITY)?;
+            DMat4::from_translation(normal * distance) * DMat4::from_quat(DQuat::from_rotation_arc(DVec3::Y, normal))
+        }
+    };
+
+    // Apply the transform list in the order written
+    let mut world_from_object = shape_placement;
+    for op in o.transform.iter().flatten() {
+        world_from_object = op_matrix(op.get_ref()) * world_from_object;
+        if let Err(problem) = check_placement(&world_from_object) {
+            return ctx.err(op.span(), format!("{label}: {}", describe(problem)));
+        }
+    }
+    if let Err(problem) = check_placement(&world_from_object) {
+        return ctx.err(obj.span(), format!("{label}: {}", describe(problem)));
+    }
+
+    let material = match &o.material {
+        None => 0,
+        Some(m) => match m.get_ref() {
+            MaterialRef::Name(name) => match by_name.get(name) {
+                Some(&i) => i,
+                None => {
+                    let mut known: Vec<_> = by_name.keys().map(|k| format!("`{k}`")).collect();
+                    known.sort();
+                    let hint = if known.is_empty() { "no materials are defined".to_owned() } else { format!("defined: {}", known.join(", ")) };
+                    return ctx.err(m.span(), format!("{label}: unknown material `{name}` ({hint})"));
+                }
+            },
+            MaterialRef::Inline(desc) => {
+                materials.push(validate_material(ctx, desc)?);
+                (materials.len() - 1) as u32
+            }
+        },
+    };
+
+    Ok(Object { shape, material, world_from_object })
+}
+
+fn describe(problem: TransformProblem) -> &'static str {
+    match problem {
+        TransformProblem::NonFinite => "transform has a non-finite entry",
+        TransformProblem::NotAffine => "transform matrix must be affine (bottom row [0, 0, 0, 1])",
+        TransformProblem::Singular => "transform is singular (a zero or near-zero scale flattens the object)",
+    }
+}

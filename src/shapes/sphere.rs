@@ -1,0 +1,123 @@
+//! The unit sphere at the origin, `x^2 + y^2 + z^2 = 1`.
+//!
+//! Twin: `shaders/shapes/sphere.wgsl`.
+//!
+//! Scene syntax (see `scenes/README.md`):
+//! ```toml
+//! [[object]]
+//! type = "sphere"
+//! center = [0, 1, 0]   # optional, default the origin
+//! radius = 1.0         # optional, default 1
+//! material = "glass"
+//! ```
+
+use glam::Vec3;
+
+use crate::math::{quadratic_roots, NO_HIT};
+
+/// Nearest `t` in `(0, t_max)` where the object-space ray `o + t d` meets
+/// the unit sphere, or `NO_HIT`.
+pub fn intersect_sphere(o: Vec3, d: Vec3, t_max: f32) -> f32 {
+    // Compute sphere quadratic coefficients (half-b form)
+    let a = d.dot(d);
+    let half_b = o.dot(d);
+    let c = o.dot(o) - 1.0;
+    // Compute the discriminant from the ray's closest approach to the centre
+    // (Haines et al., "Precision Improvements for Ray/Sphere Intersection",
+    // Ray Tracing Gems ch. 7): h^2 - ac = a (1 - |f|^2) with f = o - (h/a) d,
+    // which keeps its digits for distant and grazing rays where h^2 - ac
+    // cancels catastrophically.
+    let f = o - (half_b / a) * d;
+    let lf = f.length();
+    let disc = a * ((1.0 - lf) * (1.0 + lf));
+    // Take the nearest root in range
+    let Some((t0, t1)) = quadratic_roots(a, half_b, c, disc) else {
+        return NO_HIT;
+    };
+    if t0 > 0.0 && t0 < t_max {
+        return t0;
+    }
+    if t1 > 0.0 && t1 < t_max {
+        return t1;
+    }
+    NO_HIT
+}
+
+/// The object-space hit point projected back onto the sphere (removing the
+/// error of `t`), and the outward normal there.
+pub fn sphere_surface(p: Vec3) -> (Vec3, Vec3) {
+    let on_surface = p / p.length();
+    (on_surface, on_surface)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    /// Nearest positive root in f64 of the ray against the unit sphere.
+    fn reference(o: DVec3, d: DVec3) -> Option<f64> {
+        let a = d.dot(d);
+        let h = o.dot(d);
+        let c = o.dot(o) - 1.0;
+        let disc = h * h - a * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let s = disc.sqrt();
+        [(-h - s) / a, (-h + s) / a].into_iter().find(|&t| t > 0.0)
+    }
+
+    #[test]
+    fn matches_f64_on_seeded_random_rays() {
+        let mut state = 1u32;
+        let mut next = || {
+            state = crate::sampling::pcg_hash(state);
+            crate::sampling::hash_to_unit(state) as f64 * 2.0 - 1.0
+        };
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..20_000 {
+            let o = DVec3::new(next(), next(), next()) * 5.0 + DVec3::new(0.0, 0.0, 6.0);
+            let target = DVec3::new(next(), next(), next()) * 1.3;
+            let d = (target - o).normalize();
+            let t = intersect_sphere(o.as_vec3(), d.as_vec3(), f32::MAX);
+            match reference(o, d) {
+                Some(r) => {
+                    // Rays within a hair of tangency may go either way in f32
+                    let closest = (o - o.dot(d) * d).length();
+                    if (closest - 1.0).abs() < 1e-5 {
+                        continue;
+                    }
+                    assert!(t != NO_HIT, "missed: o {o} d {d} ref {r}");
+                    assert!((t as f64 - r).abs() <= 1e-5 * r, "t {t} vs {r}");
+                    hits += 1;
+                }
+                None => {
+                    assert_eq!(t, NO_HIT, "spurious hit at {t}: o {o} d {d}");
+                    misses += 1;
+                }
+            }
+        }
+        assert!(hits > 1000 && misses > 1000, "hits {hits} misses {misses}");
+    }
+
+    #[test]
+    fn from_inside_returns_the_far_root_and_respects_t_max() {
+        let t = intersect_sphere(Vec3::ZERO, Vec3::X, f32::MAX);
+        assert_eq!(t, 1.0);
+        assert_eq!(intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 1.5), NO_HIT);
+        assert_eq!(intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 2.5), 2.0);
+        // Behind the origin
+        assert_eq!(intersect_sphere(Vec3::new(3.0, 0.0, 0.0), Vec3::X, f32::MAX), NO_HIT);
+    }
+
+    #[test]
+    fn distant_rays_keep_their_precision() {
+        // A sphere seen from 10^4 radii away: the naive discriminant loses all
+        // of its digits, the closest-approach form keeps them.
+        let o = Vec3::new(0.3, 0.0, -1.0e4);
+        let t = intersect_sphere(o, Vec3::Z, f32::MAX);
+        let expected = 1.0e4 - (1.0f64 - 0.09).sqrt();
+        assert!((t as f64 - expected).abs() < 2e-3, "t {t} vs {expected}");
+    }
+}
