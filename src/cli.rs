@@ -175,7 +175,7 @@ fn gpu_context(required: bool) -> Result<Option<GpuContext>, Error> {
 /// creation seconds and the tracing seconds.
 fn render_gpu(ctx: &GpuContext, data: &SceneData, bar: &indicatif::ProgressBar) -> Result<(Image, RayCounts, f64, f64), Error> {
     let t = Instant::now();
-    let renderer = GpuRenderer::new(&ctx.device)?;
+    let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)?;
     let pipeline_secs = t.elapsed().as_secs_f64();
     let out = renderer.render(&ctx.device, &ctx.queue, data, &|done, total| {
         bar.set_length(total as u64);
@@ -248,7 +248,7 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
 /// both images' sRGB bytes and the two tracing times in milliseconds.
 pub fn compare_scene(ctx: &GpuContext, scene: &Scene, options: &RenderOptions) -> Result<(Diff, Vec<u8>, Vec<u8>, f64, f64), Error> {
     let data = SceneData::build(scene, options);
-    let renderer = GpuRenderer::new(&ctx.device)?;
+    let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)?;
     let gpu = renderer.render(&ctx.device, &ctx.queue, &data, &|_, _| {})?;
     let t = Instant::now();
     let (cpu_image, _) = cpu::render(&data, &|_, _| {});

@@ -11,7 +11,9 @@ use std::time::Instant;
 
 use wgpu::util::DeviceExt;
 
-use super::layout::{GpuFrame, GpuRayCounters};
+use bytemuck::Zeroable;
+
+use super::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, GpuRayCounters};
 use super::shader::{self, WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y};
 use crate::cpu::RayCounts;
 use crate::error::Error;
@@ -72,9 +74,12 @@ fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<(), Error> {
 }
 
 impl GpuRenderer {
-    /// Compiles the shader and builds the pipeline. Shader or pipeline
-    /// validation errors come back as [`Error::Gpu`].
-    pub fn new(device: &wgpu::Device) -> Result<Self, Error> {
+    /// Compiles the shader and builds the pipeline, then runs one empty
+    /// dispatch and waits for it: some drivers (lavapipe among them) compile
+    /// the pipeline lazily at its first use, and the warm-up keeps that cost
+    /// in pipeline creation rather than in the first render's tracing time.
+    /// Shader or pipeline validation errors come back as [`Error::Gpu`].
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, Error> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("glint render"),
@@ -116,21 +121,23 @@ impl GpuRenderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("building the render pipeline: {e}")));
         }
-        Ok(Self { pipeline, bind_group_layout })
+        let renderer = Self { pipeline, bind_group_layout };
+
+        // Warm up with an empty scene and an empty tile
+        let empty = SceneData {
+            primitives: Vec::new(),
+            materials: Vec::new(),
+            lights: Vec::new(),
+            frame: GpuFrame::zeroed(),
+        };
+        let buffers = renderer.upload(device, &empty, 16)?;
+        renderer.dispatch_tile(device, queue, &buffers, &empty.frame)?;
+        Ok(renderer)
     }
 
-    /// Renders `data`, calling `progress(done, total)` after each tile.
-    pub fn render(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        data: &SceneData,
-        progress: &dyn Fn(u32, u32),
-    ) -> Result<GpuRender, Error> {
-        let (width, height) = (data.width(), data.height());
-        let tile = tile_size(data.frame.spp).min(width.max(height));
-        let tile_bytes = (tile as u64) * (tile as u64) * 16;
-
+    /// Creates the buffers and bind group for `data`, with a tile buffer of
+    /// `tile_bytes`. Refuses, with the sizes, a scene the device cannot hold.
+    fn upload(&self, device: &wgpu::Device, data: &SceneData, tile_bytes: u64) -> Result<Buffers, Error> {
         // Check the buffers against the device's limits before creating them
         let limits = device.limits();
         let sizes = [
@@ -160,10 +167,10 @@ impl GpuRenderer {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         };
-        let primitives = storage("primitives", bytemuck::cast_slice(&data.primitives), 208);
-        let materials = storage("materials", bytemuck::cast_slice(&data.materials), 48);
-        let lights = storage("lights", bytemuck::cast_slice(&data.lights), 48);
-        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        let primitives = storage("primitives", bytemuck::cast_slice(&data.primitives), std::mem::size_of::<GpuPrimitive>());
+        let materials = storage("materials", bytemuck::cast_slice(&data.materials), std::mem::size_of::<GpuMaterial>());
+        let lights = storage("lights", bytemuck::cast_slice(&data.lights), std::mem::size_of::<GpuLight>());
+        let frame = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame"),
             size: std::mem::size_of::<GpuFrame>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
@@ -199,7 +206,7 @@ impl GpuRenderer {
             label: Some("glint render"),
             layout: &self.bind_group_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: primitives.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: materials.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 3, resource: lights.as_entire_binding() },
@@ -207,6 +214,41 @@ impl GpuRenderer {
                 wgpu::BindGroupEntry { binding: 5, resource: counters.as_entire_binding() },
             ],
         });
+        Ok(Buffers { frame, tile_pixels, tile_readback, counters, counters_readback, bind_group })
+    }
+
+    /// Traces the tile described by `frame` and blocks until its pixels are
+    /// in `buffers.tile_readback`, mapped. The caller unmaps it.
+    fn dispatch_tile(&self, device: &wgpu::Device, queue: &wgpu::Queue, buffers: &Buffers, frame: &GpuFrame) -> Result<(), Error> {
+        queue.write_buffer(&buffers.frame, 0, bytemuck::bytes_of(frame));
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tile") });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("tile"), timestamp_writes: None });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &buffers.bind_group, &[]);
+            pass.dispatch_workgroups(
+                frame.tile_width.div_ceil(WORKGROUP_SIZE_X).max(1),
+                frame.tile_height.div_ceil(WORKGROUP_SIZE_Y).max(1),
+                1,
+            );
+        }
+        let used = ((frame.tile_width * frame.tile_height) as u64 * 16).max(16);
+        encoder.copy_buffer_to_buffer(&buffers.tile_pixels, 0, &buffers.tile_readback, 0, used);
+        queue.submit([encoder.finish()]);
+        map_read(device, &buffers.tile_readback)
+    }
+
+    /// Renders `data`, calling `progress(done, total)` after each tile.
+    pub fn render(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        data: &SceneData,
+        progress: &dyn Fn(u32, u32),
+    ) -> Result<GpuRender, Error> {
+        let (width, height) = (data.width(), data.height());
+        let tile = tile_size(data.frame.spp).min(width.max(height));
+        let buffers = self.upload(device, data, (tile as u64) * (tile as u64) * 16)?;
 
         // Render tile by tile, reading each back into the image
         let tiles_x = width.div_ceil(tile);
@@ -221,26 +263,10 @@ impl GpuRenderer {
                 frame.tile_y = ty * tile;
                 frame.tile_width = tile.min(width - frame.tile_x);
                 frame.tile_height = tile.min(height - frame.tile_y);
-                queue.write_buffer(&frame_buffer, 0, bytemuck::bytes_of(&frame));
-
-                let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tile") });
+                self.dispatch_tile(device, queue, &buffers, &frame)?;
                 {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("tile"), timestamp_writes: None });
-                    pass.set_pipeline(&self.pipeline);
-                    pass.set_bind_group(0, &bind_group, &[]);
-                    pass.dispatch_workgroups(
-                        frame.tile_width.div_ceil(WORKGROUP_SIZE_X),
-                        frame.tile_height.div_ceil(WORKGROUP_SIZE_Y),
-                        1,
-                    );
-                }
-                let used = (frame.tile_width * frame.tile_height) as u64 * 16;
-                encoder.copy_buffer_to_buffer(&tile_pixels, 0, &tile_readback, 0, used);
-                queue.submit([encoder.finish()]);
-
-                map_read(device, &tile_readback)?;
-                {
-                    let view = tile_readback.slice(..used).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+                    let used = (frame.tile_width * frame.tile_height) as u64 * 16;
+                    let view = buffers.tile_readback.slice(..used).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
                     let tile_data: &[[f32; 4]] = bytemuck::cast_slice(&view);
                     for row in 0..frame.tile_height {
                         let src = (row * frame.tile_width) as usize;
@@ -249,24 +275,34 @@ impl GpuRenderer {
                         pixels[dst..dst + n].copy_from_slice(&tile_data[src..src + n]);
                     }
                 }
-                tile_readback.unmap();
+                buffers.tile_readback.unmap();
                 progress(ty * tiles_x + tx + 1, total);
             }
         }
 
         // Read the ray counters back
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("counters") });
-        encoder.copy_buffer_to_buffer(&counters, 0, &counters_readback, 0, None);
+        encoder.copy_buffer_to_buffer(&buffers.counters, 0, &buffers.counters_readback, 0, None);
         queue.submit([encoder.finish()]);
-        map_read(device, &counters_readback)?;
+        map_read(device, &buffers.counters_readback)?;
         let c: GpuRayCounters = {
-            let view = counters_readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+            let view = buffers.counters_readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
             *bytemuck::from_bytes(&view)
         };
-        counters_readback.unmap();
+        buffers.counters_readback.unmap();
         let trace_secs = start.elapsed().as_secs_f64();
         let word = |w: [u32; 2]| (w[1] as u64) << 32 | w[0] as u64;
         let counts = RayCounts { primary: word(c.primary), shadow: word(c.shadow), secondary: word(c.secondary) };
         Ok(GpuRender { image: Image { width, height, pixels }, counts, trace_secs })
     }
+}
+
+/// The device resources of one render.
+struct Buffers {
+    frame: wgpu::Buffer,
+    tile_pixels: wgpu::Buffer,
+    tile_readback: wgpu::Buffer,
+    counters: wgpu::Buffer,
+    counters_readback: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
 }

@@ -1,0 +1,96 @@
+//! Shared test set-up: one device and pipeline per test binary, and the
+//! GPU-test policy (skip with a message when there is no Vulkan adapter,
+//! fail instead when GLINT_REQUIRE_GPU=1, as CI sets it).
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use glint::gpu::context::{self, GpuContext};
+use glint::gpu::renderer::GpuRenderer;
+use glint::image::Image;
+use glint::scene::build::{RenderOptions, SceneData};
+use glint::scene::Scene;
+
+/// A device and its pipeline.
+pub struct Gpu {
+    pub ctx: GpuContext,
+    pub renderer: GpuRenderer,
+}
+
+fn require_gpu() -> bool {
+    std::env::var("GLINT_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+/// The shared GPU, or `None` (after printing why) when there is no adapter
+/// and the GPU is not required. Panics when it is required but missing.
+pub fn gpu() -> Option<&'static Gpu> {
+    static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
+    let gpu = GPU.get_or_init(|| {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            // Silence Mesa's loader warning (see src/main.rs)
+            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
+        match context::acquire() {
+            Ok(ctx) => {
+                let renderer = GpuRenderer::new(&ctx.device, &ctx.queue).expect("the render pipeline must build");
+                eprintln!("GPU tests run on {}", context::describe(&ctx.info));
+                Some(Gpu { ctx, renderer })
+            }
+            Err(e) => {
+                assert!(!require_gpu(), "GLINT_REQUIRE_GPU=1 but no GPU: {e}");
+                None
+            }
+        }
+    });
+    if gpu.is_none() {
+        eprintln!("SKIPPED: no Vulkan adapter (set GLINT_REQUIRE_GPU=1 to make this a failure)");
+    }
+    gpu.as_ref()
+}
+
+/// Renders `data` on the GPU.
+pub fn render_gpu(gpu: &Gpu, data: &SceneData) -> Image {
+    gpu.renderer.render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {}).expect("GPU render").image
+}
+
+/// Renders `data` on the CPU.
+pub fn render_cpu(data: &SceneData) -> Image {
+    glint::cpu::render(data, &|_, _| {}).0
+}
+
+/// The repository's `scenes/` folder.
+pub fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
+/// Every shipped scene, sorted.
+pub fn shipped_scenes() -> Vec<PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(scenes_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// Parses a scene from a string.
+pub fn parse(source: &str) -> Scene {
+    Scene::parse(Path::new("test.toml"), source).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Builds a scene at a size.
+pub fn build(scene: &Scene, width: u32, height: u32, spp: u32) -> SceneData {
+    SceneData::build(scene, &RenderOptions { width: Some(width), height: Some(height), spp: Some(spp), max_depth: None })
+}
+
+/// Fraction of pixels that are neither black nor one flat colour: a guard
+/// against tests that pass on an empty image.
+pub fn distinct_colours(image: &Image) -> usize {
+    let mut set = std::collections::HashSet::new();
+    for p in image.to_srgb8().chunks_exact(4) {
+        set.insert([p[0], p[1], p[2]]);
+    }
+    set.len()
+}
