@@ -1,0 +1,233 @@
+//! The command line as users and scripts see it: exit codes, one-line
+//! located errors, no panics, no half-written files, the `--json` keys.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn glint() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_glint"));
+    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
+/// A fresh empty folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("glint-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+const GOOD: &str = r#"[camera]
+position = [0, 0, 5]
+width = 32
+height = 24
+
+[[light]]
+position = [2, 3, 4]
+
+[material.red]
+color = [1, 0, 0]
+
+[[object]]
+type = "sphere"
+material = "red"
+"#;
+
+/// Writes `source` as a scene, renders it to `out.png` on the CPU and
+/// checks the error: exit code 2, one line naming `file:line:col`, no
+/// panic, and no output file.
+fn expect_scene_error(name: &str, source: &str, line_col: &str, needle: &str) {
+    let dir = scratch(name);
+    let scene = dir.join("bad.toml");
+    std::fs::write(&scene, source).unwrap();
+    let out = dir.join("out.png");
+    let o = glint().args(["render", "--cpu", "-o"]).arg(&out).arg(&scene).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{name}: exit code, stderr: {err}");
+    assert!(!err.contains("panicked"), "{name}: panic: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{name}: not one line: {err}");
+    let expected_prefix = format!("error: {}:{line_col}: ", scene.display());
+    assert!(err.starts_with(&expected_prefix), "{name}: expected {expected_prefix:?}, got {err:?}");
+    assert!(err.contains(needle), "{name}: {err:?} lacks {needle:?}");
+    assert!(!out.exists(), "{name}: an output file was written");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "{name}: stray files left behind");
+}
+
+#[test]
+fn toml_syntax_error_is_located() {
+    expect_scene_error("syntax", "[camera]\nposition = [0, 0, 5\n", "2:20", "unclosed array");
+}
+
+#[test]
+fn unknown_key_is_located() {
+    let src = GOOD.replace("width = 32", "widht = 32");
+    expect_scene_error("unknown-key", &src, "3:1", "unknown field `widht`");
+}
+
+#[test]
+fn wrong_type_is_located() {
+    let src = GOOD.replace("position = [0, 0, 5]", "position = \"here\"");
+    expect_scene_error("wrong-type", &src, "2:12", "");
+}
+
+#[test]
+fn unknown_material_is_located() {
+    let src = GOOD.replace("material = \"red\"", "material = \"blue\"");
+    expect_scene_error("unknown-material", &src, "14:12", "unknown material `blue` (defined: `red`)");
+}
+
+#[test]
+fn singular_transform_is_located() {
+    let src = format!("{GOOD}transform = [{{ rotate_y = 10 }}, {{ scale = [1, 0, 1] }}]\n");
+    expect_scene_error("singular", &src, "15:33", "singular");
+}
+
+#[test]
+fn zero_image_size_in_the_file_is_located() {
+    let src = GOOD.replace("width = 32", "width = 0");
+    expect_scene_error("zero-size", &src, "3:9", "camera.width");
+}
+
+#[test]
+fn too_deep_for_the_gpu_stack_is_refused() {
+    let src = format!("{GOOD}[render]\nmax_depth = 40\n");
+    expect_scene_error("too-deep", &src, "16:13", "ray stack");
+}
+
+#[test]
+fn open_errors_name_the_file() {
+    let o = glint().args(["render", "--cpu", "/nonexistent/scene.toml"]).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("error: /nonexistent/scene.toml: cannot read scene file"), "{err}");
+}
+
+#[test]
+fn bad_flags_exit_with_code_2() {
+    let dir = scratch("flags");
+    let scene = dir.join("good.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    for args in [
+        vec!["--width", "0"],
+        vec!["--height", "0"],
+        vec!["--spp", "0"],
+        vec!["--max-depth", "17"],
+        vec!["--width", "-3"],
+        vec!["--cpu", "--gpu"],
+        vec!["-o", "picture.jpg"],
+    ] {
+        let o = glint().arg("render").arg(&scene).args(&args).current_dir(&dir).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no output may be written");
+}
+
+#[test]
+fn render_writes_the_scene_stem_png_in_the_current_folder() {
+    let dir = scratch("default-output");
+    let scene = dir.join("ball.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let o = glint().args(["render", "--cpu", "--stats"]).arg(&scene).current_dir(&dir).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let png = dir.join("ball.png");
+    let img = image::open(&png).expect("a readable PNG").to_rgba8();
+    assert_eq!(img.dimensions(), (32, 24));
+    // The red sphere is in the middle of the picture
+    let centre = img.get_pixel(16, 12);
+    assert!(centre[0] > 100 && centre[1] < 30, "centre pixel {centre:?}");
+    let text = stdout(&o);
+    for needle in ["adapter: CPU", "primary rays", "shadow rays", "secondary rays", "Mrays/s", "tracing"] {
+        assert!(text.contains(needle), "--stats output lacks {needle:?}:\n{text}");
+    }
+    // No temporary file is left beside the output
+    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+#[test]
+fn gpu_render_and_compare_json() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let dir = scratch("compare");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/shadows.toml");
+    let o = glint()
+        .args(["render", "--gpu", "--stats", "--width", "64", "--height", "48", "-o"])
+        .arg(dir.join("g.png"))
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("Vulkan"), "{}", stdout(&o));
+    assert!(dir.join("g.png").exists());
+
+    let o = glint()
+        .args(["compare", "--json", "--width", "64", "--height", "48", "--diff"])
+        .arg(dir.join("diff.png"))
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let json = stdout(&o);
+    assert_eq!(json.trim().lines().count(), 1, "{json}");
+    for key in ["mean_abs_diff", "max_abs_diff", "frac_over_4", "psnr_db", "gpu_ms", "cpu_ms"] {
+        assert!(json.contains(&format!("\"{key}\": ")), "missing {key}: {json}");
+    }
+    assert!(dir.join("diff.png").exists());
+}
+
+#[test]
+fn missing_adapter_falls_back_to_cpu_unless_gpu_is_demanded() {
+    let dir = scratch("no-adapter");
+    let scene = dir.join("ball.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let o = glint()
+        .env("WGPU_ADAPTER_NAME", "no such adapter anywhere")
+        .args(["render", "-o", "fallback.png"])
+        .arg(&scene)
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.starts_with("warning: ") && err.contains("rendering on the CPU"), "{err}");
+    assert!(stdout(&o).contains("adapter: CPU reference path"));
+    assert!(dir.join("fallback.png").exists());
+
+    let o = glint()
+        .env("WGPU_ADAPTER_NAME", "no such adapter anywhere")
+        .args(["render", "--gpu", "-o", "never.png"])
+        .arg(&scene)
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("error: no adapter") && err.trim_end().lines().count() == 1, "{err}");
+    assert!(!dir.join("never.png").exists());
+}
+
+#[test]
+fn info_lists_adapters() {
+    let o = glint().arg("info").output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    if common::gpu().is_some() {
+        assert!(text.contains("glint uses adapter [") && text.contains('*'), "{text}");
+    } else {
+        assert!(text.contains("no Vulkan adapters"), "{text}");
+    }
+}
