@@ -118,7 +118,9 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
 /// Checks the flags and turns them into render options.
 pub fn render_options(size: &SizeArgs) -> Result<RenderOptions, Error> {
     let check = |v: Option<u32>, flag: &str, max: u32| match v {
-        Some(x) if x < 1 || x > max => Err(Error::Usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
+        Some(x) if x < 1 || x > max => Err(Error::Usage(format!(
+            "--{flag} must be between 1 and {max}, not {x}"
+        ))),
         _ => Ok(v),
     };
     Ok(RenderOptions {
@@ -132,18 +134,27 @@ pub fn render_options(size: &SizeArgs) -> Result<RenderOptions, Error> {
 /// The default output of a scene: its file stem with `.png`, in the
 /// current folder.
 pub fn default_output(scene: &Path) -> PathBuf {
-    let stem = scene.file_stem().map(|s| s.to_os_string()).unwrap_or_else(|| "render".into());
+    let stem = scene
+        .file_stem()
+        .map(|s| s.to_os_string())
+        .unwrap_or_else(|| "render".into());
     let mut name = stem;
     name.push(".png");
     PathBuf::from(name)
 }
 
 fn check_png_path(path: &Path) -> Result<(), Error> {
-    let ok = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let ok = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if ok {
         Ok(())
     } else {
-        Err(Error::Usage(format!("{}: output must be a .png file", path.display())))
+        Err(Error::Usage(format!(
+            "{}: output must be a .png file",
+            path.display()
+        )))
     }
 }
 
@@ -173,7 +184,11 @@ fn gpu_context(required: bool) -> Result<Option<GpuContext>, Error> {
 
 /// Renders on the GPU, returning the image, the counts, the pipeline
 /// creation seconds and the tracing seconds.
-fn render_gpu(ctx: &GpuContext, data: &SceneData, bar: &indicatif::ProgressBar) -> Result<(Image, RayCounts, f64, f64), Error> {
+fn render_gpu(
+    ctx: &GpuContext,
+    data: &SceneData,
+    bar: &indicatif::ProgressBar,
+) -> Result<(Image, RayCounts, f64, f64), Error> {
     let t = Instant::now();
     let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)?;
     let pipeline_secs = t.elapsed().as_secs_f64();
@@ -195,7 +210,10 @@ fn render_cpu(data: &SceneData, bar: &indicatif::ProgressBar) -> (Image, RayCoun
 
 fn render(args: &RenderArgs) -> Result<i32, Error> {
     let options = render_options(&args.size)?;
-    let output = args.output.clone().unwrap_or_else(|| default_output(&args.scene));
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(&args.scene));
     check_png_path(&output)?;
 
     let t = Instant::now();
@@ -203,7 +221,11 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
     let data = SceneData::build(&scene, &options);
     let load_secs = t.elapsed().as_secs_f64();
 
-    let ctx = if args.cpu { None } else { gpu_context(args.gpu)? };
+    let ctx = if args.cpu {
+        None
+    } else {
+        gpu_context(args.gpu)?
+    };
     let bar = progress_bar("tracing");
     let (image, counts, pipeline_secs, trace_secs, adapter) = match &ctx {
         Some(ctx) => {
@@ -212,7 +234,16 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
         }
         None => {
             let (image, counts, tr) = render_cpu(&data, &bar);
-            (image, counts, 0.0, tr, format!("CPU reference path ({} threads)", rayon::current_num_threads()))
+            (
+                image,
+                counts,
+                0.0,
+                tr,
+                format!(
+                    "CPU reference path ({} threads)",
+                    rayon::current_num_threads()
+                ),
+            )
         }
     };
     bar.finish_and_clear();
@@ -239,22 +270,48 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
         println!("  shadow rays           {:>12}", counts.shadow);
         println!("  secondary rays        {:>12}", counts.secondary);
         println!("  total rays            {:>12}", counts.total());
-        println!("  Mrays/s               {:>12.2}", counts.total() as f64 / trace_secs.max(1e-9) / 1e6);
+        println!(
+            "  Mrays/s               {:>12.2}",
+            counts.total() as f64 / trace_secs.max(1e-9) / 1e6
+        );
     }
     Ok(0)
 }
 
-/// Renders `scene` on both paths and measures the difference; also returns
-/// both images' sRGB bytes and the two tracing times in milliseconds.
-pub fn compare_scene(ctx: &GpuContext, scene: &Scene, options: &RenderOptions) -> Result<(Diff, Vec<u8>, Vec<u8>, f64, f64), Error> {
+/// The outcome of rendering one scene on both paths.
+pub struct Comparison {
+    /// How far apart the images are.
+    pub diff: Diff,
+    /// The GPU image, sRGB RGBA8.
+    pub gpu_srgb: Vec<u8>,
+    /// The CPU image, sRGB RGBA8.
+    pub cpu_srgb: Vec<u8>,
+    /// GPU tracing time in milliseconds.
+    pub gpu_ms: f64,
+    /// CPU tracing time in milliseconds.
+    pub cpu_ms: f64,
+}
+
+/// Renders `scene` on both paths and measures the difference.
+pub fn compare_scene(
+    ctx: &GpuContext,
+    scene: &Scene,
+    options: &RenderOptions,
+) -> Result<Comparison, Error> {
     let data = SceneData::build(scene, options);
     let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)?;
     let gpu = renderer.render(&ctx.device, &ctx.queue, &data, &|_, _| {})?;
     let t = Instant::now();
     let (cpu_image, _) = cpu::render(&data, &|_, _| {});
     let cpu_ms = t.elapsed().as_secs_f64() * 1e3;
-    let (a, b) = (gpu.image.to_srgb8(), cpu_image.to_srgb8());
-    Ok((compare::compare_srgb8(&a, &b), a, b, gpu.trace_secs * 1e3, cpu_ms))
+    let (gpu_srgb, cpu_srgb) = (gpu.image.to_srgb8(), cpu_image.to_srgb8());
+    Ok(Comparison {
+        diff: compare::compare_srgb8(&gpu_srgb, &cpu_srgb),
+        gpu_srgb,
+        cpu_srgb,
+        gpu_ms: gpu.trace_secs * 1e3,
+        cpu_ms,
+    })
 }
 
 fn json_number(x: f64) -> String {
@@ -273,10 +330,21 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
     }
     let scene = Scene::load(&args.scene)?;
     let ctx = context::acquire()?;
-    let (diff, a, b, gpu_ms, cpu_ms) = compare_scene(&ctx, &scene, &options)?;
+    let Comparison {
+        diff,
+        gpu_srgb,
+        cpu_srgb,
+        gpu_ms,
+        cpu_ms,
+    } = compare_scene(&ctx, &scene, &options)?;
     if let Some(path) = &args.diff {
         let data = SceneData::build(&scene, &options);
-        save_rgba8_png(path, data.width(), data.height(), &compare::diff_image(&a, &b, 16))?;
+        save_rgba8_png(
+            path,
+            data.width(),
+            data.height(),
+            &compare::diff_image(&gpu_srgb, &cpu_srgb, 16),
+        )?;
     }
     let pass = diff.within_tolerance();
     if args.json {
@@ -292,15 +360,27 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
         );
     } else {
         println!("adapter:        {}", context::describe(&ctx.info));
-        println!("mean abs diff:  {:.6} ({:.3}/255)", diff.mean_abs_diff, diff.mean_abs_diff * 255.0);
-        println!("max abs diff:   {:.6} ({:.0}/255)", diff.max_abs_diff, diff.max_abs_diff * 255.0);
+        println!(
+            "mean abs diff:  {:.6} ({:.3}/255)",
+            diff.mean_abs_diff,
+            diff.mean_abs_diff * 255.0
+        );
+        println!(
+            "max abs diff:   {:.6} ({:.0}/255)",
+            diff.max_abs_diff,
+            diff.max_abs_diff * 255.0
+        );
         println!("pixels > 4/255: {:.4}%", diff.frac_over_4 * 100.0);
         println!("PSNR:           {:.2} dB", diff.psnr_db);
         println!("GPU tracing:    {gpu_ms:.1} ms");
         println!("CPU tracing:    {cpu_ms:.1} ms");
         println!(
             "{}",
-            if pass { "PASS: within tolerances" } else { "FAIL: outside tolerances (mean <= 0.5/255, <= 0.1% of pixels over 4/255)" }
+            if pass {
+                "PASS: within tolerances"
+            } else {
+                "FAIL: outside tolerances (mean <= 0.5/255, <= 0.1% of pixels over 4/255)"
+            }
         );
     }
     Ok(if pass { 0 } else { 1 })

@@ -59,7 +59,11 @@ struct SphereView {
 impl SphereView {
     fn new(scale: f64, offset: [f64; 3]) -> Self {
         let centre = DVec3::from(offset) * scale;
-        Self { centre, radius: scale, eye: centre + DVec3::new(0.0, 0.0, 4.0 * scale) }
+        Self {
+            centre,
+            radius: scale,
+            eye: centre + DVec3::new(0.0, 0.0, 4.0 * scale),
+        }
     }
 
     fn header(&self) -> String {
@@ -107,7 +111,9 @@ fn lit_sphere_has_no_shadow_acne_even_at_grazing_light() {
                 let mut lit = 0;
                 for y in 0..SIZE {
                     for x in 0..SIZE {
-                        let Some(Some(n)) = view.normal(x, y) else { continue };
+                        let Some(Some(n)) = view.normal(x, y) else {
+                            continue;
+                        };
                         let expected = n.dot(-dir).max(0.0);
                         let got = image.pixels[(y * SIZE + x) as usize][0] as f64;
                         assert!(
@@ -144,7 +150,9 @@ fn mirror_and_glass_spheres_alone_show_only_the_background() {
                 let mut covered = 0;
                 for y in 0..SIZE {
                     for x in 0..SIZE {
-                        let Some(hit) = view.normal(x, y) else { continue };
+                        let Some(hit) = view.normal(x, y) else {
+                            continue;
+                        };
                         let got = image.pixels[(y * SIZE + x) as usize];
                         let bg = [0.2f32, 0.4, 0.6];
                         for c in 0..3 {
@@ -171,7 +179,11 @@ fn floor_seen_and_lit_at_grazing_angles_is_uniform() {
         let eye = o + DVec3::new(0.0, 0.05 * scale, 0.0);
         let look = o + DVec3::new(0.3 * scale, -0.02 * scale, -10.0 * scale);
         let elevation = 2f64.to_radians();
-        let dir = DVec3::new(elevation.cos() * 0.6, -elevation.sin(), -elevation.cos() * 0.8);
+        let dir = DVec3::new(
+            elevation.cos() * 0.6,
+            -elevation.sin(),
+            -elevation.cos() * 0.8,
+        );
         let src = format!(
             "[camera]\nposition = {}\nlook_at = {}\nfov = 35\n[render]\nbackground = 1\nambient_light = 0\n\
              [[light]]\ndirection = {}\n[[object]]\ntype = \"plane\"\nmaterial = {{ color = 1, ambient = 0, diffuse = 1 }}\n\
@@ -195,7 +207,10 @@ fn floor_seen_and_lit_at_grazing_angles_is_uniform() {
                 );
                 floor += 1;
             }
-            assert!(floor > (SIZE * SIZE / 3) as usize, "floor covers {floor} pixels");
+            assert!(
+                floor > (SIZE * SIZE / 3) as usize,
+                "floor covers {floor} pixels"
+            );
         }
     }
 }

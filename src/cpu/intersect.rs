@@ -53,7 +53,10 @@ pub fn intersect_primitive(prim: &GpuPrimitive, ray: &Ray, t_max: f32) -> f32 {
 
 /// The nearest hit of `ray` in `(0, t_max)` over all primitives.
 pub fn closest_hit(data: &SceneData, ray: &Ray, t_max: f32) -> Hit {
-    let mut best = Hit { t: t_max, prim: NO_PRIMITIVE };
+    let mut best = Hit {
+        t: t_max,
+        prim: NO_PRIMITIVE,
+    };
     for i in 0..data.frame.num_primitives {
         let t = intersect_primitive(&data.primitives[i as usize], ray, best.t);
         if t != NO_HIT {

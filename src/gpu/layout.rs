@@ -161,18 +161,72 @@ macro_rules! layout_of {
 /// Every shared struct, with the WGSL name it must match.
 pub fn struct_layouts() -> Vec<StructLayout> {
     vec![
-        layout_of!("Primitive", GpuPrimitive {
-            object_from_world, world_from_object, normal_from_object, kind, material, flags, _pad, params
-        }),
-        layout_of!("Material", GpuMaterial {
-            color, ambient, diffuse, specular, shininess, reflection, transparency, ior, _pad
-        }),
-        layout_of!("Light", GpuLight { vector, radiance, kind, _pad }),
-        layout_of!("Frame", GpuFrame {
-            camera_origin, camera_forward, camera_right, camera_up, background, ambient_light,
-            width, height, tile_x, tile_y, tile_width, tile_height, spp, sample_base,
-            max_depth, num_primitives, num_lights, min_weight
-        }),
-        layout_of!("RayCounters", GpuRayCounters { primary, shadow, secondary }),
+        layout_of!(
+            "Primitive",
+            GpuPrimitive {
+                object_from_world,
+                world_from_object,
+                normal_from_object,
+                kind,
+                material,
+                flags,
+                _pad,
+                params
+            }
+        ),
+        layout_of!(
+            "Material",
+            GpuMaterial {
+                color,
+                ambient,
+                diffuse,
+                specular,
+                shininess,
+                reflection,
+                transparency,
+                ior,
+                _pad
+            }
+        ),
+        layout_of!(
+            "Light",
+            GpuLight {
+                vector,
+                radiance,
+                kind,
+                _pad
+            }
+        ),
+        layout_of!(
+            "Frame",
+            GpuFrame {
+                camera_origin,
+                camera_forward,
+                camera_right,
+                camera_up,
+                background,
+                ambient_light,
+                width,
+                height,
+                tile_x,
+                tile_y,
+                tile_width,
+                tile_height,
+                spp,
+                sample_base,
+                max_depth,
+                num_primitives,
+                num_lights,
+                min_weight
+            }
+        ),
+        layout_of!(
+            "RayCounters",
+            GpuRayCounters {
+                primary,
+                shadow,
+                secondary
+            }
+        ),
     ]
 }

@@ -7,7 +7,9 @@ use glam::Vec4;
 
 use super::transform::normal_from_object;
 use super::{Light, Scene};
-use crate::gpu::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT};
+use crate::gpu::layout::{
+    GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT,
+};
 
 /// Per-render settings that override the scene file (command-line flags).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -82,7 +84,11 @@ impl SceneData {
                 GpuPrimitive {
                     object_from_world: object_from_world.as_mat4(),
                     world_from_object: o.world_from_object.as_mat4(),
-                    normal_from_object: [n.x_axis.extend(0.0), n.y_axis.extend(0.0), n.z_axis.extend(0.0)],
+                    normal_from_object: [
+                        n.x_axis.extend(0.0),
+                        n.y_axis.extend(0.0),
+                        n.z_axis.extend(0.0),
+                    ],
                     kind: o.shape.kind(),
                     material: o.material,
                     flags: 0,
@@ -118,7 +124,10 @@ impl SceneData {
                     kind: LIGHT_POINT,
                     _pad: [0; 3],
                 },
-                Light::Directional { direction, radiance } => GpuLight {
+                Light::Directional {
+                    direction,
+                    radiance,
+                } => GpuLight {
                     vector: (-direction).as_vec3().extend(0.0),
                     radiance: radiance.extend(0.0),
                     kind: LIGHT_DIRECTIONAL,
@@ -127,7 +136,12 @@ impl SceneData {
             })
             .collect();
 
-        SceneData { primitives, materials, lights, frame }
+        SceneData {
+            primitives,
+            materials,
+            lights,
+            frame,
+        }
     }
 
     /// Image width in pixels.

@@ -23,8 +23,17 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err<T>(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> Result<T, SceneError> {
-        Err(SceneError::at(self.path, self.source, Some(span.start), message))
+    fn err<T>(
+        &self,
+        span: std::ops::Range<usize>,
+        message: impl Into<String>,
+    ) -> Result<T, SceneError> {
+        Err(SceneError::at(
+            self.path,
+            self.source,
+            Some(span.start),
+            message,
+        ))
     }
 
     fn finite3(&self, v: &Spanned<[f64; 3]>, what: &str) -> Result<DVec3, SceneError> {
@@ -44,11 +53,22 @@ impl Ctx<'_> {
     }
 
     /// A number in `[lo, hi]` (`hi` may be infinite), or the default.
-    fn number(&self, v: &Option<Spanned<f64>>, what: &str, default: f64, lo: f64, hi: f64) -> Result<f64, SceneError> {
+    fn number(
+        &self,
+        v: &Option<Spanned<f64>>,
+        what: &str,
+        default: f64,
+        lo: f64,
+        hi: f64,
+    ) -> Result<f64, SceneError> {
         let Some(v) = v else { return Ok(default) };
         let x = *v.get_ref();
         if !x.is_finite() || x < lo || x > hi {
-            let range = if hi.is_infinite() { format!("at least {lo}") } else { format!("between {lo} and {hi}") };
+            let range = if hi.is_infinite() {
+                format!("at least {lo}")
+            } else {
+                format!("between {lo} and {hi}")
+            };
             return self.err(v.span(), format!("{what} must be {range}, not {x}"));
         }
         Ok(x)
@@ -60,7 +80,11 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
     let ctx = Ctx { path, source };
     let camera = validate_camera(&ctx, &file)?;
     let render = validate_render(&ctx, &file)?;
-    let lights = file.light.iter().map(|l| validate_light(&ctx, l)).collect::<Result<Vec<_>, _>>()?;
+    let lights = file
+        .light
+        .iter()
+        .map(|l| validate_light(&ctx, l))
+        .collect::<Result<Vec<_>, _>>()?;
 
     // Named materials first, in file order of their names; index 0 is the
     // default material for objects that name none.
@@ -77,12 +101,24 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
         objects.push(validate_object(&ctx, index, obj, &mut materials, &by_name)?);
     }
 
-    Ok(Scene { path: path.to_path_buf(), camera, render, lights, materials, objects })
+    Ok(Scene {
+        path: path.to_path_buf(),
+        camera,
+        render,
+        lights,
+        materials,
+        objects,
+    })
 }
 
 fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
     let Some(cam) = &file.camera else {
-        return Err(SceneError::at(ctx.path, ctx.source, None, "missing [camera] table (position, look_at, fov)"));
+        return Err(SceneError::at(
+            ctx.path,
+            ctx.source,
+            None,
+            "missing [camera] table (position, look_at, fov)",
+        ));
     };
     let position = match &cam.position {
         Some(p) => ctx.finite3(p, "camera.position")?,
@@ -100,17 +136,30 @@ fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
     let at = |s: &Option<Spanned<[f64; 3]>>| s.as_ref().map(|s| s.span().start);
     if forward.length() < 1e-12 {
         let off = at(&cam.look_at).or(at(&cam.position));
-        return Err(SceneError::at(ctx.path, ctx.source, off, "camera.look_at must differ from camera.position"));
+        return Err(SceneError::at(
+            ctx.path,
+            ctx.source,
+            off,
+            "camera.look_at must differ from camera.position",
+        ));
     }
     if up.length() < 1e-12 || forward.normalize().cross(up.normalize()).length() < 1e-9 {
         let off = at(&cam.up).or(at(&cam.look_at));
-        return Err(SceneError::at(ctx.path, ctx.source, off, "camera.up must be non-zero and not parallel to the view direction"));
+        return Err(SceneError::at(
+            ctx.path,
+            ctx.source,
+            off,
+            "camera.up must be non-zero and not parallel to the view direction",
+        ));
     }
     let fov_deg = match &cam.fov {
         Some(f) => {
             let x = *f.get_ref();
             if !(x > 0.0 && x < 180.0) {
-                return ctx.err(f.span(), format!("camera.fov must be between 0 and 180 degrees (exclusive), not {x}"));
+                return ctx.err(
+                    f.span(),
+                    format!("camera.fov must be between 0 and 180 degrees (exclusive), not {x}"),
+                );
             }
             x
         }
@@ -121,7 +170,10 @@ fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
             Some(s) => {
                 let x = *s.get_ref();
                 if x < 1 || x > MAX_IMAGE_SIDE as i64 {
-                    return ctx.err(s.span(), format!("{what} must be between 1 and {MAX_IMAGE_SIDE} pixels, not {x}"));
+                    return ctx.err(
+                        s.span(),
+                        format!("{what} must be between 1 and {MAX_IMAGE_SIDE} pixels, not {x}"),
+                    );
                 }
                 Ok(x as u32)
             }
@@ -145,7 +197,9 @@ fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSettings, SceneE
         background: Vec3::ZERO,
         ambient_light: Vec3::ONE,
     };
-    let Some(r) = &file.render else { return Ok(settings) };
+    let Some(r) = &file.render else {
+        return Ok(settings);
+    };
     if let Some(d) = &r.max_depth {
         let x = *d.get_ref();
         if x < 1 || x > MAX_TRACE_DEPTH as i64 {
@@ -156,7 +210,13 @@ fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSettings, SceneE
         }
         settings.max_depth = x as u32;
     }
-    settings.min_weight = ctx.number(&r.min_weight, "render.min_weight", settings.min_weight as f64, 0.0, 1.0)? as f32;
+    settings.min_weight = ctx.number(
+        &r.min_weight,
+        "render.min_weight",
+        settings.min_weight as f64,
+        0.0,
+        1.0,
+    )? as f32;
     if let Some(c) = &r.background {
         settings.background = ctx.color(c, "render.background")?;
     }
@@ -174,18 +234,32 @@ fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneE
     };
     let intensity = ctx.number(&l.intensity, "light.intensity", 1.0, 0.0, f64::INFINITY)?;
     let radiance = color * intensity as f32;
-    let kind = match &l.kind {
-        Some(k) => match k.get_ref().as_str() {
-            "point" | "directional" => k.get_ref().as_str(),
-            other => return ctx.err(k.span(), format!("unknown light type `{other}` (expected `point` or `directional`)")),
-        },
-        None => match (&l.position, &l.direction) {
-            (Some(_), None) => "point",
-            (None, Some(_)) => "directional",
-            (Some(_), Some(d)) => return ctx.err(d.span(), "a light has either `position` (point) or `direction` (directional), not both"),
-            (None, None) => return ctx.err(light.span(), "a light needs `position` (point light) or `direction` (directional light)"),
-        },
-    };
+    let kind =
+        match &l.kind {
+            Some(k) => match k.get_ref().as_str() {
+                "point" | "directional" => k.get_ref().as_str(),
+                other => {
+                    return ctx.err(
+                        k.span(),
+                        format!("unknown light type `{other}` (expected `point` or `directional`)"),
+                    )
+                }
+            },
+            None => match (&l.position, &l.direction) {
+                (Some(_), None) => "point",
+                (None, Some(_)) => "directional",
+                (Some(_), Some(d)) => return ctx.err(
+                    d.span(),
+                    "a light has either `position` (point) or `direction` (directional), not both",
+                ),
+                (None, None) => {
+                    return ctx.err(
+                        light.span(),
+                        "a light needs `position` (point light) or `direction` (directional light)",
+                    )
+                }
+            },
+        };
     if kind == "point" {
         if let Some(d) = &l.direction {
             return ctx.err(d.span(), "a point light has no `direction`");
@@ -193,7 +267,10 @@ fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneE
         let Some(p) = &l.position else {
             return ctx.err(light.span(), "a point light needs `position`");
         };
-        Ok(Light::Point { position: ctx.finite3(p, "light.position")?, radiance })
+        Ok(Light::Point {
+            position: ctx.finite3(p, "light.position")?,
+            radiance,
+        })
     } else {
         if let Some(p) = &l.position {
             return ctx.err(p.span(), "a directional light has no `position`");
@@ -205,7 +282,10 @@ fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneE
         if dir.length() < 1e-12 {
             return ctx.err(d.span(), "light.direction must not be zero");
         }
-        Ok(Light::Directional { direction: dir.normalize(), radiance })
+        Ok(Light::Directional {
+            direction: dir.normalize(),
+            radiance,
+        })
     }
 }
 
@@ -222,7 +302,13 @@ fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material, SceneError
         specular: ctx.number(&m.specular, "specular", d.specular as f64, 0.0, inf)? as f32,
         shininess: ctx.number(&m.shininess, "shininess", d.shininess as f64, 0.0, 1e6)? as f32,
         reflection: ctx.number(&m.reflection, "reflection", d.reflection as f64, 0.0, 1.0)? as f32,
-        transparency: ctx.number(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)? as f32,
+        transparency: ctx.number(
+            &m.transparency,
+            "transparency",
+            d.transparency as f64,
+            0.0,
+            1.0,
+        )? as f32,
         ior: ctx.number(&m.ior, "ior", d.ior as f64, 0.01, 100.0)? as f32,
     })
 }
@@ -242,17 +328,31 @@ fn validate_object(
     let shape = match o.kind.get_ref().as_str() {
         "sphere" => Shape::Sphere,
         "plane" => Shape::Plane,
-        other => return ctx.err(o.kind.span(), format!("{label}: unknown object type `{other}` (expected `sphere` or `plane`)")),
+        other => {
+            return ctx.err(
+                o.kind.span(),
+                format!("{label}: unknown object type `{other}` (expected `sphere` or `plane`)"),
+            )
+        }
     };
 
     // Keys that belong to the other shape are mistakes, not ignored
     let foreign: &[(&str, Option<std::ops::Range<usize>>)] = match shape {
-        Shape::Sphere => &[("normal", o.normal.as_ref().map(|s| s.span())), ("distance", o.distance.as_ref().map(|s| s.span()))],
-        Shape::Plane => &[("center", o.center.as_ref().map(|s| s.span())), ("radius", o.radius.as_ref().map(|s| s.span()))],
+        Shape::Sphere => &[
+            ("normal", o.normal.as_ref().map(|s| s.span())),
+            ("distance", o.distance.as_ref().map(|s| s.span())),
+        ],
+        Shape::Plane => &[
+            ("center", o.center.as_ref().map(|s| s.span())),
+            ("radius", o.radius.as_ref().map(|s| s.span())),
+        ],
     };
     for (key, span) in foreign {
         if let Some(span) = span {
-            return ctx.err(span.clone(), format!("{label}: `{key}` is not a key of a {}", shape.name()));
+            return ctx.err(
+                span.clone(),
+                format!("{label}: `{key}` is not a key of a {}", shape.name()),
+            );
         }
     }
 
@@ -267,7 +367,10 @@ fn validate_object(
                 Some(r) => {
                     let x = *r.get_ref();
                     if !(x.is_finite() && x > 0.0) {
-                        return ctx.err(r.span(), format!("{label}: radius must be positive, not {x}"));
+                        return ctx.err(
+                            r.span(),
+                            format!("{label}: radius must be positive, not {x}"),
+                        );
                     }
                     x
                 }
@@ -286,8 +389,15 @@ fn validate_object(
                 }
                 None => DVec3::Y,
             };
-            let distance = ctx.number(&o.distance, "distance", 0.0, f64::NEG_INFINITY, f64::INFINITY)?;
-            DMat4::from_translation(normal * distance) * DMat4::from_quat(DQuat::from_rotation_arc(DVec3::Y, normal))
+            let distance = ctx.number(
+                &o.distance,
+                "distance",
+                0.0,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+            )?;
+            DMat4::from_translation(normal * distance)
+                * DMat4::from_quat(DQuat::from_rotation_arc(DVec3::Y, normal))
         }
     };
 
@@ -311,8 +421,15 @@ fn validate_object(
                 None => {
                     let mut known: Vec<_> = by_name.keys().map(|k| format!("`{k}`")).collect();
                     known.sort();
-                    let hint = if known.is_empty() { "no materials are defined".to_owned() } else { format!("defined: {}", known.join(", ")) };
-                    return ctx.err(m.span(), format!("{label}: unknown material `{name}` ({hint})"));
+                    let hint = if known.is_empty() {
+                        "no materials are defined".to_owned()
+                    } else {
+                        format!("defined: {}", known.join(", "))
+                    };
+                    return ctx.err(
+                        m.span(),
+                        format!("{label}: unknown material `{name}` ({hint})"),
+                    );
                 }
             },
             MaterialRef::Inline(desc) => {
@@ -322,13 +439,19 @@ fn validate_object(
         },
     };
 
-    Ok(Object { shape, material, world_from_object })
+    Ok(Object {
+        shape,
+        material,
+        world_from_object,
+    })
 }
 
 fn describe(problem: TransformProblem) -> &'static str {
     match problem {
         TransformProblem::NonFinite => "transform has a non-finite entry",
         TransformProblem::NotAffine => "transform matrix must be affine (bottom row [0, 0, 0, 1])",
-        TransformProblem::Singular => "transform is singular (a zero or near-zero scale flattens the object)",
+        TransformProblem::Singular => {
+            "transform is singular (a zero or near-zero scale flattens the object)"
+        }
     }
 }

@@ -105,10 +105,19 @@ mod tests {
     fn from_inside_returns_the_far_root_and_respects_t_max() {
         let t = intersect_sphere(Vec3::ZERO, Vec3::X, f32::MAX);
         assert_eq!(t, 1.0);
-        assert_eq!(intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 1.5), NO_HIT);
-        assert_eq!(intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 2.5), 2.0);
+        assert_eq!(
+            intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 1.5),
+            NO_HIT
+        );
+        assert_eq!(
+            intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 2.5),
+            2.0
+        );
         // Behind the origin
-        assert_eq!(intersect_sphere(Vec3::new(3.0, 0.0, 0.0), Vec3::X, f32::MAX), NO_HIT);
+        assert_eq!(
+            intersect_sphere(Vec3::new(3.0, 0.0, 0.0), Vec3::X, f32::MAX),
+            NO_HIT
+        );
     }
 
     #[test]

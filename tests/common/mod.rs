@@ -33,7 +33,8 @@ pub fn gpu() -> Option<&'static Gpu> {
         }
         match context::acquire() {
             Ok(ctx) => {
-                let renderer = GpuRenderer::new(&ctx.device, &ctx.queue).expect("the render pipeline must build");
+                let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)
+                    .expect("the render pipeline must build");
                 eprintln!("GPU tests run on {}", context::describe(&ctx.info));
                 Some(Gpu { ctx, renderer })
             }
@@ -51,7 +52,10 @@ pub fn gpu() -> Option<&'static Gpu> {
 
 /// Renders `data` on the GPU.
 pub fn render_gpu(gpu: &Gpu, data: &SceneData) -> Image {
-    gpu.renderer.render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {}).expect("GPU render").image
+    gpu.renderer
+        .render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {})
+        .expect("GPU render")
+        .image
 }
 
 /// Renders `data` on the CPU.
@@ -82,7 +86,15 @@ pub fn parse(source: &str) -> Scene {
 
 /// Builds a scene at a size.
 pub fn build(scene: &Scene, width: u32, height: u32, spp: u32) -> SceneData {
-    SceneData::build(scene, &RenderOptions { width: Some(width), height: Some(height), spp: Some(spp), max_depth: None })
+    SceneData::build(
+        scene,
+        &RenderOptions {
+            width: Some(width),
+            height: Some(height),
+            spp: Some(spp),
+            max_depth: None,
+        },
+    )
 }
 
 /// Fraction of pixels that are neither black nor one flat colour: a guard
