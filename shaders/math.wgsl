@@ -17,10 +17,6 @@ struct Refraction {
     direction: vec3<f32>,
 }
 
-fn ray_at(ray: Ray, t: f32) -> vec3<f32> {
-    return ray.origin + t * ray.direction;
-}
-
 fn solve_quadratic(a: f32, half_b: f32, c: f32) -> QuadraticRoots {
     // Compute the discriminant of the half-b form
     let disc = half_b * half_b - a * c;

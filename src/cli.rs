@@ -1,20 +1,21 @@
 //! The `glint` command line: argument parsing and printing only; the work is
 //! done by the library modules it calls.
+#![warn(missing_docs)]
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::compare::{self, Diff};
-use crate::cpu::{self, RayCounts};
-use crate::error::Error;
-use crate::gpu::context::{self, GpuContext};
-use crate::gpu::renderer::GpuRenderer;
-use crate::image::{save_rgba8_png, Image};
-use crate::scene::build::{RenderOptions, SceneData};
-use crate::scene::validate::MAX_IMAGE_SIDE;
-use crate::scene::{Scene, MAX_TRACE_DEPTH};
+use glint::compare::{self, Diff};
+use glint::cpu::{self, RayCounts};
+use glint::error::Error;
+use glint::gpu::context::{self, GpuContext};
+use glint::gpu::renderer::GpuRenderer;
+use glint::image::{save_rgba8_png, Image};
+use glint::scene::build::{RenderOptions, SceneData};
+use glint::scene::validate::MAX_IMAGE_SIDE;
+use glint::scene::{Scene, MAX_TRACE_DEPTH};
 
 /// Largest samples-per-pixel count accepted.
 pub const MAX_SPP: u32 = 65536;
@@ -148,13 +149,19 @@ fn check_png_path(path: &Path) -> Result<(), Error> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    if ok {
-        Ok(())
-    } else {
-        Err(Error::Usage(format!(
+    if !ok {
+        return Err(Error::Usage(format!(
             "{}: output must be a .png file",
             path.display()
-        )))
+        )));
+    }
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => Err(Error::Usage(format!(
+            "{}: folder {} does not exist",
+            path.display(),
+            dir.display()
+        ))),
+        _ => Ok(()),
     }
 }
 

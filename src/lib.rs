@@ -9,7 +9,6 @@
 //! radiance that [`image`] encodes to sRGB PNG and [`compare`] measures.
 #![warn(missing_docs)]
 
-pub mod cli;
 pub mod compare;
 pub mod cpu;
 pub mod error;

@@ -38,11 +38,6 @@ impl Ray {
     pub fn new(origin: Vec3, direction: Vec3) -> Self {
         Self { origin, direction }
     }
-
-    /// The point at parameter `t`.
-    pub fn at(&self, t: f32) -> Vec3 {
-        self.origin + t * self.direction
-    }
 }
 
 /// The two real roots `t0 <= t1` of `a t^2 + 2 half_b t + c = 0`, or `None`.

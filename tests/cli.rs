@@ -158,6 +158,7 @@ fn bad_flags_exit_with_code_2() {
         vec!["--width", "-3"],
         vec!["--cpu", "--gpu"],
         vec!["-o", "picture.jpg"],
+        vec!["-o", "no/such/folder/out.png"],
     ] {
         let o = glint()
             .arg("render")
