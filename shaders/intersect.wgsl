@@ -4,6 +4,7 @@
 struct Hit {
     t: f32,
     prim: u32,
+    tag: u32,
 }
 
 struct Surface {
@@ -24,17 +25,18 @@ fn object_ray(prim: u32, ray: Ray) -> ObjectRay {
     return ObjectRay(o, d);
 }
 
-fn intersect_primitive(prim: u32, ray: Ray, t_max: f32) -> f32 {
+fn intersect_primitive(prim: u32, ray: Ray) -> HitList {
     let od = object_ray(prim, ray);
-    return intersect_shape(primitives[prim].kind, od.o, od.d, t_max);
+    return intersect_shape(prim, od.o, od.d);
 }
 
 fn closest_hit(ray: Ray, t_max: f32) -> Hit {
-    var best = Hit(t_max, NO_PRIMITIVE);
+    var best = Hit(t_max, NO_PRIMITIVE, 0u);
     for (var i = 0u; i < frame.num_primitives; i++) {
-        let t = intersect_primitive(i, ray, best.t);
-        if t != NO_HIT {
-            best = Hit(t, i);
+        // The list is sorted, so its first entry is the primitive's nearest
+        let hits = intersect_primitive(i, ray);
+        if hits.count > 0u && hits.t[0] < best.t {
+            best = Hit(hits.t[0], i, hits.tag[0]);
         }
     }
     return best;
@@ -42,17 +44,18 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
 
 fn any_hit(ray: Ray, t_max: f32) -> bool {
     for (var i = 0u; i < frame.num_primitives; i++) {
-        if intersect_primitive(i, ray, t_max) != NO_HIT {
+        let hits = intersect_primitive(i, ray);
+        if hits.count > 0u && hits.t[0] < t_max {
             return true;
         }
     }
     return false;
 }
 
-fn surface_at(prim: u32, ray: Ray, t: f32) -> Surface {
+fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
     // Find the hit point in object space and project it onto the surface
     let od = object_ray(prim, ray);
-    let s = shape_surface(primitives[prim].kind, od.o + t * od.d);
+    let s = shape_surface(prim, od.o + t * od.d, tag_part(tag));
     let p_object = s.p;
     let n_object = s.n;
     // Take the point to world space, with the magnitude of its terms

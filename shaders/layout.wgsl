@@ -9,7 +9,7 @@ struct Primitive {
     kind: u32,
     material: u32,
     flags: u32,
-    _pad: u32,
+    data_offset: u32,
     params: vec4<f32>,
 }
 
@@ -66,3 +66,4 @@ struct RayCounters {
 @group(0) @binding(3) var<storage, read> lights: array<Light>;
 @group(0) @binding(4) var<storage, read_write> tile_pixels: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> ray_counters: RayCounters;
+@group(0) @binding(6) var<storage, read> shape_data: array<vec4<f32>>;

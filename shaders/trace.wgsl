@@ -35,7 +35,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             color += entry.weight * frame.background.xyz;
             continue;
         }
-        let surf = surface_at(hit.prim, ray, hit.t);
+        let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
         let mat = materials[primitives[hit.prim].material];
 
         // Face the normal against the ray; entering when it already does

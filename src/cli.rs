@@ -119,9 +119,7 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
 /// Checks the flags and turns them into render options.
 pub fn render_options(size: &SizeArgs) -> Result<RenderOptions, Error> {
     let check = |v: Option<u32>, flag: &str, max: u32| match v {
-        Some(x) if x < 1 || x > max => Err(Error::Usage(format!(
-            "--{flag} must be between 1 and {max}, not {x}"
-        ))),
+        Some(x) if x < 1 || x > max => Err(Error::Usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
         _ => Ok(v),
     };
     Ok(RenderOptions {
@@ -135,32 +133,21 @@ pub fn render_options(size: &SizeArgs) -> Result<RenderOptions, Error> {
 /// The default output of a scene: its file stem with `.png`, in the
 /// current folder.
 pub fn default_output(scene: &Path) -> PathBuf {
-    let stem = scene
-        .file_stem()
-        .map(|s| s.to_os_string())
-        .unwrap_or_else(|| "render".into());
+    let stem = scene.file_stem().map(|s| s.to_os_string()).unwrap_or_else(|| "render".into());
     let mut name = stem;
     name.push(".png");
     PathBuf::from(name)
 }
 
 fn check_png_path(path: &Path) -> Result<(), Error> {
-    let ok = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let ok = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if !ok {
-        return Err(Error::Usage(format!(
-            "{}: output must be a .png file",
-            path.display()
-        )));
+        return Err(Error::Usage(format!("{}: output must be a .png file", path.display())));
     }
     match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => Err(Error::Usage(format!(
-            "{}: folder {} does not exist",
-            path.display(),
-            dir.display()
-        ))),
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => {
+            Err(Error::Usage(format!("{}: folder {} does not exist", path.display(), dir.display())))
+        }
         _ => Ok(()),
     }
 }
@@ -217,10 +204,7 @@ fn render_cpu(data: &SceneData, bar: &indicatif::ProgressBar) -> (Image, RayCoun
 
 fn render(args: &RenderArgs) -> Result<i32, Error> {
     let options = render_options(&args.size)?;
-    let output = args
-        .output
-        .clone()
-        .unwrap_or_else(|| default_output(&args.scene));
+    let output = args.output.clone().unwrap_or_else(|| default_output(&args.scene));
     check_png_path(&output)?;
 
     let t = Instant::now();
@@ -228,11 +212,7 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
     let data = SceneData::build(&scene, &options);
     let load_secs = t.elapsed().as_secs_f64();
 
-    let ctx = if args.cpu {
-        None
-    } else {
-        gpu_context(args.gpu)?
-    };
+    let ctx = if args.cpu { None } else { gpu_context(args.gpu)? };
     let bar = progress_bar("tracing");
     let (image, counts, pipeline_secs, trace_secs, adapter) = match &ctx {
         Some(ctx) => {
@@ -241,16 +221,7 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
         }
         None => {
             let (image, counts, tr) = render_cpu(&data, &bar);
-            (
-                image,
-                counts,
-                0.0,
-                tr,
-                format!(
-                    "CPU reference path ({} threads)",
-                    rayon::current_num_threads()
-                ),
-            )
+            (image, counts, 0.0, tr, format!("CPU reference path ({} threads)", rayon::current_num_threads()))
         }
     };
     bar.finish_and_clear();
@@ -277,10 +248,7 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
         println!("  shadow rays           {:>12}", counts.shadow);
         println!("  secondary rays        {:>12}", counts.secondary);
         println!("  total rays            {:>12}", counts.total());
-        println!(
-            "  Mrays/s               {:>12.2}",
-            counts.total() as f64 / trace_secs.max(1e-9) / 1e6
-        );
+        println!("  Mrays/s               {:>12.2}", counts.total() as f64 / trace_secs.max(1e-9) / 1e6);
     }
     Ok(0)
 }
@@ -300,11 +268,7 @@ pub struct Comparison {
 }
 
 /// Renders `scene` on both paths and measures the difference.
-pub fn compare_scene(
-    ctx: &GpuContext,
-    scene: &Scene,
-    options: &RenderOptions,
-) -> Result<Comparison, Error> {
+pub fn compare_scene(ctx: &GpuContext, scene: &Scene, options: &RenderOptions) -> Result<Comparison, Error> {
     let data = SceneData::build(scene, options);
     let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)?;
     let gpu = renderer.render(&ctx.device, &ctx.queue, &data, &|_, _| {})?;
@@ -337,21 +301,10 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
     }
     let scene = Scene::load(&args.scene)?;
     let ctx = context::acquire()?;
-    let Comparison {
-        diff,
-        gpu_srgb,
-        cpu_srgb,
-        gpu_ms,
-        cpu_ms,
-    } = compare_scene(&ctx, &scene, &options)?;
+    let Comparison { diff, gpu_srgb, cpu_srgb, gpu_ms, cpu_ms } = compare_scene(&ctx, &scene, &options)?;
     if let Some(path) = &args.diff {
         let data = SceneData::build(&scene, &options);
-        save_rgba8_png(
-            path,
-            data.width(),
-            data.height(),
-            &compare::diff_image(&gpu_srgb, &cpu_srgb, 16),
-        )?;
+        save_rgba8_png(path, data.width(), data.height(), &compare::diff_image(&gpu_srgb, &cpu_srgb, 16))?;
     }
     let pass = diff.within_tolerance();
     if args.json {
@@ -367,16 +320,8 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
         );
     } else {
         println!("adapter:        {}", context::describe(&ctx.info));
-        println!(
-            "mean abs diff:  {:.6} ({:.3}/255)",
-            diff.mean_abs_diff,
-            diff.mean_abs_diff * 255.0
-        );
-        println!(
-            "max abs diff:   {:.6} ({:.0}/255)",
-            diff.max_abs_diff,
-            diff.max_abs_diff * 255.0
-        );
+        println!("mean abs diff:  {:.6} ({:.3}/255)", diff.mean_abs_diff, diff.mean_abs_diff * 255.0);
+        println!("max abs diff:   {:.6} ({:.0}/255)", diff.max_abs_diff, diff.max_abs_diff * 255.0);
         println!("pixels > 4/255: {:.4}%", diff.frac_over_4 * 100.0);
         println!("PSNR:           {:.2} dB", diff.psnr_db);
         println!("GPU tracing:    {gpu_ms:.1} ms");

@@ -33,11 +33,7 @@ impl Diff {
 
 /// Compares two images of the same size.
 pub fn compare(a: &Image, b: &Image) -> Diff {
-    assert_eq!(
-        (a.width, a.height),
-        (b.width, b.height),
-        "images differ in size"
-    );
+    assert_eq!((a.width, a.height), (b.width, b.height), "images differ in size");
     compare_srgb8(&a.to_srgb8(), &b.to_srgb8())
 }
 
@@ -63,11 +59,7 @@ pub fn compare_srgb8(a: &[u8], b: &[u8]) -> Diff {
         mean_abs_diff: sum as f64 / channels / 255.0,
         max_abs_diff: max as f64 / 255.0,
         frac_over_4: over as f64 / pixels.max(1) as f64,
-        psnr_db: if mse == 0.0 {
-            f64::INFINITY
-        } else {
-            -10.0 * mse.log10()
-        },
+        psnr_db: if mse == 0.0 { f64::INFINITY } else { -10.0 * mse.log10() },
     }
 }
 

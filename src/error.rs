@@ -51,31 +51,15 @@ pub struct SceneError {
 
 impl SceneError {
     /// An error at byte offset `offset` of `source`, or with no location.
-    pub fn at(
-        path: &Path,
-        source: &str,
-        offset: Option<usize>,
-        message: impl Into<String>,
-    ) -> Self {
-        Self {
-            path: path.to_path_buf(),
-            location: offset.map(|o| line_column(source, o)),
-            message: message.into(),
-        }
+    pub fn at(path: &Path, source: &str, offset: Option<usize>, message: impl Into<String>) -> Self {
+        Self { path: path.to_path_buf(), location: offset.map(|o| line_column(source, o)), message: message.into() }
     }
 }
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.location {
-            Some((line, col)) => write!(
-                f,
-                "{}:{}:{}: {}",
-                self.path.display(),
-                line,
-                col,
-                self.message
-            ),
+            Some((line, col)) => write!(f, "{}:{}:{}: {}", self.path.display(), line, col, self.message),
             None => write!(f, "{}: {}", self.path.display(), self.message),
         }
     }

@@ -48,26 +48,17 @@ impl Image {
 
 /// Writes RGBA8 bytes as a PNG, atomically (see [`Image::save_png`]).
 pub fn save_rgba8_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), Error> {
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| Error::Usage(format!("{}: not a file name", path.display())))?;
+    let file_name = path.file_name().ok_or_else(|| Error::Usage(format!("{}: not a file name", path.display())))?;
     let mut tmp_name = std::ffi::OsString::from(".");
     tmp_name.push(file_name);
     tmp_name.push(format!(".{}.tmp", std::process::id()));
     let tmp = path.with_file_name(tmp_name);
-    let result = image::save_buffer_with_format(
-        &tmp,
-        rgba,
-        width,
-        height,
-        image::ColorType::Rgba8,
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| Error::Io(format!("cannot write {}: {e}", path.display())))
-    .and_then(|_| {
-        std::fs::rename(&tmp, path)
+    let result =
+        image::save_buffer_with_format(&tmp, rgba, width, height, image::ColorType::Rgba8, image::ImageFormat::Png)
             .map_err(|e| Error::Io(format!("cannot write {}: {e}", path.display())))
-    });
+            .and_then(|_| {
+                std::fs::rename(&tmp, path).map_err(|e| Error::Io(format!("cannot write {}: {e}", path.display())))
+            });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }

@@ -132,14 +132,8 @@ mod tests {
         for &(a, h, c) in &[(1.0, -3.0, 2.0), (2.0, 0.5, -4.0), (0.25, 1.0, 0.5)] {
             let (t0, t1) = solve_quadratic(a as f32, h as f32, c as f32).unwrap();
             let (r0, r1) = roots_f64(a, h, c).unwrap();
-            assert!(
-                (t0 as f64 - r0).abs() <= 1e-6 * r0.abs().max(1.0),
-                "{t0} vs {r0}"
-            );
-            assert!(
-                (t1 as f64 - r1).abs() <= 1e-6 * r1.abs().max(1.0),
-                "{t1} vs {r1}"
-            );
+            assert!((t0 as f64 - r0).abs() <= 1e-6 * r0.abs().max(1.0), "{t0} vs {r0}");
+            assert!((t1 as f64 - r1).abs() <= 1e-6 * r1.abs().max(1.0), "{t1} vs {r1}");
         }
     }
 
@@ -149,10 +143,7 @@ mod tests {
         // (-b + sqrt(b^2 - 4ac)) / 2a loses every digit of the small root in f32.
         let (t0, t1) = solve_quadratic(1.0, -1.0e4, 1.0).unwrap();
         let small = 1.0e4 - (1.0e8f64 - 1.0).sqrt();
-        assert!(
-            ((t0 as f64) - small).abs() / small < 1e-6,
-            "small root {t0} vs {small}"
-        );
+        assert!(((t0 as f64) - small).abs() / small < 1e-6, "small root {t0} vs {small}");
         assert!(((t1 as f64) - 2.0e4).abs() / 2.0e4 < 1e-6);
         // The naive formula, for contrast, is badly wrong here
         let naive = -(-1.0e4f32) - ((1.0e4f32 * 1.0e4f32) - 1.0).sqrt();

@@ -69,10 +69,7 @@ mod tests {
                 let (u, v) = sample_offset(11, 5, s, spp);
                 assert!((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v));
                 let cell = ((u * nx as f32) as u32, (v * ny as f32) as u32);
-                assert!(
-                    seen.insert(cell),
-                    "two samples in cell {cell:?} for spp {spp}"
-                );
+                assert!(seen.insert(cell), "two samples in cell {cell:?} for spp {spp}");
             }
         }
     }
@@ -80,10 +77,7 @@ mod tests {
     #[test]
     fn hash_is_deterministic_and_spreads() {
         assert_eq!(pcg_hash(0), pcg_hash(0));
-        let mean: f64 = (0..10_000u32)
-            .map(|i| hash_to_unit(pcg_hash(i)) as f64)
-            .sum::<f64>()
-            / 1e4;
+        let mean: f64 = (0..10_000u32).map(|i| hash_to_unit(pcg_hash(i)) as f64).sum::<f64>() / 1e4;
         assert!((mean - 0.5).abs() < 0.01, "mean {mean}");
     }
 }

@@ -52,42 +52,21 @@ fn expect_scene_error(name: &str, source: &str, line_col: &str, needle: &str) {
     let scene = dir.join("bad.toml");
     std::fs::write(&scene, source).unwrap();
     let out = dir.join("out.png");
-    let o = glint()
-        .args(["render", "--cpu", "-o"])
-        .arg(&out)
-        .arg(&scene)
-        .output()
-        .unwrap();
+    let o = glint().args(["render", "--cpu", "-o"]).arg(&out).arg(&scene).output().unwrap();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{name}: exit code, stderr: {err}");
     assert!(!err.contains("panicked"), "{name}: panic: {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{name}: not one line: {err}"
-    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{name}: not one line: {err}");
     let expected_prefix = format!("error: {}:{line_col}: ", scene.display());
-    assert!(
-        err.starts_with(&expected_prefix),
-        "{name}: expected {expected_prefix:?}, got {err:?}"
-    );
+    assert!(err.starts_with(&expected_prefix), "{name}: expected {expected_prefix:?}, got {err:?}");
     assert!(err.contains(needle), "{name}: {err:?} lacks {needle:?}");
     assert!(!out.exists(), "{name}: an output file was written");
-    assert_eq!(
-        std::fs::read_dir(&dir).unwrap().count(),
-        1,
-        "{name}: stray files left behind"
-    );
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "{name}: stray files left behind");
 }
 
 #[test]
 fn toml_syntax_error_is_located() {
-    expect_scene_error(
-        "syntax",
-        "[camera]\nposition = [0, 0, 5\n",
-        "2:20",
-        "unclosed array",
-    );
+    expect_scene_error("syntax", "[camera]\nposition = [0, 0, 5\n", "2:20", "unclosed array");
 }
 
 #[test]
@@ -105,12 +84,7 @@ fn wrong_type_is_located() {
 #[test]
 fn unknown_material_is_located() {
     let src = GOOD.replace("material = \"red\"", "material = \"blue\"");
-    expect_scene_error(
-        "unknown-material",
-        &src,
-        "14:12",
-        "unknown material `blue` (defined: `red`)",
-    );
+    expect_scene_error("unknown-material", &src, "14:12", "unknown material `blue` (defined: `red`)");
 }
 
 #[test]
@@ -133,16 +107,10 @@ fn too_deep_for_the_gpu_stack_is_refused() {
 
 #[test]
 fn open_errors_name_the_file() {
-    let o = glint()
-        .args(["render", "--cpu", "/nonexistent/scene.toml"])
-        .output()
-        .unwrap();
+    let o = glint().args(["render", "--cpu", "/nonexistent/scene.toml"]).output().unwrap();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.starts_with("error: /nonexistent/scene.toml: cannot read scene file"),
-        "{err}"
-    );
+    assert!(err.starts_with("error: /nonexistent/scene.toml: cannot read scene file"), "{err}");
 }
 
 #[test]
@@ -160,22 +128,12 @@ fn bad_flags_exit_with_code_2() {
         vec!["-o", "picture.jpg"],
         vec!["-o", "no/such/folder/out.png"],
     ] {
-        let o = glint()
-            .arg("render")
-            .arg(&scene)
-            .args(&args)
-            .current_dir(&dir)
-            .output()
-            .unwrap();
+        let o = glint().arg("render").arg(&scene).args(&args).current_dir(&dir).output().unwrap();
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
-    assert_eq!(
-        std::fs::read_dir(&dir).unwrap().count(),
-        1,
-        "no output may be written"
-    );
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no output may be written");
 }
 
 #[test]
@@ -183,12 +141,7 @@ fn render_writes_the_scene_stem_png_in_the_current_folder() {
     let dir = scratch("default-output");
     let scene = dir.join("ball.toml");
     std::fs::write(&scene, GOOD).unwrap();
-    let o = glint()
-        .args(["render", "--cpu", "--stats"])
-        .arg(&scene)
-        .current_dir(&dir)
-        .output()
-        .unwrap();
+    let o = glint().args(["render", "--cpu", "--stats"]).arg(&scene).current_dir(&dir).output().unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let png = dir.join("ball.png");
     let img = image::open(&png).expect("a readable PNG").to_rgba8();
@@ -197,24 +150,11 @@ fn render_writes_the_scene_stem_png_in_the_current_folder() {
     let centre = img.get_pixel(16, 12);
     assert!(centre[0] > 100 && centre[1] < 30, "centre pixel {centre:?}");
     let text = stdout(&o);
-    for needle in [
-        "adapter: CPU",
-        "primary rays",
-        "shadow rays",
-        "secondary rays",
-        "Mrays/s",
-        "tracing",
-    ] {
-        assert!(
-            text.contains(needle),
-            "--stats output lacks {needle:?}:\n{text}"
-        );
+    for needle in ["adapter: CPU", "primary rays", "shadow rays", "secondary rays", "Mrays/s", "tracing"] {
+        assert!(text.contains(needle), "--stats output lacks {needle:?}:\n{text}");
     }
     // No temporary file is left beside the output
-    let names: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names.len(), 2, "{names:?}");
 }
 
@@ -226,9 +166,7 @@ fn gpu_render_and_compare_json() {
     let dir = scratch("compare");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/shadows.toml");
     let o = glint()
-        .args([
-            "render", "--gpu", "--stats", "--width", "64", "--height", "48", "-o",
-        ])
+        .args(["render", "--gpu", "--stats", "--width", "64", "--height", "48", "-o"])
         .arg(dir.join("g.png"))
         .arg(&scene)
         .output()
@@ -238,9 +176,7 @@ fn gpu_render_and_compare_json() {
     assert!(dir.join("g.png").exists());
 
     let o = glint()
-        .args([
-            "compare", "--json", "--width", "64", "--height", "48", "--diff",
-        ])
+        .args(["compare", "--json", "--width", "64", "--height", "48", "--diff"])
         .arg(dir.join("diff.png"))
         .arg(&scene)
         .output()
@@ -248,18 +184,8 @@ fn gpu_render_and_compare_json() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let json = stdout(&o);
     assert_eq!(json.trim().lines().count(), 1, "{json}");
-    for key in [
-        "mean_abs_diff",
-        "max_abs_diff",
-        "frac_over_4",
-        "psnr_db",
-        "gpu_ms",
-        "cpu_ms",
-    ] {
-        assert!(
-            json.contains(&format!("\"{key}\": ")),
-            "missing {key}: {json}"
-        );
+    for key in ["mean_abs_diff", "max_abs_diff", "frac_over_4", "psnr_db", "gpu_ms", "cpu_ms"] {
+        assert!(json.contains(&format!("\"{key}\": ")), "missing {key}: {json}");
     }
     assert!(dir.join("diff.png").exists());
 }
@@ -278,10 +204,7 @@ fn missing_adapter_falls_back_to_cpu_unless_gpu_is_demanded() {
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let err = stderr(&o);
-    assert!(
-        err.starts_with("warning: ") && err.contains("rendering on the CPU"),
-        "{err}"
-    );
+    assert!(err.starts_with("warning: ") && err.contains("rendering on the CPU"), "{err}");
     assert!(stdout(&o).contains("adapter: CPU reference path"));
     assert!(dir.join("fallback.png").exists());
 
@@ -294,10 +217,7 @@ fn missing_adapter_falls_back_to_cpu_unless_gpu_is_demanded() {
         .unwrap();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.starts_with("error: no adapter") && err.trim_end().lines().count() == 1,
-        "{err}"
-    );
+    assert!(err.starts_with("error: no adapter") && err.trim_end().lines().count() == 1, "{err}");
     assert!(!dir.join("never.png").exists());
 }
 
@@ -307,10 +227,7 @@ fn info_lists_adapters() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = stdout(&o);
     if common::gpu().is_some() {
-        assert!(
-            text.contains("glint uses adapter [") && text.contains('*'),
-            "{text}"
-        );
+        assert!(text.contains("glint uses adapter [") && text.contains('*'), "{text}");
     } else {
         assert!(text.contains("no Vulkan adapters"), "{text}");
     }

@@ -12,21 +12,14 @@ use glint::scene::Scene;
 fn check_all_scenes(width: u32, height: u32, spp: u32) {
     let Some(gpu) = gpu() else { return };
     let scenes = shipped_scenes();
-    assert!(
-        scenes.len() >= 6,
-        "expected the shipped scenes, found {scenes:?}"
-    );
+    assert!(scenes.len() >= 6, "expected the shipped scenes, found {scenes:?}");
     for path in scenes {
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let data = build(&scene, width, height, spp);
         let g = render_gpu(gpu, &data);
         let c = render_cpu(&data);
         // A comparison of two black images proves nothing
-        assert!(
-            common::distinct_colours(&c) > 50,
-            "{}: the CPU image is nearly flat",
-            path.display()
-        );
+        assert!(common::distinct_colours(&c) > 50, "{}: the CPU image is nearly flat", path.display());
         let d = compare(&g, &c);
         eprintln!(
             "{} {width}x{height} spp {spp}: mean {:.4}/255, max {:.0}/255, over 4/255 {:.4}%, PSNR {:.1} dB",
@@ -36,18 +29,8 @@ fn check_all_scenes(width: u32, height: u32, spp: u32) {
             d.frac_over_4 * 100.0,
             d.psnr_db
         );
-        assert!(
-            d.mean_abs_diff <= MAX_MEAN_ABS_DIFF,
-            "{}: mean abs diff {}",
-            path.display(),
-            d.mean_abs_diff
-        );
-        assert!(
-            d.frac_over_4 <= MAX_FRAC_OVER,
-            "{}: {} of pixels over 4/255",
-            path.display(),
-            d.frac_over_4
-        );
+        assert!(d.mean_abs_diff <= MAX_MEAN_ABS_DIFF, "{}: mean abs diff {}", path.display(), d.mean_abs_diff);
+        assert!(d.frac_over_4 <= MAX_FRAC_OVER, "{}: {} of pixels over 4/255", path.display(), d.frac_over_4);
         if gpu.ctx.info.device_type == wgpu::DeviceType::Cpu {
             // lavapipe rounds sqrt, division and dot exactly as Rust does, so
             // hold it to a tenth of the general tolerance
@@ -57,12 +40,7 @@ fn check_all_scenes(width: u32, height: u32, spp: u32) {
                 path.display(),
                 d.mean_abs_diff
             );
-            assert!(
-                d.frac_over_4 <= MAX_FRAC_OVER / 10.0,
-                "{}: lavapipe over-4 {}",
-                path.display(),
-                d.frac_over_4
-            );
+            assert!(d.frac_over_4 <= MAX_FRAC_OVER / 10.0, "{}: lavapipe over-4 {}", path.display(), d.frac_over_4);
         }
     }
 }
@@ -93,31 +71,15 @@ fn ray_counts_agree_between_paths() {
     let Some(gpu) = gpu() else { return };
     let scene = Scene::load(&common::scenes_dir().join("refraction.toml")).unwrap();
     let data = build(&scene, 120, 90, 2);
-    let g = gpu
-        .renderer
-        .render(&gpu.ctx.device, &gpu.ctx.queue, &data, &|_, _| {})
-        .unwrap();
+    let g = gpu.renderer.render(&gpu.ctx.device, &gpu.ctx.queue, &data, &|_, _| {}).unwrap();
     let (_, c) = glint::cpu::render(&data, &|_, _| {});
     assert_eq!(g.counts.primary, 120 * 90 * 2);
     assert_eq!(c.primary, g.counts.primary);
     // Paths may differ on a handful of rays where rounding flips a branch
     let close = |a: u64, b: u64| (a as f64 - b as f64).abs() <= 1e-3 * a.max(b) as f64;
-    assert!(
-        close(c.shadow, g.counts.shadow),
-        "shadow {} vs {}",
-        c.shadow,
-        g.counts.shadow
-    );
-    assert!(
-        close(c.secondary, g.counts.secondary),
-        "secondary {} vs {}",
-        c.secondary,
-        g.counts.secondary
-    );
-    assert!(
-        c.secondary > c.primary / 4,
-        "refraction scene spawns secondary rays"
-    );
+    assert!(close(c.shadow, g.counts.shadow), "shadow {} vs {}", c.shadow, g.counts.shadow);
+    assert!(close(c.secondary, g.counts.secondary), "secondary {} vs {}", c.secondary, g.counts.secondary);
+    assert!(c.secondary > c.primary / 4, "refraction scene spawns secondary rays");
 }
 
 /// Radiance in closed form for `scenes/analytic.toml`: a unit sphere at the

@@ -11,10 +11,7 @@ fn shader_program_validates_with_naga() {
     }
     let (module, _) = shader::validate().unwrap();
     assert!(
-        module
-            .entry_points
-            .iter()
-            .any(|e| e.name == shader::ENTRY_POINT),
+        module.entry_points.iter().any(|e| e.name == shader::ENTRY_POINT),
         "entry point {} missing",
         shader::ENTRY_POINT
     );
@@ -29,12 +26,7 @@ fn every_shader_file_is_joined() {
             if p.is_dir() {
                 walk(&p, root, out);
             } else if p.extension().is_some_and(|x| x == "wgsl") {
-                out.push(
-                    p.strip_prefix(root)
-                        .unwrap()
-                        .to_string_lossy()
-                        .replace('\\', "/"),
-                );
+                out.push(p.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/"));
             }
         }
     }
@@ -42,10 +34,7 @@ fn every_shader_file_is_joined() {
     let mut files = Vec::new();
     walk(&root, &root, &mut files);
     files.sort();
-    let mut joined: Vec<String> = shader::SHADER_FILES
-        .iter()
-        .map(|(n, _)| n.to_string())
-        .collect();
+    let mut joined: Vec<String> = shader::SHADER_FILES.iter().map(|(n, _)| n.to_string()).collect();
     joined.sort();
     assert_eq!(files, joined);
 }
@@ -66,10 +55,8 @@ fn rust_and_wgsl_structs_have_identical_layouts() {
         };
         assert_eq!(layouter[handle].size, *span);
         assert_eq!(*span as usize, rust.size, "size of {}", rust.name);
-        let wgsl: Vec<(&str, usize)> = members
-            .iter()
-            .map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize))
-            .collect();
+        let wgsl: Vec<(&str, usize)> =
+            members.iter().map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize)).collect();
         assert_eq!(wgsl, rust.members, "members and offsets of {}", rust.name);
     }
 }
@@ -78,21 +65,11 @@ fn rust_and_wgsl_structs_have_identical_layouts() {
 fn prelude_constants_round_trip() {
     // Each f32 constant must parse back to the exact Rust value
     let prelude = shader::prelude();
-    for (name, value) in [
-        ("T_FAR", glint::math::T_FAR),
-        ("NO_HIT", glint::math::NO_HIT),
-        ("OFFSET_SCALE", glint::math::OFFSET_SCALE),
-    ] {
-        let line = prelude
-            .lines()
-            .find(|l| l.starts_with(&format!("const {name}:")))
-            .unwrap();
-        let literal = line
-            .rsplit('=')
-            .next()
-            .unwrap()
-            .trim()
-            .trim_end_matches(';');
+    for (name, value) in
+        [("T_FAR", glint::math::T_FAR), ("NO_HIT", glint::math::NO_HIT), ("OFFSET_SCALE", glint::math::OFFSET_SCALE)]
+    {
+        let line = prelude.lines().find(|l| l.starts_with(&format!("const {name}:"))).unwrap();
+        let literal = line.rsplit('=').next().unwrap().trim().trim_end_matches(';');
         assert_eq!(literal.parse::<f32>().unwrap(), value, "{name}");
     }
 }

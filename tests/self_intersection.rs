@@ -59,11 +59,7 @@ struct SphereView {
 impl SphereView {
     fn new(scale: f64, offset: [f64; 3]) -> Self {
         let centre = DVec3::from(offset) * scale;
-        Self {
-            centre,
-            radius: scale,
-            eye: centre + DVec3::new(0.0, 0.0, 4.0 * scale),
-        }
+        Self { centre, radius: scale, eye: centre + DVec3::new(0.0, 0.0, 4.0 * scale) }
     }
 
     fn header(&self) -> String {
@@ -179,11 +175,7 @@ fn floor_seen_and_lit_at_grazing_angles_is_uniform() {
         let eye = o + DVec3::new(0.0, 0.05 * scale, 0.0);
         let look = o + DVec3::new(0.3 * scale, -0.02 * scale, -10.0 * scale);
         let elevation = 2f64.to_radians();
-        let dir = DVec3::new(
-            elevation.cos() * 0.6,
-            -elevation.sin(),
-            -elevation.cos() * 0.8,
-        );
+        let dir = DVec3::new(elevation.cos() * 0.6, -elevation.sin(), -elevation.cos() * 0.8);
         let src = format!(
             "[camera]\nposition = {}\nlook_at = {}\nfov = 35\n[render]\nbackground = 1\nambient_light = 0\n\
              [[light]]\ndirection = {}\n[[object]]\ntype = \"plane\"\nmaterial = {{ color = 1, ambient = 0, diffuse = 1 }}\n\
@@ -207,10 +199,7 @@ fn floor_seen_and_lit_at_grazing_angles_is_uniform() {
                 );
                 floor += 1;
             }
-            assert!(
-                floor > (SIZE * SIZE / 3) as usize,
-                "floor covers {floor} pixels"
-            );
+            assert!(floor > (SIZE * SIZE / 3) as usize, "floor covers {floor} pixels");
         }
     }
 }

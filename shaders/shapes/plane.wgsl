@@ -1,14 +1,12 @@
 // The plane y = 0 with normal +y. Twin: src/shapes/plane.rs.
 
-fn intersect_plane(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
-    if d.y == 0.0 {
-        return NO_HIT;
+fn intersect_plane(o: vec3<f32>, d: vec3<f32>) -> HitList {
+    var hits: HitList;
+    if d.y != 0.0 {
+        let kind = select(HIT_LEAVE, HIT_ENTER, d.y < 0.0);
+        hit_list_insert(&hits, -o.y / d.y, hit_tag(0u, kind));
     }
-    let t = -o.y / d.y;
-    if t > 0.0 && t < t_max {
-        return t;
-    }
-    return NO_HIT;
+    return hits;
 }
 
 fn plane_surface(p: vec3<f32>) -> ShapeSurface {

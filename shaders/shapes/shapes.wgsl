@@ -1,26 +1,142 @@
-// Dispatch on the shape kind tag. Twin: src/shapes/mod.rs.
+// Hit lists and dispatch on the shape kind tag. Twin: src/shapes/mod.rs.
 
-fn intersect_shape(kind: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
-    switch kind {
+struct HitList {
+    count: u32,
+    t: array<f32, MAX_SHAPE_HITS>,
+    tag: array<u32, MAX_SHAPE_HITS>,
+}
+
+struct ShapeSurface {
+    p: vec3<f32>,
+    n: vec3<f32>,
+}
+
+fn hit_tag(part: u32, kind: u32) -> u32 {
+    return (part << 2u) | kind;
+}
+
+fn tag_part(tag: u32) -> u32 {
+    return tag >> 2u;
+}
+
+fn tag_kind(tag: u32) -> u32 {
+    return tag & 3u;
+}
+
+fn hit_list_insert(list: ptr<function, HitList>, t: f32, tag: u32) {
+    if t <= 0.0 {
+        return;
+    }
+    // Find where t goes, shifting later entries up (the last falls off when full)
+    var i = (*list).count;
+    if i == MAX_SHAPE_HITS {
+        if t >= (*list).t[MAX_SHAPE_HITS - 1u] {
+            return;
+        }
+        i = MAX_SHAPE_HITS - 1u;
+    } else {
+        (*list).count += 1u;
+    }
+    while i > 0u && (*list).t[i - 1u] > t {
+        (*list).t[i] = (*list).t[i - 1u];
+        (*list).tag[i] = (*list).tag[i - 1u];
+        i -= 1u;
+    }
+    (*list).t[i] = t;
+    (*list).tag[i] = tag;
+}
+
+fn intersect_shape(prim: u32, o: vec3<f32>, d: vec3<f32>) -> HitList {
+    let params = primitives[prim].params;
+    let flags = primitives[prim].flags;
+    let data_offset = primitives[prim].data_offset;
+    switch primitives[prim].kind {
         case SHAPE_SPHERE: {
-            return intersect_sphere(o, d, t_max);
+            return intersect_sphere(o, d);
         }
         case SHAPE_PLANE: {
-            return intersect_plane(o, d, t_max);
+            return intersect_plane(o, d);
+        }
+        case SHAPE_BOX: {
+            return intersect_box(o, d);
+        }
+        case SHAPE_DISK: {
+            return intersect_disk(o, d);
+        }
+        case SHAPE_CYLINDER: {
+            return intersect_cylinder(o, d, flags);
+        }
+        case SHAPE_CONE: {
+            return intersect_cone(o, d, params, flags);
+        }
+        case SHAPE_PARABOLOID: {
+            return intersect_paraboloid(o, d, flags);
+        }
+        case SHAPE_HYPERBOLOID: {
+            return intersect_hyperboloid(o, d, params, flags);
+        }
+        case SHAPE_QUADRIC: {
+            return intersect_quadric(o, d, data_offset, flags);
+        }
+        case SHAPE_TORUS: {
+            return intersect_torus(o, d, params);
+        }
+        case SHAPE_SUPERELLIPSOID: {
+            return intersect_superellipsoid(o, d, params);
+        }
+        case SHAPE_TRIANGLE: {
+            return intersect_triangle(o, d, data_offset);
         }
         default: {
-            return NO_HIT;
+            var none: HitList;
+            return none;
         }
     }
 }
 
-fn shape_surface(kind: u32, p: vec3<f32>) -> ShapeSurface {
-    switch kind {
+fn shape_surface(prim: u32, p: vec3<f32>, part: u32) -> ShapeSurface {
+    let params = primitives[prim].params;
+    let flags = primitives[prim].flags;
+    let data_offset = primitives[prim].data_offset;
+    switch primitives[prim].kind {
         case SHAPE_SPHERE: {
             return sphere_surface(p);
         }
-        default: {
+        case SHAPE_PLANE: {
             return plane_surface(p);
+        }
+        case SHAPE_BOX: {
+            return box_surface(p, part);
+        }
+        case SHAPE_DISK: {
+            return disk_surface(p);
+        }
+        case SHAPE_CYLINDER: {
+            return cylinder_surface(p, part);
+        }
+        case SHAPE_CONE: {
+            return cone_surface(p, part, params);
+        }
+        case SHAPE_PARABOLOID: {
+            return paraboloid_surface(p, part);
+        }
+        case SHAPE_HYPERBOLOID: {
+            return hyperboloid_surface(p, part, params);
+        }
+        case SHAPE_QUADRIC: {
+            return quadric_surface(p, part, data_offset);
+        }
+        case SHAPE_TORUS: {
+            return torus_surface(p, params);
+        }
+        case SHAPE_SUPERELLIPSOID: {
+            return superellipsoid_surface(p, params);
+        }
+        case SHAPE_TRIANGLE: {
+            return triangle_surface(p, data_offset, flags);
+        }
+        default: {
+            return ShapeSurface(p, vec3<f32>(0.0, 1.0, 0.0));
         }
     }
 }

@@ -1,6 +1,6 @@
 // The unit sphere at the origin. Twin: src/shapes/sphere.rs.
 
-fn intersect_sphere(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
+fn intersect_sphere(o: vec3<f32>, d: vec3<f32>) -> HitList {
     // Compute sphere quadratic coefficients (half-b form)
     let a = dot(d, d);
     let half_b = dot(o, d);
@@ -10,23 +10,14 @@ fn intersect_sphere(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
     let f = o - (half_b / a) * d;
     let lf = length(f);
     let disc = a * ((1.0 - lf) * (1.0 + lf));
-    // Take the nearest root in range
+    // List the roots in front of the origin
+    var hits: HitList;
     let roots = quadratic_roots(a, half_b, c, disc);
-    if !roots.found {
-        return NO_HIT;
+    if roots.found {
+        hit_list_insert(&hits, roots.t0, hit_tag(0u, HIT_ENTER));
+        hit_list_insert(&hits, roots.t1, hit_tag(0u, HIT_LEAVE));
     }
-    if roots.t0 > 0.0 && roots.t0 < t_max {
-        return roots.t0;
-    }
-    if roots.t1 > 0.0 && roots.t1 < t_max {
-        return roots.t1;
-    }
-    return NO_HIT;
-}
-
-struct ShapeSurface {
-    p: vec3<f32>,
-    n: vec3<f32>,
+    return hits;
 }
 
 fn sphere_surface(p: vec3<f32>) -> ShapeSurface {

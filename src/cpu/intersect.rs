@@ -8,20 +8,23 @@
 use glam::{Mat3, Vec3};
 
 use crate::gpu::layout::GpuPrimitive;
-use crate::math::{Ray, NO_HIT};
+use crate::math::Ray;
 use crate::scene::build::SceneData;
-use crate::shapes::{intersect_shape, shape_surface};
+use crate::shapes::{intersect_shape, shape_surface, tag_part, HitList};
 
 /// `Hit::prim` when nothing was hit.
 pub const NO_PRIMITIVE: u32 = u32::MAX;
 
-/// The nearest hit along a ray: its `t` and the primitive's index.
+/// The nearest hit along a ray: its `t`, the primitive's index and the
+/// hit's tag (part and kind, see `shapes::hit_tag`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
     /// Ray parameter (world-space distance) of the hit.
     pub t: f32,
     /// Index of the primitive hit, or [`NO_PRIMITIVE`].
     pub prim: u32,
+    /// Tag of the crossing.
+    pub tag: u32,
 }
 
 /// The surface record of the one hit that is shaded.
@@ -45,22 +48,20 @@ pub fn object_ray(prim: &GpuPrimitive, ray: &Ray) -> (Vec3, Vec3) {
     (o, d)
 }
 
-/// Nearest `t` in `(0, t_max)` of `ray` with one primitive, or `NO_HIT`.
-pub fn intersect_primitive(prim: &GpuPrimitive, ray: &Ray, t_max: f32) -> f32 {
+/// Every crossing of `ray` with one primitive, `t > 0`, in order.
+pub fn intersect_primitive(data: &SceneData, prim: &GpuPrimitive, ray: &Ray) -> HitList {
     let (o, d) = object_ray(prim, ray);
-    intersect_shape(prim.kind, o, d, t_max)
+    intersect_shape(prim, &data.shape_data, o, d)
 }
 
 /// The nearest hit of `ray` in `(0, t_max)` over all primitives.
 pub fn closest_hit(data: &SceneData, ray: &Ray, t_max: f32) -> Hit {
-    let mut best = Hit {
-        t: t_max,
-        prim: NO_PRIMITIVE,
-    };
+    let mut best = Hit { t: t_max, prim: NO_PRIMITIVE, tag: 0 };
     for i in 0..data.frame.num_primitives {
-        let t = intersect_primitive(&data.primitives[i as usize], ray, best.t);
-        if t != NO_HIT {
-            best = Hit { t, prim: i };
+        // The list is sorted, so its first entry is the primitive's nearest
+        let hits = intersect_primitive(data, &data.primitives[i as usize], ray);
+        if hits.count > 0 && hits.t[0] < best.t {
+            best = Hit { t: hits.t[0], prim: i, tag: hits.tag[0] };
         }
     }
     best
@@ -69,18 +70,20 @@ pub fn closest_hit(data: &SceneData, ray: &Ray, t_max: f32) -> Hit {
 /// Whether anything lies on `ray` in `(0, t_max)`: stops at the first hit.
 pub fn any_hit(data: &SceneData, ray: &Ray, t_max: f32) -> bool {
     for i in 0..data.frame.num_primitives {
-        if intersect_primitive(&data.primitives[i as usize], ray, t_max) != NO_HIT {
+        let hits = intersect_primitive(data, &data.primitives[i as usize], ray);
+        if hits.count > 0 && hits.t[0] < t_max {
             return true;
         }
     }
     false
 }
 
-/// The surface record of `ray` hitting `prim` at `t`.
-pub fn surface_at(prim: &GpuPrimitive, ray: &Ray, t: f32) -> Surface {
+/// The surface record of `ray` hitting `prim` at `t` with tag `tag`.
+pub fn surface_at(data: &SceneData, prim: &GpuPrimitive, ray: &Ray, t: f32, tag: u32) -> Surface {
     // Find the hit point in object space and project it onto the surface
     let (o, d) = object_ray(prim, ray);
-    let (p_object, n_object) = shape_surface(prim.kind, o + t * d);
+    let s = shape_surface(prim, &data.shape_data, o + t * d, tag_part(tag));
+    let (p_object, n_object) = (s.p, s.n);
     // Take the point to world space, with the magnitude of its terms
     let w = prim.world_from_object;
     let p = (w * p_object.extend(1.0)).truncate();

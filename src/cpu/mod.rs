@@ -53,13 +53,7 @@ pub fn render(data: &SceneData, progress: &(dyn Fn(u32, u32) + Sync)) -> (Image,
         .into_par_iter()
         .map(|y| {
             let mut counts = RayCounts::default();
-            let row = (0..width)
-                .map(|x| {
-                    trace::render_pixel(data, x, y, &mut counts)
-                        .extend(1.0)
-                        .to_array()
-                })
-                .collect();
+            let row = (0..width).map(|x| trace::render_pixel(data, x, y, &mut counts).extend(1.0).to_array()).collect();
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, height);
             (row, counts)
         })
@@ -70,12 +64,5 @@ pub fn render(data: &SceneData, progress: &(dyn Fn(u32, u32) + Sync)) -> (Image,
         pixels.extend(row);
         counts.add(&c);
     }
-    (
-        Image {
-            width,
-            height,
-            pixels,
-        },
-        counts,
-    )
+    (Image { width, height, pixels }, counts)
 }

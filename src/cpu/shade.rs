@@ -60,6 +60,5 @@ pub fn shade_local(
         }
     }
     let ambient = mat.ambient * color * data.frame.ambient_light.truncate();
-    (1.0 - mat.transparency) * (ambient + mat.diffuse * color * diffuse_sum)
-        + mat.specular * specular_sum
+    (1.0 - mat.transparency) * (ambient + mat.diffuse * color * diffuse_sum) + mat.specular * specular_sum
 }

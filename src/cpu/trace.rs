@@ -29,11 +29,7 @@ struct PendingRay {
 /// stack of `MAX_TRACE_DEPTH` entries holds any tree up to that depth.
 pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3 {
     let frame = &data.frame;
-    let mut stack = [PendingRay {
-        ray: primary,
-        weight: Vec3::ONE,
-        depth: 1,
-    }; MAX_TRACE_DEPTH as usize];
+    let mut stack = [PendingRay { ray: primary, weight: Vec3::ONE, depth: 1 }; MAX_TRACE_DEPTH as usize];
     let mut sp = 1usize;
     let mut color = Vec3::ZERO;
     while sp > 0 {
@@ -53,7 +49,7 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
             continue;
         }
         let prim = &data.primitives[hit.prim as usize];
-        let surf = surface_at(prim, &ray, hit.t);
+        let surf = surface_at(data, prim, &ray, hit.t, hit.tag);
         let mat = &data.materials[prim.material as usize];
 
         // Face the normal against the ray; entering when it already does
@@ -76,11 +72,7 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
                     let weight = entry.weight * kt;
                     if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH as usize {
                         let origin = offset_ray_origin(surf.p, surf.p_mag, n, t);
-                        stack[sp] = PendingRay {
-                            ray: Ray::new(origin, t.normalize()),
-                            weight,
-                            depth: entry.depth + 1,
-                        };
+                        stack[sp] = PendingRay { ray: Ray::new(origin, t.normalize()), weight, depth: entry.depth + 1 };
                         sp += 1;
                     }
                 }
@@ -94,11 +86,7 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
             if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH as usize {
                 let r = reflect_dir(ray.direction, n);
                 let origin = offset_ray_origin(surf.p, surf.p_mag, n, r);
-                stack[sp] = PendingRay {
-                    ray: Ray::new(origin, r),
-                    weight,
-                    depth: entry.depth + 1,
-                };
+                stack[sp] = PendingRay { ray: Ray::new(origin, r), weight, depth: entry.depth + 1 };
                 sp += 1;
             }
         }

@@ -60,15 +60,9 @@ fn choose(infos: &[wgpu::AdapterInfo]) -> Result<usize, Error> {
         return infos
             .iter()
             .position(|i| i.name.to_lowercase().contains(&wanted))
-            .ok_or_else(|| {
-                Error::NoAdapter(format!(
-                    "no adapter name contains WGPU_ADAPTER_NAME={wanted:?}"
-                ))
-            });
+            .ok_or_else(|| Error::NoAdapter(format!("no adapter name contains WGPU_ADAPTER_NAME={wanted:?}")));
     }
-    Ok((0..infos.len())
-        .min_by_key(|&i| rank(infos[i].device_type))
-        .unwrap_or(0))
+    Ok((0..infos.len()).min_by_key(|&i| rank(infos[i].device_type)).unwrap_or(0))
 }
 
 /// Acquires the chosen adapter's device, with the adapter's own limits (not
@@ -90,11 +84,7 @@ pub fn acquire() -> Result<GpuContext, Error> {
     };
     let (device, queue) = pollster::block_on(adapter.request_device(&desc))
         .map_err(|e| Error::Gpu(format!("cannot open device on {}: {e}", infos[index].name)))?;
-    Ok(GpuContext {
-        device,
-        queue,
-        info: infos[index].clone(),
-    })
+    Ok(GpuContext { device, queue, info: infos[index].clone() })
 }
 
 /// A one-line description of an adapter: name, backend, type, driver.
@@ -105,8 +95,5 @@ pub fn describe(info: &wgpu::AdapterInfo) -> String {
         (true, false) => info.driver_info.clone(),
         (true, true) => "unknown driver".into(),
     };
-    format!(
-        "{} ({:?}, {:?}, {})",
-        info.name, info.backend, info.device_type, driver
-    )
+    format!("{} ({:?}, {:?}, {})", info.name, info.backend, info.device_type, driver)
 }

@@ -25,11 +25,11 @@ pub struct GpuPrimitive {
     pub kind: u32,
     /// Index into the material buffer.
     pub material: u32,
-    /// Reserved for per-primitive flags.
+    /// Shape flags (`shapes::FLAG_*`).
     pub flags: u32,
-    /// Padding.
-    pub _pad: u32,
-    /// Shape parameters (unused by sphere and plane).
+    /// Index of the primitive's first vec4 in the shape-data buffer.
+    pub data_offset: u32,
+    /// Small shape parameters (radii, exponents); see each shape's module.
     pub params: Vec4,
 }
 
@@ -170,33 +170,15 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 kind,
                 material,
                 flags,
-                _pad,
+                data_offset,
                 params
             }
         ),
         layout_of!(
             "Material",
-            GpuMaterial {
-                color,
-                ambient,
-                diffuse,
-                specular,
-                shininess,
-                reflection,
-                transparency,
-                ior,
-                _pad
-            }
+            GpuMaterial { color, ambient, diffuse, specular, shininess, reflection, transparency, ior, _pad }
         ),
-        layout_of!(
-            "Light",
-            GpuLight {
-                vector,
-                radiance,
-                kind,
-                _pad
-            }
-        ),
+        layout_of!("Light", GpuLight { vector, radiance, kind, _pad }),
         layout_of!(
             "Frame",
             GpuFrame {
@@ -220,13 +202,6 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 min_weight
             }
         ),
-        layout_of!(
-            "RayCounters",
-            GpuRayCounters {
-                primary,
-                shadow,
-                secondary
-            }
-        ),
+        layout_of!("RayCounters", GpuRayCounters { primary, shadow, secondary }),
     ]
 }

@@ -67,9 +67,7 @@ fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<(), Error> {
     buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
     rx.recv()
         .map_err(|_| Error::Gpu("buffer mapping was dropped".into()))?
         .map_err(|e| Error::Gpu(format!("cannot map readback buffer: {e}")))
@@ -105,6 +103,7 @@ impl GpuRenderer {
                 storage_entry(3, true),
                 storage_entry(4, false),
                 storage_entry(5, false),
+                storage_entry(6, true),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -123,16 +122,14 @@ impl GpuRenderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("building the render pipeline: {e}")));
         }
-        let renderer = Self {
-            pipeline,
-            bind_group_layout,
-        };
+        let renderer = Self { pipeline, bind_group_layout };
 
         // Warm up with an empty scene and an empty tile
         let empty = SceneData {
             primitives: Vec::new(),
             materials: Vec::new(),
             lights: Vec::new(),
+            shape_data: Vec::new(),
             frame: GpuFrame::zeroed(),
         };
         let buffers = renderer.upload(device, &empty, 16)?;
@@ -142,27 +139,14 @@ impl GpuRenderer {
 
     /// Creates the buffers and bind group for `data`, with a tile buffer of
     /// `tile_bytes`. Refuses, with the sizes, a scene the device cannot hold.
-    fn upload(
-        &self,
-        device: &wgpu::Device,
-        data: &SceneData,
-        tile_bytes: u64,
-    ) -> Result<Buffers, Error> {
+    fn upload(&self, device: &wgpu::Device, data: &SceneData, tile_bytes: u64) -> Result<Buffers, Error> {
         // Check the buffers against the device's limits before creating them
         let limits = device.limits();
         let sizes = [
-            (
-                "primitive",
-                std::mem::size_of_val(data.primitives.as_slice()) as u64,
-            ),
-            (
-                "material",
-                std::mem::size_of_val(data.materials.as_slice()) as u64,
-            ),
-            (
-                "light",
-                std::mem::size_of_val(data.lights.as_slice()) as u64,
-            ),
+            ("primitive", std::mem::size_of_val(data.primitives.as_slice()) as u64),
+            ("material", std::mem::size_of_val(data.materials.as_slice()) as u64),
+            ("light", std::mem::size_of_val(data.lights.as_slice()) as u64),
+            ("shape data", std::mem::size_of_val(data.shape_data.as_slice()) as u64),
             ("tile", tile_bytes),
         ];
         for (what, size) in sizes {
@@ -179,32 +163,18 @@ impl GpuRenderer {
         let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let storage = |label: &str, bytes: &[u8], min: usize| {
             let zeros = vec![0u8; min];
-            let contents = if bytes.is_empty() {
-                zeros.as_slice()
-            } else {
-                bytes
-            };
+            let contents = if bytes.is_empty() { zeros.as_slice() } else { bytes };
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
                 contents,
                 usage: wgpu::BufferUsages::STORAGE,
             })
         };
-        let primitives = storage(
-            "primitives",
-            bytemuck::cast_slice(&data.primitives),
-            std::mem::size_of::<GpuPrimitive>(),
-        );
-        let materials = storage(
-            "materials",
-            bytemuck::cast_slice(&data.materials),
-            std::mem::size_of::<GpuMaterial>(),
-        );
-        let lights = storage(
-            "lights",
-            bytemuck::cast_slice(&data.lights),
-            std::mem::size_of::<GpuLight>(),
-        );
+        let primitives =
+            storage("primitives", bytemuck::cast_slice(&data.primitives), std::mem::size_of::<GpuPrimitive>());
+        let materials = storage("materials", bytemuck::cast_slice(&data.materials), std::mem::size_of::<GpuMaterial>());
+        let lights = storage("lights", bytemuck::cast_slice(&data.lights), std::mem::size_of::<GpuLight>());
+        let shape_data = storage("shape data", bytemuck::cast_slice(&data.shape_data), 16);
         let frame = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame"),
             size: std::mem::size_of::<GpuFrame>() as u64,
@@ -235,48 +205,22 @@ impl GpuRenderer {
             mapped_at_creation: false,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::DeviceLimits(format!(
-                "cannot allocate the scene's GPU buffers: {e}"
-            )));
+            return Err(Error::DeviceLimits(format!("cannot allocate the scene's GPU buffers: {e}")));
         }
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("glint render"),
             layout: &self.bind_group_layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: frame.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: primitives.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: materials.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: lights.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: tile_pixels.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: counters.as_entire_binding(),
-                },
+                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: primitives.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: materials.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: lights.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: tile_pixels.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: counters.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 6, resource: shape_data.as_entire_binding() },
             ],
         });
-        Ok(Buffers {
-            frame,
-            tile_pixels,
-            tile_readback,
-            counters,
-            counters_readback,
-            bind_group,
-        })
+        Ok(Buffers { frame, tile_pixels, tile_readback, counters, counters_readback, bind_group })
     }
 
     /// Traces the tile described by `frame` and blocks until its pixels are
@@ -289,14 +233,10 @@ impl GpuRenderer {
         frame: &GpuFrame,
     ) -> Result<(), Error> {
         queue.write_buffer(&buffers.frame, 0, bytemuck::bytes_of(frame));
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("tile"),
-        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tile") });
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("tile"),
-                timestamp_writes: None,
-            });
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("tile"), timestamp_writes: None });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &buffers.bind_group, &[]);
             pass.dispatch_workgroups(
@@ -358,37 +298,20 @@ impl GpuRenderer {
         }
 
         // Read the ray counters back
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("counters"),
-        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("counters") });
         encoder.copy_buffer_to_buffer(&buffers.counters, 0, &buffers.counters_readback, 0, None);
         queue.submit([encoder.finish()]);
         map_read(device, &buffers.counters_readback)?;
         let c: GpuRayCounters = {
-            let view = buffers
-                .counters_readback
-                .slice(..)
-                .get_mapped_range()
-                .map_err(|e| Error::Gpu(format!("{e}")))?;
+            let view =
+                buffers.counters_readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
             *bytemuck::from_bytes(&view)
         };
         buffers.counters_readback.unmap();
         let trace_secs = start.elapsed().as_secs_f64();
         let word = |w: [u32; 2]| (w[1] as u64) << 32 | w[0] as u64;
-        let counts = RayCounts {
-            primary: word(c.primary),
-            shadow: word(c.shadow),
-            secondary: word(c.secondary),
-        };
-        Ok(GpuRender {
-            image: Image {
-                width,
-                height,
-                pixels,
-            },
-            counts,
-            trace_secs,
-        })
+        let counts = RayCounts { primary: word(c.primary), shadow: word(c.shadow), secondary: word(c.secondary) };
+        Ok(GpuRender { image: Image { width, height, pixels }, counts, trace_secs })
     }
 }
 

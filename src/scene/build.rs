@@ -7,9 +7,7 @@ use glam::Vec4;
 
 use super::transform::normal_from_object;
 use super::{Light, Scene};
-use crate::gpu::layout::{
-    GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT,
-};
+use crate::gpu::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT};
 
 /// Per-render settings that override the scene file (command-line flags).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -33,6 +31,9 @@ pub struct SceneData {
     pub materials: Vec<GpuMaterial>,
     /// Lights.
     pub lights: Vec<GpuLight>,
+    /// Shape parameters that do not fit in a primitive record (quadric
+    /// coefficients, triangle vertices), indexed by `data_offset`.
+    pub shape_data: Vec<Vec4>,
     /// Camera and settings; the tile fields cover the whole image.
     pub frame: GpuFrame,
 }
@@ -75,25 +76,24 @@ impl SceneData {
         };
 
         // Invert each placement in f64, then store the matrices in f32
+        let mut shape_data = Vec::new();
         let primitives = scene
             .objects
             .iter()
             .map(|o| {
                 let object_from_world = o.world_from_object.inverse();
                 let n = normal_from_object(&object_from_world).as_mat3();
+                let data_offset = shape_data.len() as u32;
+                shape_data.extend(o.shape.data());
                 GpuPrimitive {
                     object_from_world: object_from_world.as_mat4(),
                     world_from_object: o.world_from_object.as_mat4(),
-                    normal_from_object: [
-                        n.x_axis.extend(0.0),
-                        n.y_axis.extend(0.0),
-                        n.z_axis.extend(0.0),
-                    ],
+                    normal_from_object: [n.x_axis.extend(0.0), n.y_axis.extend(0.0), n.z_axis.extend(0.0)],
                     kind: o.shape.kind(),
                     material: o.material,
-                    flags: 0,
-                    _pad: 0,
-                    params: Vec4::ZERO,
+                    flags: o.shape.flags(),
+                    data_offset,
+                    params: o.shape.params(),
                 }
             })
             .collect();
@@ -124,10 +124,7 @@ impl SceneData {
                     kind: LIGHT_POINT,
                     _pad: [0; 3],
                 },
-                Light::Directional {
-                    direction,
-                    radiance,
-                } => GpuLight {
+                Light::Directional { direction, radiance } => GpuLight {
                     vector: (-direction).as_vec3().extend(0.0),
                     radiance: radiance.extend(0.0),
                     kind: LIGHT_DIRECTIONAL,
@@ -136,12 +133,7 @@ impl SceneData {
             })
             .collect();
 
-        SceneData {
-            primitives,
-            materials,
-            lights,
-            frame,
-        }
+        SceneData { primitives, materials, lights, shape_data, frame }
     }
 
     /// Image width in pixels.

@@ -109,7 +109,7 @@ pub struct MaterialDesc {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectDesc {
-    /// Shape name: `"sphere"`, `"plane"`.
+    /// Shape name: `"sphere"`, `"plane"`, `"box"`, ... (see `scenes/README.md`).
     #[serde(rename = "type")]
     pub kind: Spanned<String>,
     /// Optional label used in error messages.
@@ -118,14 +118,48 @@ pub struct ObjectDesc {
     pub material: Option<Spanned<MaterialRef>>,
     /// Transforms applied in the order written.
     pub transform: Option<Vec<Spanned<TransformOp>>>,
-    /// Sphere: centre.
+    /// Sphere, disk: centre.
     pub center: Option<Spanned<[f64; 3]>>,
-    /// Sphere: radius.
+    /// Sphere, disk, cylinder: radius.
     pub radius: Option<Spanned<f64>>,
-    /// Plane: normal.
+    /// Plane, disk: normal.
     pub normal: Option<Spanned<[f64; 3]>>,
     /// Plane: signed distance from the origin along `normal`.
     pub distance: Option<Spanned<f64>>,
+    /// Box: minimum corner.
+    pub min: Option<Spanned<[f64; 3]>>,
+    /// Box: maximum corner.
+    pub max: Option<Spanned<[f64; 3]>>,
+    /// Cylinder, cone: centre of the y = 0 end.
+    pub base: Option<Spanned<[f64; 3]>>,
+    /// Cylinder, cone: centre of the y = 1 end.
+    pub cap: Option<Spanned<[f64; 3]>>,
+    /// Cone: radius at the base.
+    pub base_radius: Option<Spanned<f64>>,
+    /// Cone: radius at the cap.
+    pub cap_radius: Option<Spanned<f64>>,
+    /// Cylinder, cone, paraboloid, hyperboloid: leave out the caps.
+    pub open: Option<Spanned<bool>>,
+    /// Hyperboloid: 1 or 2 sheets.
+    pub sheets: Option<Spanned<i64>>,
+    /// Hyperboloid: half-height of the clip |y| <= height.
+    pub height: Option<Spanned<f64>>,
+    /// Quadric: A..J.
+    pub coefficients: Option<Spanned<[f64; 10]>>,
+    /// Quadric: clip box minimum.
+    pub clip_min: Option<Spanned<[f64; 3]>>,
+    /// Quadric: clip box maximum.
+    pub clip_max: Option<Spanned<[f64; 3]>>,
+    /// Torus: major radius.
+    pub major_radius: Option<Spanned<f64>>,
+    /// Torus: minor radius.
+    pub minor_radius: Option<Spanned<f64>>,
+    /// Superellipsoid: `[e, n]`.
+    pub exponents: Option<Spanned<[f64; 2]>>,
+    /// Triangle: the three vertices.
+    pub vertices: Option<Spanned<[[f64; 3]; 3]>>,
+    /// Triangle: per-vertex shading normals.
+    pub normals: Option<Spanned<[[f64; 3]; 3]>>,
 }
 
 /// An object's material: the name of a `[material.NAME]` table, or a table.

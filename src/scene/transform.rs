@@ -44,10 +44,7 @@ pub fn check_placement(m: &DMat4) -> Result<(), TransformProblem> {
         return Err(TransformProblem::NotAffine);
     }
     let linear = DMat3::from_mat4(*m);
-    let largest = linear
-        .to_cols_array()
-        .iter()
-        .fold(0.0f64, |a, &b| a.max(b.abs()));
+    let largest = linear.to_cols_array().iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     let det = linear.determinant();
     if largest == 0.0 || det.abs() <= 1e-8 * largest.powi(3) {
         return Err(TransformProblem::Singular);
@@ -72,24 +69,17 @@ mod tests {
     use crate::scene::format::Triple;
 
     fn compose(ops: &[TransformOp]) -> DMat4 {
-        ops.iter()
-            .fold(DMat4::IDENTITY, |acc, op| op_matrix(op) * acc)
+        ops.iter().fold(DMat4::IDENTITY, |acc, op| op_matrix(op) * acc)
     }
 
     #[test]
     fn steps_apply_in_the_order_written() {
         // Scale then translate: the origin lands on the translation
-        let m = compose(&[
-            TransformOp::Scale(Triple([2.0; 3])),
-            TransformOp::Translate([1.0, 0.0, 0.0]),
-        ]);
+        let m = compose(&[TransformOp::Scale(Triple([2.0; 3])), TransformOp::Translate([1.0, 0.0, 0.0])]);
         assert_eq!(m.transform_point3(DVec3::ZERO), DVec3::new(1.0, 0.0, 0.0));
         assert_eq!(m.transform_point3(DVec3::X), DVec3::new(3.0, 0.0, 0.0));
         // Translate then scale: the translation is scaled too
-        let m = compose(&[
-            TransformOp::Translate([1.0, 0.0, 0.0]),
-            TransformOp::Scale(Triple([2.0; 3])),
-        ]);
+        let m = compose(&[TransformOp::Translate([1.0, 0.0, 0.0]), TransformOp::Scale(Triple([2.0; 3]))]);
         assert_eq!(m.transform_point3(DVec3::ZERO), DVec3::new(2.0, 0.0, 0.0));
     }
 
@@ -124,20 +114,10 @@ mod tests {
         ]);
         check_placement(&m).unwrap();
         let inv = m.inverse();
-        for p in [
-            DVec3::ZERO,
-            DVec3::new(1.0, 2.0, 3.0),
-            DVec3::new(-7.0, 0.5, 1e3),
-        ] {
-            assert!(
-                (inv.transform_point3(m.transform_point3(p)) - p).length()
-                    < 1e-9 * (1.0 + p.length())
-            );
+        for p in [DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0), DVec3::new(-7.0, 0.5, 1e3)] {
+            assert!((inv.transform_point3(m.transform_point3(p)) - p).length() < 1e-9 * (1.0 + p.length()));
         }
-        assert!((m * inv - DMat4::IDENTITY)
-            .to_cols_array()
-            .iter()
-            .all(|v| v.abs() < 1e-12));
+        assert!((m * inv - DMat4::IDENTITY).to_cols_array().iter().all(|v| v.abs() < 1e-12));
     }
 
     #[test]
@@ -157,31 +137,13 @@ mod tests {
 
     #[test]
     fn degenerate_placements_are_refused() {
-        assert_eq!(
-            check_placement(&DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0))),
-            Err(TransformProblem::Singular)
-        );
-        assert_eq!(
-            check_placement(&DMat4::from_scale(DVec3::new(1.0, 1e-9, 1.0))),
-            Err(TransformProblem::Singular)
-        );
-        assert_eq!(
-            check_placement(&DMat4::from_scale(DVec3::splat(1e-6))),
-            Ok(())
-        );
-        assert_eq!(
-            check_placement(&DMat4::from_scale(DVec3::new(1.0, 1e-3, 1.0))),
-            Ok(())
-        );
-        assert_eq!(
-            check_placement(&DMat4::from_scale(DVec3::splat(f64::NAN))),
-            Err(TransformProblem::NonFinite)
-        );
+        assert_eq!(check_placement(&DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0))), Err(TransformProblem::Singular));
+        assert_eq!(check_placement(&DMat4::from_scale(DVec3::new(1.0, 1e-9, 1.0))), Err(TransformProblem::Singular));
+        assert_eq!(check_placement(&DMat4::from_scale(DVec3::splat(1e-6))), Ok(()));
+        assert_eq!(check_placement(&DMat4::from_scale(DVec3::new(1.0, 1e-3, 1.0))), Ok(()));
+        assert_eq!(check_placement(&DMat4::from_scale(DVec3::splat(f64::NAN))), Err(TransformProblem::NonFinite));
         let mut projective = DMat4::IDENTITY;
         projective.x_axis.w = 1.0;
-        assert_eq!(
-            check_placement(&projective),
-            Err(TransformProblem::NotAffine)
-        );
+        assert_eq!(check_placement(&projective), Err(TransformProblem::NotAffine));
     }
 }

@@ -23,17 +23,8 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err<T>(
-        &self,
-        span: std::ops::Range<usize>,
-        message: impl Into<String>,
-    ) -> Result<T, SceneError> {
-        Err(SceneError::at(
-            self.path,
-            self.source,
-            Some(span.start),
-            message,
-        ))
+    fn err<T>(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> Result<T, SceneError> {
+        Err(SceneError::at(self.path, self.source, Some(span.start), message))
     }
 
     fn finite3(&self, v: &Spanned<[f64; 3]>, what: &str) -> Result<DVec3, SceneError> {
@@ -53,22 +44,11 @@ impl Ctx<'_> {
     }
 
     /// A number in `[lo, hi]` (`hi` may be infinite), or the default.
-    fn number(
-        &self,
-        v: &Option<Spanned<f64>>,
-        what: &str,
-        default: f64,
-        lo: f64,
-        hi: f64,
-    ) -> Result<f64, SceneError> {
+    fn number(&self, v: &Option<Spanned<f64>>, what: &str, default: f64, lo: f64, hi: f64) -> Result<f64, SceneError> {
         let Some(v) = v else { return Ok(default) };
         let x = *v.get_ref();
         if !x.is_finite() || x < lo || x > hi {
-            let range = if hi.is_infinite() {
-                format!("at least {lo}")
-            } else {
-                format!("between {lo} and {hi}")
-            };
+            let range = if hi.is_infinite() { format!("at least {lo}") } else { format!("between {lo} and {hi}") };
             return self.err(v.span(), format!("{what} must be {range}, not {x}"));
         }
         Ok(x)
@@ -80,11 +60,7 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
     let ctx = Ctx { path, source };
     let camera = validate_camera(&ctx, &file)?;
     let render = validate_render(&ctx, &file)?;
-    let lights = file
-        .light
-        .iter()
-        .map(|l| validate_light(&ctx, l))
-        .collect::<Result<Vec<_>, _>>()?;
+    let lights = file.light.iter().map(|l| validate_light(&ctx, l)).collect::<Result<Vec<_>, _>>()?;
 
     // Named materials first, in file order of their names; index 0 is the
     // default material for objects that name none.
@@ -101,24 +77,12 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
         objects.push(validate_object(&ctx, index, obj, &mut materials, &by_name)?);
     }
 
-    Ok(Scene {
-        path: path.to_path_buf(),
-        camera,
-        render,
-        lights,
-        materials,
-        objects,
-    })
+    Ok(Scene { path: path.to_path_buf(), camera, render, lights, materials, objects })
 }
 
 fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
     let Some(cam) = &file.camera else {
-        return Err(SceneError::at(
-            ctx.path,
-            ctx.source,
-            None,
-            "missing [camera] table (position, look_at, fov)",
-        ));
+        return Err(SceneError::at(ctx.path, ctx.source, None, "missing [camera] table (position, look_at, fov)"));
     };
     let position = match &cam.position {
         Some(p) => ctx.finite3(p, "camera.position")?,
@@ -136,12 +100,7 @@ fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
     let at = |s: &Option<Spanned<[f64; 3]>>| s.as_ref().map(|s| s.span().start);
     if forward.length() < 1e-12 {
         let off = at(&cam.look_at).or(at(&cam.position));
-        return Err(SceneError::at(
-            ctx.path,
-            ctx.source,
-            off,
-            "camera.look_at must differ from camera.position",
-        ));
+        return Err(SceneError::at(ctx.path, ctx.source, off, "camera.look_at must differ from camera.position"));
     }
     if up.length() < 1e-12 || forward.normalize().cross(up.normalize()).length() < 1e-9 {
         let off = at(&cam.up).or(at(&cam.look_at));
@@ -156,10 +115,7 @@ fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
         Some(f) => {
             let x = *f.get_ref();
             if !(x > 0.0 && x < 180.0) {
-                return ctx.err(
-                    f.span(),
-                    format!("camera.fov must be between 0 and 180 degrees (exclusive), not {x}"),
-                );
+                return ctx.err(f.span(), format!("camera.fov must be between 0 and 180 degrees (exclusive), not {x}"));
             }
             x
         }
@@ -170,10 +126,7 @@ fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
             Some(s) => {
                 let x = *s.get_ref();
                 if x < 1 || x > MAX_IMAGE_SIDE as i64 {
-                    return ctx.err(
-                        s.span(),
-                        format!("{what} must be between 1 and {MAX_IMAGE_SIDE} pixels, not {x}"),
-                    );
+                    return ctx.err(s.span(), format!("{what} must be between 1 and {MAX_IMAGE_SIDE} pixels, not {x}"));
                 }
                 Ok(x as u32)
             }
@@ -191,12 +144,8 @@ fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
 }
 
 fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSettings, SceneError> {
-    let mut settings = RenderSettings {
-        max_depth: 5,
-        min_weight: 1.0 / 255.0,
-        background: Vec3::ZERO,
-        ambient_light: Vec3::ONE,
-    };
+    let mut settings =
+        RenderSettings { max_depth: 5, min_weight: 1.0 / 255.0, background: Vec3::ZERO, ambient_light: Vec3::ONE };
     let Some(r) = &file.render else {
         return Ok(settings);
     };
@@ -210,13 +159,7 @@ fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSettings, SceneE
         }
         settings.max_depth = x as u32;
     }
-    settings.min_weight = ctx.number(
-        &r.min_weight,
-        "render.min_weight",
-        settings.min_weight as f64,
-        0.0,
-        1.0,
-    )? as f32;
+    settings.min_weight = ctx.number(&r.min_weight, "render.min_weight", settings.min_weight as f64, 0.0, 1.0)? as f32;
     if let Some(c) = &r.background {
         settings.background = ctx.color(c, "render.background")?;
     }
@@ -234,32 +177,26 @@ fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneE
     };
     let intensity = ctx.number(&l.intensity, "light.intensity", 1.0, 0.0, f64::INFINITY)?;
     let radiance = color * intensity as f32;
-    let kind =
-        match &l.kind {
-            Some(k) => match k.get_ref().as_str() {
-                "point" | "directional" => k.get_ref().as_str(),
-                other => {
-                    return ctx.err(
-                        k.span(),
-                        format!("unknown light type `{other}` (expected `point` or `directional`)"),
-                    )
-                }
-            },
-            None => match (&l.position, &l.direction) {
-                (Some(_), None) => "point",
-                (None, Some(_)) => "directional",
-                (Some(_), Some(d)) => return ctx.err(
-                    d.span(),
-                    "a light has either `position` (point) or `direction` (directional), not both",
-                ),
-                (None, None) => {
-                    return ctx.err(
-                        light.span(),
-                        "a light needs `position` (point light) or `direction` (directional light)",
-                    )
-                }
-            },
-        };
+    let kind = match &l.kind {
+        Some(k) => match k.get_ref().as_str() {
+            "point" | "directional" => k.get_ref().as_str(),
+            other => {
+                return ctx.err(k.span(), format!("unknown light type `{other}` (expected `point` or `directional`)"))
+            }
+        },
+        None => match (&l.position, &l.direction) {
+            (Some(_), None) => "point",
+            (None, Some(_)) => "directional",
+            (Some(_), Some(d)) => {
+                return ctx
+                    .err(d.span(), "a light has either `position` (point) or `direction` (directional), not both")
+            }
+            (None, None) => {
+                return ctx
+                    .err(light.span(), "a light needs `position` (point light) or `direction` (directional light)")
+            }
+        },
+    };
     if kind == "point" {
         if let Some(d) = &l.direction {
             return ctx.err(d.span(), "a point light has no `direction`");
@@ -267,10 +204,7 @@ fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneE
         let Some(p) = &l.position else {
             return ctx.err(light.span(), "a point light needs `position`");
         };
-        Ok(Light::Point {
-            position: ctx.finite3(p, "light.position")?,
-            radiance,
-        })
+        Ok(Light::Point { position: ctx.finite3(p, "light.position")?, radiance })
     } else {
         if let Some(p) = &l.position {
             return ctx.err(p.span(), "a directional light has no `position`");
@@ -282,10 +216,7 @@ fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneE
         if dir.length() < 1e-12 {
             return ctx.err(d.span(), "light.direction must not be zero");
         }
-        Ok(Light::Directional {
-            direction: dir.normalize(),
-            radiance,
-        })
+        Ok(Light::Directional { direction: dir.normalize(), radiance })
     }
 }
 
@@ -302,16 +233,65 @@ fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material, SceneError
         specular: ctx.number(&m.specular, "specular", d.specular as f64, 0.0, inf)? as f32,
         shininess: ctx.number(&m.shininess, "shininess", d.shininess as f64, 0.0, 1e6)? as f32,
         reflection: ctx.number(&m.reflection, "reflection", d.reflection as f64, 0.0, 1.0)? as f32,
-        transparency: ctx.number(
-            &m.transparency,
-            "transparency",
-            d.transparency as f64,
-            0.0,
-            1.0,
-        )? as f32,
+        transparency: ctx.number(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)? as f32,
         ior: ctx.number(&m.ior, "ior", d.ior as f64, 0.01, 100.0)? as f32,
     })
 }
+
+/// The placement that maps the object-space y axis from 0 to 1 onto the
+/// segment from `base` to `cap`, scaling x and z by `radius`.
+fn axis_placement(base: DVec3, cap: DVec3, radius: f64) -> DMat4 {
+    let axis = cap - base;
+    DMat4::from_translation(base)
+        * DMat4::from_quat(DQuat::from_rotation_arc(DVec3::Y, axis / axis.length()))
+        * DMat4::from_scale(DVec3::new(radius, axis.length(), radius))
+}
+
+/// The keys that only some shapes take: (key, span if present).
+fn shape_keys(o: &ObjectDesc) -> Vec<(&'static str, Option<std::ops::Range<usize>>)> {
+    fn sp<T>(v: &Option<Spanned<T>>) -> Option<std::ops::Range<usize>> {
+        v.as_ref().map(|s| s.span())
+    }
+    vec![
+        ("center", sp(&o.center)),
+        ("radius", sp(&o.radius)),
+        ("normal", sp(&o.normal)),
+        ("distance", sp(&o.distance)),
+        ("min", sp(&o.min)),
+        ("max", sp(&o.max)),
+        ("base", sp(&o.base)),
+        ("cap", sp(&o.cap)),
+        ("base_radius", sp(&o.base_radius)),
+        ("cap_radius", sp(&o.cap_radius)),
+        ("open", sp(&o.open)),
+        ("sheets", sp(&o.sheets)),
+        ("height", sp(&o.height)),
+        ("coefficients", sp(&o.coefficients)),
+        ("clip_min", sp(&o.clip_min)),
+        ("clip_max", sp(&o.clip_max)),
+        ("major_radius", sp(&o.major_radius)),
+        ("minor_radius", sp(&o.minor_radius)),
+        ("exponents", sp(&o.exponents)),
+        ("vertices", sp(&o.vertices)),
+        ("normals", sp(&o.normals)),
+    ]
+}
+
+/// The shape types and the keys each accepts beyond the common ones.
+const SHAPE_TYPES: &[(&str, &[&str])] = &[
+    ("sphere", &["center", "radius"]),
+    ("plane", &["normal", "distance"]),
+    ("box", &["min", "max"]),
+    ("disk", &["center", "normal", "radius"]),
+    ("cylinder", &["base", "cap", "radius", "open"]),
+    ("cone", &["base", "cap", "base_radius", "cap_radius", "open"]),
+    ("paraboloid", &["open"]),
+    ("hyperboloid", &["sheets", "height", "open"]),
+    ("quadric", &["coefficients", "clip_min", "clip_max"]),
+    ("torus", &["major_radius", "minor_radius"]),
+    ("superellipsoid", &["exponents"]),
+    ("triangle", &["vertices", "normals"]),
+];
 
 fn validate_object(
     ctx: &Ctx,
@@ -325,79 +305,199 @@ fn validate_object(
         Some(n) => format!("object `{}`", n.get_ref()),
         None => format!("object {}", index + 1),
     };
-    let shape = match o.kind.get_ref().as_str() {
-        "sphere" => Shape::Sphere,
-        "plane" => Shape::Plane,
-        other => {
-            return ctx.err(
-                o.kind.span(),
-                format!("{label}: unknown object type `{other}` (expected `sphere` or `plane`)"),
-            )
-        }
+    let type_name = o.kind.get_ref().as_str();
+    let Some(&(_, allowed)) = SHAPE_TYPES.iter().find(|(name, _)| *name == type_name) else {
+        let names: Vec<_> = SHAPE_TYPES.iter().map(|(n, _)| format!("`{n}`")).collect();
+        return ctx.err(
+            o.kind.span(),
+            format!("{label}: unknown object type `{type_name}` (expected one of {})", names.join(", ")),
+        );
     };
 
-    // Keys that belong to the other shape are mistakes, not ignored
-    let foreign: &[(&str, Option<std::ops::Range<usize>>)] = match shape {
-        Shape::Sphere => &[
-            ("normal", o.normal.as_ref().map(|s| s.span())),
-            ("distance", o.distance.as_ref().map(|s| s.span())),
-        ],
-        Shape::Plane => &[
-            ("center", o.center.as_ref().map(|s| s.span())),
-            ("radius", o.radius.as_ref().map(|s| s.span())),
-        ],
-    };
-    for (key, span) in foreign {
+    // Keys that belong to other shapes are mistakes, not ignored
+    for (key, span) in shape_keys(o) {
         if let Some(span) = span {
-            return ctx.err(
-                span.clone(),
-                format!("{label}: `{key}` is not a key of a {}", shape.name()),
-            );
+            if !allowed.contains(&key) {
+                return ctx.err(span, format!("{label}: `{key}` is not a key of a {type_name}"));
+            }
         }
     }
 
-    // Build the shape's own placement from its convenience keys
-    let shape_placement = match shape {
-        Shape::Sphere => {
-            let center = match &o.center {
-                Some(c) => ctx.finite3(c, "center")?,
-                None => DVec3::ZERO,
-            };
-            let radius = match &o.radius {
-                Some(r) => {
-                    let x = *r.get_ref();
-                    if !(x.is_finite() && x > 0.0) {
-                        return ctx.err(
-                            r.span(),
-                            format!("{label}: radius must be positive, not {x}"),
-                        );
-                    }
-                    x
+    let point = |v: &Option<Spanned<[f64; 3]>>, what: &str, default: DVec3| match v {
+        Some(p) => ctx.finite3(p, what),
+        None => Ok(default),
+    };
+    let positive = |v: &Option<Spanned<f64>>, what: &str, default: f64| -> Result<f64, SceneError> {
+        match v {
+            Some(r) => {
+                let x = *r.get_ref();
+                if !(x.is_finite() && x > 0.0) {
+                    return ctx.err(r.span(), format!("{label}: {what} must be positive, not {x}"));
                 }
-                None => 1.0,
-            };
-            DMat4::from_translation(center) * DMat4::from_scale(DVec3::splat(radius))
+                Ok(x)
+            }
+            None => Ok(default),
         }
-        Shape::Plane => {
-            let normal = match &o.normal {
-                Some(n) => {
-                    let v = ctx.finite3(n, "normal")?;
-                    if v.length() < 1e-12 {
-                        return ctx.err(n.span(), format!("{label}: normal must not be zero"));
-                    }
-                    v.normalize()
+    };
+    let unit = |v: &Option<Spanned<[f64; 3]>>, what: &str| -> Result<DVec3, SceneError> {
+        match v {
+            Some(n) => {
+                let d = ctx.finite3(n, what)?;
+                if d.length() < 1e-12 {
+                    return ctx.err(n.span(), format!("{label}: {what} must not be zero"));
                 }
-                None => DVec3::Y,
-            };
-            let distance = ctx.number(
-                &o.distance,
-                "distance",
-                0.0,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-            )?;
-            DMat4::from_translation(normal * distance)
+                Ok(d.normalize())
+            }
+            None => Ok(DVec3::Y),
+        }
+    };
+    let open = o.open.as_ref().is_some_and(|b| *b.get_ref());
+    let segment = |ctx: &Ctx| -> Result<(DVec3, DVec3), SceneError> {
+        let base = point(&o.base, "base", DVec3::ZERO)?;
+        let cap = point(&o.cap, "cap", DVec3::Y)?;
+        if (cap - base).length() < 1e-12 {
+            let at = o.cap.as_ref().or(o.base.as_ref()).map_or(obj.span(), |s| s.span());
+            return ctx.err(at, format!("{label}: cap must differ from base"));
+        }
+        Ok((base, cap))
+    };
+
+    // Build the shape and its own placement from its keys
+    let (shape, shape_placement) = match type_name {
+        "sphere" => {
+            let center = point(&o.center, "center", DVec3::ZERO)?;
+            let radius = positive(&o.radius, "radius", 1.0)?;
+            (Shape::Sphere, DMat4::from_translation(center) * DMat4::from_scale(DVec3::splat(radius)))
+        }
+        "plane" => {
+            let normal = unit(&o.normal, "normal")?;
+            let distance = ctx.number(&o.distance, "distance", 0.0, f64::NEG_INFINITY, f64::INFINITY)?;
+            let placement = DMat4::from_translation(normal * distance)
+                * DMat4::from_quat(DQuat::from_rotation_arc(DVec3::Y, normal));
+            (Shape::Plane, placement)
+        }
+        "box" => {
+            let lo = point(&o.min, "min", DVec3::splat(-1.0))?;
+            let hi = point(&o.max, "max", DVec3::splat(1.0))?;
+            if (hi - lo).min_element() <= 0.0 {
+                let at = o.max.as_ref().or(o.min.as_ref()).map_or(obj.span(), |s| s.span());
+                return ctx.err(at, format!("{label}: every component of max must exceed min"));
+            }
+            (Shape::Box, DMat4::from_translation((lo + hi) * 0.5) * DMat4::from_scale((hi - lo) * 0.5))
+        }
+        "disk" => {
+            let center = point(&o.center, "center", DVec3::ZERO)?;
+            let normal = unit(&o.normal, "normal")?;
+            let radius = positive(&o.radius, "radius", 1.0)?;
+            let placement = DMat4::from_translation(center)
                 * DMat4::from_quat(DQuat::from_rotation_arc(DVec3::Y, normal))
+                * DMat4::from_scale(DVec3::splat(radius));
+            (Shape::Disk, placement)
+        }
+        "cylinder" => {
+            let (base, cap) = segment(ctx)?;
+            let radius = positive(&o.radius, "radius", 1.0)?;
+            (Shape::Cylinder { open }, axis_placement(base, cap, radius))
+        }
+        "cone" => {
+            let (base, cap) = segment(ctx)?;
+            let r0 = ctx.number(&o.base_radius, "base_radius", 1.0, 0.0, f64::INFINITY)?;
+            let r1 = ctx.number(&o.cap_radius, "cap_radius", 0.0, 0.0, f64::INFINITY)?;
+            let largest = r0.max(r1);
+            if largest <= 0.0 {
+                let at = o.base_radius.as_ref().or(o.cap_radius.as_ref()).map_or(obj.span(), |s| s.span());
+                return ctx.err(at, format!("{label}: base_radius and cap_radius cannot both be 0"));
+            }
+            let shape = Shape::Cone { base_radius: (r0 / largest) as f32, cap_radius: (r1 / largest) as f32, open };
+            (shape, axis_placement(base, cap, largest))
+        }
+        "paraboloid" => (Shape::Paraboloid { open }, DMat4::IDENTITY),
+        "hyperboloid" => {
+            let k = match &o.sheets {
+                None => 1.0,
+                Some(s) => match *s.get_ref() {
+                    1 => 1.0,
+                    2 => -1.0,
+                    other => return ctx.err(s.span(), format!("{label}: sheets must be 1 or 2, not {other}")),
+                },
+            };
+            let default_height = if k > 0.0 { 1.0 } else { 2.0 };
+            let height = positive(&o.height, "height", default_height)?;
+            if k < 0.0 && height <= 1.0 {
+                let at = o.height.as_ref().map_or(obj.span(), |s| s.span());
+                return ctx
+                    .err(at, format!("{label}: a two-sheet hyperboloid starts at |y| = 1, so height must exceed 1"));
+            }
+            (Shape::Hyperboloid { k, height: height as f32, open }, DMat4::IDENTITY)
+        }
+        "quadric" => {
+            let Some(c) = &o.coefficients else {
+                return ctx.err(obj.span(), format!("{label}: a quadric needs `coefficients` (A..J)"));
+            };
+            let coefficients = c.get_ref().map(|x| x as f32);
+            if c.get_ref().iter().any(|x| !x.is_finite()) || coefficients[..9].iter().all(|&x| x == 0.0) {
+                return ctx
+                    .err(c.span(), format!("{label}: quadric coefficients must be finite and not all of A..I zero"));
+            }
+            let clip = match (&o.clip_min, &o.clip_max) {
+                (None, None) => None,
+                (Some(lo), Some(hi)) => {
+                    let (l, h) = (ctx.finite3(lo, "clip_min")?, ctx.finite3(hi, "clip_max")?);
+                    if (h - l).min_element() <= 0.0 {
+                        return ctx
+                            .err(hi.span(), format!("{label}: every component of clip_max must exceed clip_min"));
+                    }
+                    Some((l.as_vec3(), h.as_vec3()))
+                }
+                (Some(s), None) | (None, Some(s)) => {
+                    return ctx.err(s.span(), format!("{label}: clip_min and clip_max go together"));
+                }
+            };
+            (Shape::Quadric { coefficients, clip }, DMat4::IDENTITY)
+        }
+        "torus" => {
+            let major = positive(&o.major_radius, "major_radius", 1.0)?;
+            let minor = positive(&o.minor_radius, "minor_radius", 0.25)?;
+            if minor >= major {
+                let at = o.minor_radius.as_ref().or(o.major_radius.as_ref()).map_or(obj.span(), |s| s.span());
+                return ctx
+                    .err(at, format!("{label}: minor_radius ({minor}) must be less than major_radius ({major})"));
+            }
+            (Shape::Torus { major: major as f32, minor: minor as f32 }, DMat4::IDENTITY)
+        }
+        "superellipsoid" => {
+            let [e, n] = match &o.exponents {
+                None => [1.0, 1.0],
+                Some(x) => {
+                    let v = *x.get_ref();
+                    if v.iter().any(|&x| !(0.1..=4.0).contains(&x)) {
+                        return ctx
+                            .err(x.span(), format!("{label}: exponents must each be between 0.1 and 4, not {v:?}"));
+                    }
+                    v
+                }
+            };
+            (Shape::Superellipsoid { e: e as f32, n: n as f32 }, DMat4::IDENTITY)
+        }
+        _ => {
+            let Some(v) = &o.vertices else {
+                return ctx.err(obj.span(), format!("{label}: a triangle needs `vertices`"));
+            };
+            let p = v.get_ref().map(DVec3::from);
+            if p.iter().any(|p| !p.is_finite()) || (p[1] - p[0]).cross(p[2] - p[0]).length() < 1e-12 {
+                return ctx.err(v.span(), format!("{label}: the triangle's vertices must be finite and not collinear"));
+            }
+            let normals = match &o.normals {
+                None => None,
+                Some(ns) => {
+                    let n = ns.get_ref().map(DVec3::from);
+                    if n.iter().any(|n| !n.is_finite() || n.length() < 1e-12) {
+                        return ctx.err(ns.span(), format!("{label}: normals must be finite and non-zero"));
+                    }
+                    Some(n.map(|n| n.normalize().as_vec3()))
+                }
+            };
+            (Shape::Triangle { vertices: p.map(|p| p.as_vec3()), normals }, DMat4::IDENTITY)
         }
     };
 
@@ -426,10 +526,7 @@ fn validate_object(
                     } else {
                         format!("defined: {}", known.join(", "))
                     };
-                    return ctx.err(
-                        m.span(),
-                        format!("{label}: unknown material `{name}` ({hint})"),
-                    );
+                    return ctx.err(m.span(), format!("{label}: unknown material `{name}` ({hint})"));
                 }
             },
             MaterialRef::Inline(desc) => {
@@ -439,19 +536,13 @@ fn validate_object(
         },
     };
 
-    Ok(Object {
-        shape,
-        material,
-        world_from_object,
-    })
+    Ok(Object { shape, material, world_from_object })
 }
 
 fn describe(problem: TransformProblem) -> &'static str {
     match problem {
         TransformProblem::NonFinite => "transform has a non-finite entry",
         TransformProblem::NotAffine => "transform matrix must be affine (bottom row [0, 0, 0, 1])",
-        TransformProblem::Singular => {
-            "transform is singular (a zero or near-zero scale flattens the object)"
-        }
+        TransformProblem::Singular => "transform is singular (a zero or near-zero scale flattens the object)",
     }
 }

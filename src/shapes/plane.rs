@@ -14,24 +14,23 @@
 
 use glam::Vec3;
 
-use crate::math::NO_HIT;
+use super::{hit_tag, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};
 
-/// `t` in `(0, t_max)` where the object-space ray `o + t d` meets `y = 0`,
-/// or `NO_HIT` (also for rays parallel to the plane).
-pub fn intersect_plane(o: Vec3, d: Vec3, t_max: f32) -> f32 {
-    if d.y == 0.0 {
-        return NO_HIT;
+/// The crossing of the object-space ray `o + t d` with `y = 0`: entering the
+/// half-space `y < 0` when the ray goes down, leaving it when it goes up;
+/// none for rays parallel to the plane.
+pub fn intersect_plane(o: Vec3, d: Vec3) -> HitList {
+    let mut hits = HitList::new();
+    if d.y != 0.0 {
+        let kind = if d.y < 0.0 { HIT_ENTER } else { HIT_LEAVE };
+        hits.insert(-o.y / d.y, hit_tag(0, kind));
     }
-    let t = -o.y / d.y;
-    if t > 0.0 && t < t_max {
-        return t;
-    }
-    NO_HIT
+    hits
 }
 
 /// The object-space hit point projected onto `y = 0`, and the normal +y.
-pub fn plane_surface(p: Vec3) -> (Vec3, Vec3) {
-    (Vec3::new(p.x, 0.0, p.z), Vec3::Y)
+pub fn plane_surface(p: Vec3) -> ShapeSurface {
+    ShapeSurface { p: Vec3::new(p.x, 0.0, p.z), n: Vec3::Y }
 }
 
 #[cfg(test)]
@@ -42,11 +41,14 @@ mod tests {
     fn matches_the_closed_form() {
         let o = Vec3::new(0.5, 3.0, -2.0);
         let d = Vec3::new(0.0, -1.0, 1.0).normalize();
-        let t = intersect_plane(o, d, f32::MAX);
+        let h = intersect_plane(o, d);
         let expected = 3.0 * 2f64.sqrt();
-        assert!((t as f64 - expected).abs() < 1e-6);
-        assert_eq!(intersect_plane(o, -d, f32::MAX), NO_HIT);
-        assert_eq!(intersect_plane(o, Vec3::X, f32::MAX), NO_HIT);
-        assert_eq!(intersect_plane(o, d, 4.0), NO_HIT);
+        assert_eq!((h.count, h.tag[0]), (1, hit_tag(0, HIT_ENTER)));
+        assert!((h.t[0] as f64 - expected).abs() < 1e-6);
+        assert_eq!(intersect_plane(o, -d).count, 0);
+        assert_eq!(intersect_plane(o, Vec3::X).count, 0);
+        // From below, going up, the ray leaves the half-space
+        let h = intersect_plane(Vec3::new(0.0, -1.0, 0.0), Vec3::Y);
+        assert_eq!((h.count, h.t[0], h.tag[0]), (1, 1.0, hit_tag(0, HIT_LEAVE)));
     }
 }

@@ -13,11 +13,12 @@
 
 use glam::Vec3;
 
-use crate::math::{quadratic_roots, NO_HIT};
+use super::{hit_tag, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};
+use crate::math::quadratic_roots;
 
-/// Nearest `t` in `(0, t_max)` where the object-space ray `o + t d` meets
-/// the unit sphere, or `NO_HIT`.
-pub fn intersect_sphere(o: Vec3, d: Vec3, t_max: f32) -> f32 {
+/// The crossings of the object-space ray `o + t d` with the unit sphere:
+/// entering at the near root, leaving at the far one.
+pub fn intersect_sphere(o: Vec3, d: Vec3) -> HitList {
     // Compute sphere quadratic coefficients (half-b form)
     let a = d.dot(d);
     let half_b = o.dot(d);
@@ -30,30 +31,37 @@ pub fn intersect_sphere(o: Vec3, d: Vec3, t_max: f32) -> f32 {
     let f = o - (half_b / a) * d;
     let lf = f.length();
     let disc = a * ((1.0 - lf) * (1.0 + lf));
-    // Take the nearest root in range
-    let Some((t0, t1)) = quadratic_roots(a, half_b, c, disc) else {
-        return NO_HIT;
-    };
-    if t0 > 0.0 && t0 < t_max {
-        return t0;
+    // List the roots in front of the origin
+    let mut hits = HitList::new();
+    if let Some((t0, t1)) = quadratic_roots(a, half_b, c, disc) {
+        hits.insert(t0, hit_tag(0, HIT_ENTER));
+        hits.insert(t1, hit_tag(0, HIT_LEAVE));
     }
-    if t1 > 0.0 && t1 < t_max {
-        return t1;
-    }
-    NO_HIT
+    hits
 }
 
 /// The object-space hit point projected back onto the sphere (removing the
 /// error of `t`), and the outward normal there.
-pub fn sphere_surface(p: Vec3) -> (Vec3, Vec3) {
+pub fn sphere_surface(p: Vec3) -> ShapeSurface {
     let on_surface = p / p.length();
-    (on_surface, on_surface)
+    ShapeSurface { p: on_surface, n: on_surface }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::NO_HIT;
     use glam::DVec3;
+
+    /// The nearest crossing, or `NO_HIT`.
+    fn nearest(o: Vec3, d: Vec3) -> f32 {
+        let h = intersect_sphere(o, d);
+        if h.count > 0 {
+            h.t[0]
+        } else {
+            NO_HIT
+        }
+    }
 
     /// Nearest positive root in f64 of the ray against the unit sphere.
     fn reference(o: DVec3, d: DVec3) -> Option<f64> {
@@ -80,7 +88,7 @@ mod tests {
             let o = DVec3::new(next(), next(), next()) * 5.0 + DVec3::new(0.0, 0.0, 6.0);
             let target = DVec3::new(next(), next(), next()) * 1.3;
             let d = (target - o).normalize();
-            let t = intersect_sphere(o.as_vec3(), d.as_vec3(), f32::MAX);
+            let t = nearest(o.as_vec3(), d.as_vec3());
             match reference(o, d) {
                 Some(r) => {
                     // Rays within a hair of tangency may go either way in f32
@@ -102,22 +110,16 @@ mod tests {
     }
 
     #[test]
-    fn from_inside_returns_the_far_root_and_respects_t_max() {
-        let t = intersect_sphere(Vec3::ZERO, Vec3::X, f32::MAX);
-        assert_eq!(t, 1.0);
-        assert_eq!(
-            intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 1.5),
-            NO_HIT
-        );
-        assert_eq!(
-            intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 2.5),
-            2.0
-        );
+    fn lists_enter_then_leave_and_only_what_is_ahead() {
+        let h = intersect_sphere(Vec3::new(-3.0, 0.0, 0.0), Vec3::X);
+        assert_eq!(h.count, 2);
+        assert_eq!((h.t[0], h.t[1]), (2.0, 4.0));
+        assert_eq!((h.tag[0], h.tag[1]), (hit_tag(0, HIT_ENTER), hit_tag(0, HIT_LEAVE)));
+        // From inside only the leaving crossing is ahead
+        let h = intersect_sphere(Vec3::ZERO, Vec3::X);
+        assert_eq!((h.count, h.t[0], h.tag[0]), (1, 1.0, hit_tag(0, HIT_LEAVE)));
         // Behind the origin
-        assert_eq!(
-            intersect_sphere(Vec3::new(3.0, 0.0, 0.0), Vec3::X, f32::MAX),
-            NO_HIT
-        );
+        assert_eq!(intersect_sphere(Vec3::new(3.0, 0.0, 0.0), Vec3::X).count, 0);
     }
 
     #[test]
@@ -125,7 +127,7 @@ mod tests {
         // A sphere seen from 10^4 radii away: the naive discriminant loses all
         // of its digits, the closest-approach form keeps them.
         let o = Vec3::new(0.3, 0.0, -1.0e4);
-        let t = intersect_sphere(o, Vec3::Z, f32::MAX);
+        let t = nearest(o, Vec3::Z);
         let expected = 1.0e4 - (1.0f64 - 0.09).sqrt();
         assert!((t as f64 - expected).abs() < 2e-3, "t {t} vs {expected}");
     }

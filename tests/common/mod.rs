@@ -33,8 +33,7 @@ pub fn gpu() -> Option<&'static Gpu> {
         }
         match context::acquire() {
             Ok(ctx) => {
-                let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)
-                    .expect("the render pipeline must build");
+                let renderer = GpuRenderer::new(&ctx.device, &ctx.queue).expect("the render pipeline must build");
                 eprintln!("GPU tests run on {}", context::describe(&ctx.info));
                 Some(Gpu { ctx, renderer })
             }
@@ -52,10 +51,7 @@ pub fn gpu() -> Option<&'static Gpu> {
 
 /// Renders `data` on the GPU.
 pub fn render_gpu(gpu: &Gpu, data: &SceneData) -> Image {
-    gpu.renderer
-        .render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {})
-        .expect("GPU render")
-        .image
+    gpu.renderer.render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {}).expect("GPU render").image
 }
 
 /// Renders `data` on the CPU.
@@ -88,12 +84,7 @@ pub fn parse(source: &str) -> Scene {
 pub fn build(scene: &Scene, width: u32, height: u32, spp: u32) -> SceneData {
     SceneData::build(
         scene,
-        &RenderOptions {
-            width: Some(width),
-            height: Some(height),
-            spp: Some(spp),
-            max_depth: None,
-        },
+        &RenderOptions { width: Some(width), height: Some(height), spp: Some(spp), max_depth: None },
     )
 }
 

@@ -1,0 +1,10 @@
+// The torus in the xz plane. Twin: src/shapes/torus.rs.
+
+fn intersect_torus(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>) -> HitList {
+    var hits: HitList;
+    return hits;
+}
+
+fn torus_surface(p: vec3<f32>, params: vec4<f32>) -> ShapeSurface {
+    return ShapeSurface(p, vec3<f32>(0.0, 1.0, 0.0));
+}
