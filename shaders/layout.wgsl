@@ -53,6 +53,16 @@ struct Frame {
     min_weight: f32,
 }
 
+// The nearest hit of one ray of a batch (see ray_batch.wgsl).
+struct BatchHit {
+    t: f32,
+    prim: u32,
+    tag: u32,
+    _pad: u32,
+    p: vec4<f32>,
+    n: vec4<f32>,
+}
+
 // 64-bit counters as (low, high) words: WGSL has no 64-bit atomics.
 struct RayCounters {
     primary: array<atomic<u32>, 2>,

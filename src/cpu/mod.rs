@@ -9,6 +9,7 @@
 
 pub mod camera;
 pub mod intersect;
+pub mod ray_batch;
 pub mod shade;
 pub mod trace;
 

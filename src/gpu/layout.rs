@@ -126,6 +126,24 @@ pub struct GpuRayCounters {
     pub secondary: [u32; 2],
 }
 
+/// The nearest hit of one ray of a test batch, with its surface record.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuBatchHit {
+    /// Ray parameter of the hit (`T_FAR` on a miss).
+    pub t: f32,
+    /// Primitive index, or `NO_PRIMITIVE` on a miss.
+    pub prim: u32,
+    /// The crossing's tag (part and kind).
+    pub tag: u32,
+    /// Padding.
+    pub _pad: u32,
+    /// World-space hit point; `w` unused.
+    pub p: Vec4,
+    /// Unit world-space normal (outward); `w` unused.
+    pub n: Vec4,
+}
+
 /// Light kind tag of a point light.
 pub const LIGHT_POINT: u32 = 0;
 /// Light kind tag of a directional light.
@@ -136,6 +154,7 @@ const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuFrame>() == 144);
 const _: () = assert!(std::mem::size_of::<GpuRayCounters>() == 24);
+const _: () = assert!(std::mem::size_of::<GpuBatchHit>() == 48);
 
 /// The layout of one struct as Rust sees it: name, size, and each member's
 /// name and byte offset. The `layout` test checks these against naga.
@@ -203,5 +222,6 @@ pub fn struct_layouts() -> Vec<StructLayout> {
             }
         ),
         layout_of!("RayCounters", GpuRayCounters { primary, shadow, secondary }),
+        layout_of!("BatchHit", GpuBatchHit { t, prim, tag, _pad, p, n }),
     ]
 }

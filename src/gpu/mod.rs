@@ -8,5 +8,6 @@
 
 pub mod context;
 pub mod layout;
+pub mod ray_batch;
 pub mod renderer;
 pub mod shader;

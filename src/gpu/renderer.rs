@@ -62,7 +62,7 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 }
 
 /// Blocks until `buffer` is mapped for reading.
-fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<(), Error> {
+pub(crate) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<(), Error> {
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);

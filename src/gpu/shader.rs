@@ -21,6 +21,9 @@ pub const WORKGROUP_SIZE_Y: u32 = 8;
 /// The entry point of the render kernel.
 pub const ENTRY_POINT: &str = "render_tile";
 
+/// The entry point of the ray-batch kernel (tests).
+pub const RAY_BATCH_ENTRY_POINT: &str = "intersect_rays";
+
 /// A shader file's name (under `shaders/`) and its source, embedded at
 /// compile time.
 macro_rules! wgsl {
@@ -51,6 +54,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     wgsl!("intersect.wgsl"),
     wgsl!("shade.wgsl"),
     wgsl!("trace.wgsl"),
+    wgsl!("ray_batch.wgsl"),
 ];
 
 /// An f32 as a WGSL literal that parses back to the same value.

@@ -1,0 +1,135 @@
+//! Runs the ray-batch kernel (`shaders/ray_batch.wgsl`): the nearest hit of
+//! each of a list of world-space rays, for tests that compare the GPU with
+//! the CPU path (`cpu::ray_batch`) ray by ray.
+
+use wgpu::util::DeviceExt;
+
+use super::layout::{GpuBatchHit, GpuFrame};
+use super::renderer::map_read;
+use super::shader::{self, RAY_BATCH_ENTRY_POINT};
+use crate::error::Error;
+use crate::math::Ray;
+use crate::scene::build::SceneData;
+
+/// The ray-batch pipeline.
+pub struct RayBatch {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+impl RayBatch {
+    /// Builds the pipeline.
+    pub fn new(device: &wgpu::Device) -> Result<Self, Error> {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("glint ray batch"),
+            source: wgpu::ShaderSource::Wgsl(shader::source().into()),
+        });
+        let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("glint ray batch"),
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, storage(true)),
+                entry(6, storage(true)),
+                entry(7, storage(true)),
+                entry(8, storage(false)),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("glint ray batch"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("glint ray batch"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(RAY_BATCH_ENTRY_POINT),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!("building the ray-batch pipeline: {e}")));
+        }
+        Ok(Self { pipeline, layout })
+    }
+
+    /// The nearest hit of each ray with the scene, on the GPU (one
+    /// dispatch: at most 64 * 65535 rays).
+    pub fn intersect_rays(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        data: &SceneData,
+        rays: &[Ray],
+    ) -> Result<Vec<GpuBatchHit>, Error> {
+        if rays.is_empty() {
+            return Ok(Vec::new());
+        }
+        // Upload the scene records and the rays as (origin, direction) pairs
+        let init = |label: &str, contents: &[u8], usage| {
+            let zeros = [0u8; 256];
+            let contents = if contents.is_empty() { &zeros[..] } else { contents };
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        let frame = init("frame", bytemuck::bytes_of::<GpuFrame>(&data.frame), wgpu::BufferUsages::UNIFORM);
+        let primitives = init("primitives", bytemuck::cast_slice(&data.primitives), wgpu::BufferUsages::STORAGE);
+        let shape_data = init("shape data", bytemuck::cast_slice(&data.shape_data), wgpu::BufferUsages::STORAGE);
+        let ray_words: Vec<[f32; 4]> =
+            rays.iter().flat_map(|r| [r.origin.extend(1.0).to_array(), r.direction.extend(0.0).to_array()]).collect();
+        let ray_buffer = init("batch rays", bytemuck::cast_slice(&ray_words), wgpu::BufferUsages::STORAGE);
+        let size = (rays.len() * std::mem::size_of::<GpuBatchHit>()) as u64;
+        let hits = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("batch hits"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("batch hits readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("glint ray batch"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: primitives.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 6, resource: shape_data.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 7, resource: ray_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 8, resource: hits.as_entire_binding() },
+            ],
+        });
+
+        // Dispatch one invocation per ray and read the hits back
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ray batch") });
+        {
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("ray batch"), timestamp_writes: None });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            pass.dispatch_workgroups((rays.len() as u32).div_ceil(64), 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&hits, 0, &readback, 0, size);
+        queue.submit([encoder.finish()]);
+        map_read(device, &readback)?;
+        let out = {
+            let view = readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+            bytemuck::cast_slice::<u8, GpuBatchHit>(&view).to_vec()
+        };
+        readback.unmap();
+        Ok(out)
+    }
+}
