@@ -1,10 +1,164 @@
 // The cone over 0 <= y <= 1. Twin: src/shapes/cone.rs.
+// Radius r(y) = r0 + (r1 - r0) y with r0 = params.x, r1 = params.y. Parts: 0
+// the side, 1 the cap at y = 0, 2 the cap at y = 1 (where that radius is not
+// 0). The solid's span along the ray is the overlap of the span inside the
+// side (on the nappe r >= 0) and the span between the cap planes, so its
+// crossings alternate by construction, even at the rims and the apex.
 
 fn intersect_cone(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32) -> HitList {
+    let r0 = params.x;
+    let r1 = params.y;
+    let k = r1 - r0;
+    // Compute the side quadratic x^2 + z^2 - r(y)^2 (half-b form), with the
+    // radius at the origin's height and its rate along the ray
+    let ro = r0 + k * o.y;
+    let rd = k * d.y;
+    let a = d.x * d.x + d.z * d.z - rd * rd;
+    let half_b = o.x * d.x + o.z * d.z - ro * rd;
+    let c = o.x * o.x + o.z * o.z - ro * ro;
+    // Compute the discriminant by Lagrange's identity for the form
+    // x^2 + z^2 - r^2: half_b^2 - a c = w1^2 + w2^2 - w3^2 with
+    // w = (x, z, r) x (dx, dz, dr), which keeps its digits for distant rays
+    let w1 = o.z * rd - ro * d.z;
+    let w2 = ro * d.x - o.x * rd;
+    let w3 = o.x * d.z - o.z * d.x;
+    var disc = w1 * w1 + w2 * w2 - w3 * w3;
+    // Find the span of t inside the side on the nappe r >= 0 (empty when in > out)
+    var side_in = T_FAR;
+    var side_out = -T_FAR;
+    if a > 0.0 {
+        // A ray shallower than the side is inside between the roots, all on
+        // one nappe: keep the span if r >= 0 midway
+        let roots = quadratic_roots(a, half_b, c, disc);
+        if roots.found {
+            let t_mid = 0.5 * (roots.t0 + roots.t1);
+            if ro + t_mid * rd >= 0.0 {
+                side_in = roots.t0;
+                side_out = roots.t1;
+            }
+        }
+    } else if a < 0.0 {
+        // A ray steeper than the side is inside each nappe beyond one root,
+        // so it has real roots (rounding can push disc below 0 for a ray
+        // through the apex); keep the end where r >= 0: the later one if r
+        // grows along the ray
+        disc = max(disc, 0.0);
+        let roots = quadratic_roots(a, half_b, c, disc);
+        if roots.found {
+            if rd > 0.0 {
+                side_in = roots.t1;
+                side_out = T_FAR;
+            } else {
+                side_in = -T_FAR;
+                side_out = roots.t0;
+            }
+        }
+    } else if half_b != 0.0 {
+        // A ray parallel to a generator crosses the side once, where
+        // 2 half_b t + c changes sign; keep the half-line if r >= 0 there
+        let t_lin = -c / (2.0 * half_b);
+        if ro + t_lin * rd >= 0.0 {
+            if half_b > 0.0 {
+                side_in = -T_FAR;
+                side_out = t_lin;
+            } else {
+                side_in = t_lin;
+                side_out = T_FAR;
+            }
+        }
+    }
+    // Find the span of t between the cap planes y = 0 and y = 1; a pointed
+    // end is the apex, part of the side
+    let base_part = select(0u, 1u, r0 > 0.0);
+    let top_part = select(0u, 2u, r1 > 0.0);
+    var cap_in = T_FAR;
+    var cap_out = -T_FAR;
+    var cap_in_part = base_part;
+    var cap_out_part = top_part;
+    if d.y != 0.0 {
+        let t_base = -o.y / d.y;
+        let t_top = (1.0 - o.y) / d.y;
+        if d.y > 0.0 {
+            cap_in = t_base;
+            cap_out = t_top;
+        } else {
+            cap_in = t_top;
+            cap_out = t_base;
+            cap_in_part = top_part;
+            cap_out_part = base_part;
+        }
+    } else if o.y > 0.0 && o.y < 1.0 {
+        cap_in = -T_FAR;
+        cap_out = T_FAR;
+    }
+    // List the crossings
     var hits: HitList;
+    if (flags & FLAG_OPEN) != 0u {
+        cone_insert_open(&hits, side_in, side_out, cap_in, cap_out);
+    } else {
+        cone_insert_span(&hits, side_in, side_out, cap_in, cap_out, cap_in_part, cap_out_part);
+    }
     return hits;
 }
 
+fn cone_insert_span(
+    hits: ptr<function, HitList>,
+    side_in: f32,
+    side_out: f32,
+    cap_in: f32,
+    cap_out: f32,
+    cap_in_part: u32,
+    cap_out_part: u32,
+) {
+    // Keep the later start and the earlier end, tagged by the part they come from
+    let t_in = max(side_in, cap_in);
+    let t_out = min(side_out, cap_out);
+    if t_in < t_out {
+        let part_in = select(cap_in_part, 0u, side_in >= cap_in);
+        let part_out = select(cap_out_part, 0u, side_out <= cap_out);
+        hit_list_insert(hits, t_in, hit_tag(part_in, HIT_ENTER));
+        hit_list_insert(hits, t_out, hit_tag(part_out, HIT_LEAVE));
+    }
+}
+
+fn cone_insert_open(hits: ptr<function, HitList>, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
+    // Keep each root of the side that lies between the cap planes
+    if side_in <= side_out {
+        if side_in > -T_FAR && side_in >= cap_in && side_in <= cap_out {
+            hit_list_insert(hits, side_in, hit_tag(0u, HIT_OPEN));
+        }
+        if side_out < T_FAR && side_out >= cap_in && side_out <= cap_out {
+            hit_list_insert(hits, side_out, hit_tag(0u, HIT_OPEN));
+        }
+    }
+}
+
 fn cone_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurface {
-    return ShapeSurface(p, vec3<f32>(0.0, 1.0, 0.0));
+    if part == 1u {
+        return ShapeSurface(vec3<f32>(p.x, 0.0, p.z), vec3<f32>(0.0, -1.0, 0.0));
+    }
+    if part == 2u {
+        return ShapeSurface(vec3<f32>(p.x, 1.0, p.z), vec3<f32>(0.0, 1.0, 0.0));
+    }
+    let r0 = params.x;
+    let k = params.y - r0;
+    // Clamp the height to the cone's, where the radius is not negative
+    let y = clamp(p.y, 0.0, 1.0);
+    let r = r0 + k * y;
+    // Project radially onto the side (the slope |k| <= 1 keeps this well
+    // conditioned); a point on the axis is the apex and stays
+    let len = sqrt(p.x * p.x + p.z * p.z);
+    var scale = 1.0;
+    if len > 0.0 {
+        scale = r / len;
+    }
+    let x = p.x * scale;
+    let z = p.z * scale;
+    // Take the halved gradient; within 1e-10 of the apex it vanishes (and
+    // its direction is noise), so use the axis out through the apex there
+    var n = vec3<f32>(x, -k * r, z);
+    if dot(n, n) < 1.0e-20 {
+        n = vec3<f32>(0.0, select(-1.0, 1.0, k < 0.0), 0.0);
+    }
+    return ShapeSurface(vec3<f32>(x, y, z), n);
 }

@@ -1,10 +1,105 @@
 // The cylinder x^2 + z^2 = 1, 0 <= y <= 1. Twin: src/shapes/cylinder.rs.
+// Parts: 0 the side, 1 the cap at y = 0, 2 the cap at y = 1. The solid's
+// span along the ray is the overlap of the span inside the infinite cylinder
+// and the span between the cap planes, so its crossings alternate by
+// construction, even at the rims.
 
 fn intersect_cylinder(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
+    // Compute the side quadratic x^2 + z^2 - 1 (half-b form)
+    let a = d.x * d.x + d.z * d.z;
+    let half_b = o.x * d.x + o.z * d.z;
+    let c = o.x * o.x + o.z * o.z - 1.0;
+    // Compute the discriminant as a - (o x d)_y^2 (Lagrange's identity),
+    // which keeps its digits for distant rays
+    let cross = o.x * d.z - o.z * d.x;
+    let disc = a - cross * cross;
+    // Find the span of t inside the infinite cylinder (empty when in > out)
+    var side_in = T_FAR;
+    var side_out = -T_FAR;
+    if a > 0.0 {
+        let roots = quadratic_roots(a, half_b, c, disc);
+        if roots.found {
+            side_in = roots.t0;
+            side_out = roots.t1;
+        }
+    } else if c < 0.0 {
+        // A ray along the axis inside the cylinder never crosses the side
+        side_in = -T_FAR;
+        side_out = T_FAR;
+    }
+    // Find the span of t between the cap planes y = 0 and y = 1
+    var cap_in = T_FAR;
+    var cap_out = -T_FAR;
+    var cap_in_part = 1u;
+    var cap_out_part = 2u;
+    if d.y != 0.0 {
+        let t_base = -o.y / d.y;
+        let t_top = (1.0 - o.y) / d.y;
+        if d.y > 0.0 {
+            cap_in = t_base;
+            cap_out = t_top;
+        } else {
+            cap_in = t_top;
+            cap_out = t_base;
+            cap_in_part = 2u;
+            cap_out_part = 1u;
+        }
+    } else if o.y > 0.0 && o.y < 1.0 {
+        cap_in = -T_FAR;
+        cap_out = T_FAR;
+    }
+    // List the crossings
     var hits: HitList;
+    if (flags & FLAG_OPEN) != 0u {
+        cylinder_insert_open(&hits, side_in, side_out, cap_in, cap_out);
+    } else {
+        cylinder_insert_span(&hits, side_in, side_out, cap_in, cap_out, cap_in_part, cap_out_part);
+    }
     return hits;
 }
 
+fn cylinder_insert_span(
+    hits: ptr<function, HitList>,
+    side_in: f32,
+    side_out: f32,
+    cap_in: f32,
+    cap_out: f32,
+    cap_in_part: u32,
+    cap_out_part: u32,
+) {
+    // Keep the later start and the earlier end, tagged by the part they come from
+    let t_in = max(side_in, cap_in);
+    let t_out = min(side_out, cap_out);
+    if t_in < t_out {
+        let part_in = select(cap_in_part, 0u, side_in >= cap_in);
+        let part_out = select(cap_out_part, 0u, side_out <= cap_out);
+        hit_list_insert(hits, t_in, hit_tag(part_in, HIT_ENTER));
+        hit_list_insert(hits, t_out, hit_tag(part_out, HIT_LEAVE));
+    }
+}
+
+fn cylinder_insert_open(hits: ptr<function, HitList>, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
+    // Keep each root of the side that lies between the cap planes
+    if side_in <= side_out {
+        if side_in > -T_FAR && side_in >= cap_in && side_in <= cap_out {
+            hit_list_insert(hits, side_in, hit_tag(0u, HIT_OPEN));
+        }
+        if side_out < T_FAR && side_out >= cap_in && side_out <= cap_out {
+            hit_list_insert(hits, side_out, hit_tag(0u, HIT_OPEN));
+        }
+    }
+}
+
 fn cylinder_surface(p: vec3<f32>, part: u32) -> ShapeSurface {
-    return ShapeSurface(p, vec3<f32>(0.0, 1.0, 0.0));
+    if part == 1u {
+        return ShapeSurface(vec3<f32>(p.x, 0.0, p.z), vec3<f32>(0.0, -1.0, 0.0));
+    }
+    if part == 2u {
+        return ShapeSurface(vec3<f32>(p.x, 1.0, p.z), vec3<f32>(0.0, 1.0, 0.0));
+    }
+    // Project radially onto the side, keeping the height between the caps
+    let inv_len = 1.0 / sqrt(p.x * p.x + p.z * p.z);
+    let x = p.x * inv_len;
+    let z = p.z * inv_len;
+    return ShapeSurface(vec3<f32>(x, clamp(p.y, 0.0, 1.0), z), vec3<f32>(x, 0.0, z));
 }

@@ -23,6 +23,8 @@ fn tag_kind(tag: u32) -> u32 {
     return tag & 3u;
 }
 
+// Keeps the list sorted; an equal t goes after the entries already there
+// (strict comparison), which keeps leave-then-enter order at tangents.
 fn hit_list_insert(list: ptr<function, HitList>, t: f32, tag: u32) {
     if t <= 0.0 {
         return;

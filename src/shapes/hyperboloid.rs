@@ -13,19 +13,308 @@
 //! height = 1.0        # optional: half-height h (default 1 for one sheet, 2 for two)
 //! open = false        # optional
 //! ```
+//!
+//! The caps have radius sqrt(k + h^2) (validation makes h > 1 for two
+//! sheets). Neither solid is convex: the one-sheet solid narrows at its
+//! waist, and the two-sheet solid is the inside of two bowls. Along a ray
+//! the inside of the surface is one span (a ray shallower than the
+//! asymptotic cone x^2 + z^2 = y^2), or the two spans beyond the roots (a
+//! steeper ray, inside at both ends), or the whole line (a steeper ray up
+//! the throat of one sheet). Each span is cut by the span between the cap
+//! planes, so a ray crosses at most four boundaries (cap, surface, surface,
+//! cap) and, since the spans are disjoint and in order, the crossings
+//! alternate by construction, even at the rims.
 
 use glam::{Vec3, Vec4};
 
-use super::{HitList, ShapeSurface};
+use super::{hit_tag, HitList, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
+use crate::math::{quadratic_roots, T_FAR};
 
-/// Every crossing of the object-space ray `o + t d` with the shape.
-#[allow(unused_variables)]
+/// Every crossing of the object-space ray `o + t d` with the hyperboloid:
+/// the entering and leaving ends of each of its (at most two) spans inside
+/// the solid, or for the open hyperboloid the surface roots between the cap
+/// planes.
 pub fn intersect_hyperboloid(o: Vec3, d: Vec3, params: Vec4, flags: u32) -> HitList {
-    HitList::new()
+    let k = params.x;
+    let h = params.y;
+    // Compute the surface quadratic x^2 + z^2 - y^2 - k (half-b form)
+    let a = d.x * d.x + d.z * d.z - d.y * d.y;
+    let half_b = o.x * d.x + o.z * d.z - o.y * d.y;
+    let c = o.x * o.x + o.z * o.z - o.y * o.y - k;
+    // Compute the discriminant by Lagrange's identity for the form
+    // x^2 + z^2 - y^2: half_b^2 - a c = w_x^2 + w_z^2 - w_y^2 + k a with
+    // w = o x d, which keeps its digits for distant rays where the textbook
+    // form subtracts terms of size |o|^2 |d|^2
+    let w = o.cross(d);
+    let disc = w.x * w.x + w.z * w.z - w.y * w.y + k * a;
+    // Find the (at most two) spans of t inside the surface (empty when in > out)
+    let mut first_in = T_FAR;
+    let mut first_out = -T_FAR;
+    let mut second_in = T_FAR;
+    let mut second_out = -T_FAR;
+    if a > 0.0 {
+        // A ray shallower than the asymptotic cone is inside between the roots
+        if let Some((t0, t1)) = quadratic_roots(a, half_b, c, disc) {
+            first_in = t0;
+            first_out = t1;
+        }
+    } else if a < 0.0 {
+        // A steeper ray is inside beyond the roots, or all along if it has none
+        first_in = -T_FAR;
+        first_out = T_FAR;
+        if let Some((t0, t1)) = quadratic_roots(a, half_b, c, disc) {
+            first_out = t0;
+            second_in = t1;
+            second_out = T_FAR;
+        }
+    } else if half_b != 0.0 {
+        // A ray parallel to the asymptotic cone crosses the surface once,
+        // where 2 half_b t + c changes sign
+        let t_lin = -c / (2.0 * half_b);
+        if half_b > 0.0 {
+            first_in = -T_FAR;
+            first_out = t_lin;
+        } else {
+            first_in = t_lin;
+            first_out = T_FAR;
+        }
+    } else if c < 0.0 {
+        // ... or none, staying inside (along an asymptote through the centre)
+        first_in = -T_FAR;
+        first_out = T_FAR;
+    }
+    // Find the span of t between the cap planes y = -h and y = h
+    let mut cap_in = T_FAR;
+    let mut cap_out = -T_FAR;
+    let mut cap_in_part = 1;
+    let mut cap_out_part = 2;
+    if d.y != 0.0 {
+        let t_low = (-h - o.y) / d.y;
+        let t_high = (h - o.y) / d.y;
+        if d.y > 0.0 {
+            cap_in = t_low;
+            cap_out = t_high;
+        } else {
+            cap_in = t_high;
+            cap_out = t_low;
+            cap_in_part = 2;
+            cap_out_part = 1;
+        }
+    } else if o.y > -h && o.y < h {
+        cap_in = -T_FAR;
+        cap_out = T_FAR;
+    }
+    // List the crossings, span by span
+    let mut hits = HitList::new();
+    if flags & FLAG_OPEN != 0 {
+        hyperboloid_insert_open(&mut hits, first_in, first_out, cap_in, cap_out);
+        hyperboloid_insert_open(&mut hits, second_in, second_out, cap_in, cap_out);
+    } else {
+        hyperboloid_insert_span(&mut hits, first_in, first_out, cap_in, cap_out, cap_in_part, cap_out_part);
+        hyperboloid_insert_span(&mut hits, second_in, second_out, cap_in, cap_out, cap_in_part, cap_out_part);
+    }
+    hits
 }
 
-/// The surface point and outward normal of a hit.
-#[allow(unused_variables)]
+/// Lists the part of the surface span `[side_in, side_out]` between the cap
+/// planes `[cap_in, cap_out]`: entering at the later start, leaving at the
+/// earlier end, each tagged with the part that bounds it (the surface on
+/// ties). Equal t from two spans keep their order (leave, then enter),
+/// since the list inserts an equal t after those already there.
+fn hyperboloid_insert_span(
+    hits: &mut HitList,
+    side_in: f32,
+    side_out: f32,
+    cap_in: f32,
+    cap_out: f32,
+    cap_in_part: u32,
+    cap_out_part: u32,
+) {
+    // Keep the later start and the earlier end, tagged by the part they come from
+    let t_in = side_in.max(cap_in);
+    let t_out = side_out.min(cap_out);
+    if t_in < t_out {
+        let part_in = if side_in >= cap_in { 0 } else { cap_in_part };
+        let part_out = if side_out <= cap_out { 0 } else { cap_out_part };
+        hits.insert(t_in, hit_tag(part_in, HIT_ENTER));
+        hits.insert(t_out, hit_tag(part_out, HIT_LEAVE));
+    }
+}
+
+/// Lists the ends of a surface span that are real roots (not the `T_FAR`
+/// stand-ins for "no end") and lie between the cap planes, as crossings of
+/// the open surface.
+fn hyperboloid_insert_open(hits: &mut HitList, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
+    // Keep each root of the surface that lies between the cap planes
+    if side_in <= side_out {
+        if side_in > -T_FAR && side_in >= cap_in && side_in <= cap_out {
+            hits.insert(side_in, hit_tag(0, HIT_OPEN));
+        }
+        if side_out < T_FAR && side_out >= cap_in && side_out <= cap_out {
+            hits.insert(side_out, hit_tag(0, HIT_OPEN));
+        }
+    }
+}
+
+/// The surface point and outward normal of a hit: a cap's point with its
+/// height set exactly, or the surface point projected onto the surface with
+/// the halved gradient (x, -y, z) of x^2 + z^2 - y^2 - k. One sheet projects
+/// radially (the radius sqrt(k + y^2) has slope |y| / r < 1 in y); two sheets
+/// project vertically (|y| = sqrt(x^2 + z^2 - k) has slope r / |y| < 1 in
+/// the radius), each the well-conditioned direction: the other would turn
+/// the error of y into a large one of the radius near the bowls' vertices.
 pub fn hyperboloid_surface(p: Vec3, part: u32, params: Vec4) -> ShapeSurface {
-    ShapeSurface { p, n: Vec3::Y }
+    let k = params.x;
+    let h = params.y;
+    if part == 1 {
+        return ShapeSurface { p: Vec3::new(p.x, -h, p.z), n: Vec3::NEG_Y };
+    }
+    if part == 2 {
+        return ShapeSurface { p: Vec3::new(p.x, h, p.z), n: Vec3::Y };
+    }
+    // Project onto the surface in its well-conditioned direction
+    let mut q = p;
+    if k > 0.0 {
+        let y = p.y.clamp(-h, h);
+        let len = (p.x * p.x + p.z * p.z).sqrt();
+        let scale = if len > 0.0 { (k + y * y).sqrt() / len } else { 1.0 };
+        q = Vec3::new(p.x * scale, y, p.z * scale);
+    } else {
+        let y = (p.x * p.x + p.z * p.z - k).sqrt();
+        q.y = if p.y >= 0.0 { y } else { -y };
+    }
+    ShapeSurface { p: q, n: Vec3::new(q.x, -q.y, q.z) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::cylinder::capped_quadric_checks::{Cap, Figures, Subject};
+    use crate::shapes::{tag_kind, tag_part};
+    use glam::DVec3;
+
+    /// The hyperboloids tested: (k, h) for one sheet, tall and short, and
+    /// two sheets, tall and barely past the vertices.
+    const SHAPES: [(f32, f32); 4] = [(1.0, 1.0), (1.0, 0.4), (-1.0, 2.0), (-1.0, 1.2)];
+
+    fn subject(k: f32, h: f32, open: bool) -> Subject {
+        let flags = if open { FLAG_OPEN } else { 0 };
+        let params = Vec4::new(k, h, 0.0, 0.0);
+        let (kd, hd) = (k as f64, h as f64);
+        let radius = (kd + hd * hd).sqrt();
+        let caps = if open {
+            vec![]
+        } else {
+            vec![Cap { y: -hd, radius, sign: -1.0, part: 1 }, Cap { y: hd, radius, sign: 1.0, part: 2 }]
+        };
+        Subject {
+            name: format!("hyperboloid k={k} h={h} open={open}"),
+            side: Box::new(move |p: DVec3| p.x * p.x + p.z * p.z - p.y * p.y - kd),
+            keep: Box::new(move |p: DVec3| p.y.abs() <= hd),
+            rims: vec![-hd, hd],
+            caps,
+            rim_circles: vec![(-hd, radius), (hd, radius)],
+            apex: None,
+            open,
+            lo: DVec3::new(-radius, -hd, -radius),
+            hi: DVec3::new(radius, hd, radius),
+            intersect: Box::new(move |o, d| intersect_hyperboloid(o, d, params, flags)),
+            surface: Box::new(move |p, part| hyperboloid_surface(p, part, params)),
+        }
+    }
+
+    fn variants() -> impl Iterator<Item = (u32, Subject)> {
+        let all = SHAPES.into_iter().flat_map(|(k, h)| [false, true].map(move |open| (k, h, open)));
+        all.enumerate().map(|(i, (k, h, open))| (i as u32, subject(k, h, open)))
+    }
+
+    #[test]
+    fn matches_f64_on_seeded_random_rays() {
+        let mut fig = Figures::default();
+        for (i, s) in variants() {
+            fig.merge(s.compare_random_rays(701 + i, 20_000));
+        }
+        eprintln!(
+            "FIGURE hyperboloid: max_t_rel_err={:e} max_normal_err={:e} rays={}",
+            fig.max_t_rel_err, fig.max_normal_err, fig.rays
+        );
+    }
+
+    #[test]
+    fn crossings_alternate_from_outside_inside_and_at_rims() {
+        for (i, s) in variants() {
+            s.check_parity(801 + i, 10_000);
+        }
+    }
+
+    #[test]
+    fn normals_survive_non_uniform_scale_and_rotation() {
+        let mut fig = Figures::default();
+        for (i, s) in variants() {
+            fig.merge(s.check_transformed_normals(901 + i, 10_000));
+        }
+        eprintln!(
+            "FIGURE hyperboloid world_normals: max_t_rel_err={:e} max_normal_err={:e} rays={}",
+            fig.max_t_rel_err, fig.max_normal_err, fig.rays
+        );
+    }
+
+    fn parts_and_kinds(h: &HitList) -> Vec<(u32, u32)> {
+        (0..h.count as usize).map(|i| (tag_part(h.tag[i]), tag_kind(h.tag[i]))).collect()
+    }
+
+    #[test]
+    fn four_crossings_cap_sheet_sheet_cap() {
+        let (enter, leave) = (HIT_ENTER, HIT_LEAVE);
+        // Two sheets, straight down at x = 0.5: the top bowl from its cap to
+        // y = sqrt(1.25), then the bottom bowl from y = -sqrt(1.25) to its cap
+        let two = Vec4::new(-1.0, 2.0, 0.0, 0.0);
+        let h = intersect_hyperboloid(Vec3::new(0.5, 5.0, 0.0), -Vec3::Y, two, 0);
+        assert_eq!(parts_and_kinds(&h), [(2, enter), (0, leave), (0, enter), (1, leave)], "{h:?}");
+        let s = 1.25f32.sqrt();
+        let expected = [3.0, 5.0 - s, 5.0 + s, 7.0];
+        assert!((0..4).all(|i| (h.t[i] - expected[i]).abs() < 1e-5), "{h:?} vs {expected:?}");
+        // One sheet, straight down at x = 1.2 (outside the waist of radius 1):
+        // inside where 1.44 < 1 + y^2, near both caps
+        let one = Vec4::new(1.0, 1.0, 0.0, 0.0);
+        let h = intersect_hyperboloid(Vec3::new(1.2, 3.0, 0.0), -Vec3::Y, one, 0);
+        assert_eq!(parts_and_kinds(&h), [(2, enter), (0, leave), (0, enter), (1, leave)], "{h:?}");
+        let y = 0.44f32.sqrt();
+        let expected = [2.0, 3.0 - y, 3.0 + y, 4.0];
+        assert!((0..4).all(|i| (h.t[i] - expected[i]).abs() < 1e-5), "{h:?} vs {expected:?}");
+        // The same rays on the open surfaces: the two sheet crossings only
+        let h = intersect_hyperboloid(Vec3::new(0.5, 5.0, 0.0), -Vec3::Y, two, FLAG_OPEN);
+        assert_eq!(parts_and_kinds(&h), [(0, HIT_OPEN), (0, HIT_OPEN)], "{h:?}");
+        // Up the throat of one sheet: caps only
+        let h = intersect_hyperboloid(Vec3::new(0.0, -3.0, 0.0), Vec3::Y, one, 0);
+        assert_eq!(parts_and_kinds(&h), [(1, enter), (2, leave)], "{h:?}");
+        assert_eq!(intersect_hyperboloid(Vec3::new(0.0, -3.0, 0.0), Vec3::Y, one, FLAG_OPEN).count, 0);
+        // Along an asymptote through the centre (a = 0, half_b = 0): inside all along
+        let h = intersect_hyperboloid(Vec3::new(-3.0, -3.0, 0.0), Vec3::new(1.0, 1.0, 0.0), one, 0);
+        assert_eq!(parts_and_kinds(&h), [(1, enter), (2, leave)], "{h:?}");
+        assert_eq!((h.t[0], h.t[1]), (2.0, 4.0));
+        // Across between the sheets of two: nothing
+        assert_eq!(intersect_hyperboloid(Vec3::new(-5.0, 0.5, 0.0), Vec3::X, two, 0).count, 0);
+        // Across the waist of one sheet: through the surface twice
+        let h = intersect_hyperboloid(Vec3::new(-5.0, 0.0, 0.0), Vec3::X, one, 0);
+        assert_eq!(parts_and_kinds(&h), [(0, enter), (0, leave)], "{h:?}");
+        assert_eq!((h.t[0], h.t[1]), (4.0, 6.0));
+    }
+
+    #[test]
+    fn surface_snaps_caps_and_projects_well_conditioned() {
+        let two = Vec4::new(-1.0, 2.0, 0.0, 0.0);
+        let s = hyperboloid_surface(Vec3::new(0.3, 1.9999999, 0.1), 2, two);
+        assert_eq!((s.p.y, s.n), (2.0, Vec3::Y));
+        let s = hyperboloid_surface(Vec3::new(0.3, -2.0000002, 0.1), 1, two);
+        assert_eq!((s.p.y, s.n), (-2.0, Vec3::NEG_Y));
+        // Near the vertex of the lower bowl the projection moves y, not the radius
+        let s = hyperboloid_surface(Vec3::new(1e-3, -1.0000003, 0.0), 0, two);
+        assert!((s.p.x - 1e-3).abs() < 1e-9 && (s.p.y + 1.0000005).abs() < 1e-6, "{s:?}");
+        // The lower bowl's solid lies below it, so out is up, towards the gap between the bowls
+        assert!(s.n.normalize().dot(Vec3::Y) > 0.999, "{s:?}");
+        // One sheet projects radially; the waist's normal is horizontal
+        let s = hyperboloid_surface(Vec3::new(0.0, 0.0, -1.0000002), 0, Vec4::new(1.0, 1.0, 0.0, 0.0));
+        assert_eq!((s.p, s.n), (Vec3::NEG_Z, Vec3::NEG_Z));
+    }
 }

@@ -121,7 +121,10 @@ impl HitList {
 }
 
 /// Inserts `(t, tag)` into `list` keeping it sorted by `t` (insertion sort:
-/// lists hold at most four entries). Twin of the WGSL `hit_list_insert`.
+/// lists hold at most four entries). An entry equal in `t` to ones already
+/// there goes after them (the comparison is strict), which shapes rely on to
+/// keep leave-then-enter order at a tangent point. Twin of the WGSL
+/// `hit_list_insert`.
 pub fn hit_list_insert(list: &mut HitList, t: f32, tag: u32) {
     if t <= 0.0 {
         return;

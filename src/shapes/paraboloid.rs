@@ -9,19 +9,198 @@
 //! type = "paraboloid"
 //! open = false        # optional
 //! ```
+//!
+//! The solid is convex: the inside of the paraboloid (which lies in y > 0)
+//! cut by the half-space y < 1. Its span along a ray is the overlap of the
+//! span inside the paraboloid and the span below the cap plane, so the
+//! crossings alternate by construction, even at the rim.
 
 use glam::Vec3;
 
-use super::{HitList, ShapeSurface};
+use super::{hit_tag, HitList, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
+use crate::math::{quadratic_roots, T_FAR};
 
-/// Every crossing of the object-space ray `o + t d` with the shape.
-#[allow(unused_variables)]
+/// Every crossing of the object-space ray `o + t d` with the paraboloid:
+/// the entering and leaving ends of its span inside the solid, or for the
+/// open paraboloid the surface roots below the cap plane.
 pub fn intersect_paraboloid(o: Vec3, d: Vec3, flags: u32) -> HitList {
-    HitList::new()
+    // Compute the surface quadratic x^2 + z^2 - y (half-b form)
+    let a = d.x * d.x + d.z * d.z;
+    let m = o.x * d.x + o.z * d.z;
+    let half_b = m - 0.5 * d.y;
+    let c = o.x * o.x + o.z * o.z - o.y;
+    // Compute the discriminant as (dy / 4 - m) dy + a oy - (o x d)_y^2: by
+    // Lagrange's identity m^2 - a (ox^2 + oz^2) = -(o x d)_y^2, which removes
+    // the two terms of size |o|^2 |d|^2 that cancel for distant rays
+    let cross = o.x * d.z - o.z * d.x;
+    let disc = (0.25 * d.y - m) * d.y + a * o.y - cross * cross;
+    // Find the span of t inside x^2 + z^2 < y (empty when in > out)
+    let mut side_in = T_FAR;
+    let mut side_out = -T_FAR;
+    if a > 0.0 {
+        if let Some((t0, t1)) = quadratic_roots(a, half_b, c, disc) {
+            side_in = t0;
+            side_out = t1;
+        }
+    } else if half_b != 0.0 {
+        // A ray parallel to the axis crosses the surface once, where
+        // 2 half_b t + c changes sign
+        let t_lin = -c / (2.0 * half_b);
+        if half_b > 0.0 {
+            side_in = -T_FAR;
+            side_out = t_lin;
+        } else {
+            side_in = t_lin;
+            side_out = T_FAR;
+        }
+    }
+    // Find the span of t below the cap plane y = 1
+    let mut cap_in = T_FAR;
+    let mut cap_out = -T_FAR;
+    if d.y > 0.0 {
+        cap_in = -T_FAR;
+        cap_out = (1.0 - o.y) / d.y;
+    } else if d.y < 0.0 {
+        cap_in = (1.0 - o.y) / d.y;
+        cap_out = T_FAR;
+    } else if o.y < 1.0 {
+        cap_in = -T_FAR;
+        cap_out = T_FAR;
+    }
+    // List the crossings
+    let mut hits = HitList::new();
+    if flags & FLAG_OPEN != 0 {
+        paraboloid_insert_open(&mut hits, side_in, side_out, cap_in, cap_out);
+    } else {
+        paraboloid_insert_span(&mut hits, side_in, side_out, cap_in, cap_out);
+    }
+    hits
 }
 
-/// The surface point and outward normal of a hit.
-#[allow(unused_variables)]
+/// Lists the part of the surface span `[side_in, side_out]` below the cap
+/// plane `[cap_in, cap_out]`: entering at the later start, leaving at the
+/// earlier end, each tagged with the part that bounds it (the surface on ties).
+fn paraboloid_insert_span(hits: &mut HitList, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
+    // Keep the later start and the earlier end, tagged by the part they come from
+    let t_in = side_in.max(cap_in);
+    let t_out = side_out.min(cap_out);
+    if t_in < t_out {
+        let part_in = if side_in >= cap_in { 0 } else { 1 };
+        let part_out = if side_out <= cap_out { 0 } else { 1 };
+        hits.insert(t_in, hit_tag(part_in, HIT_ENTER));
+        hits.insert(t_out, hit_tag(part_out, HIT_LEAVE));
+    }
+}
+
+/// Lists the ends of the surface span that are real roots (not the `T_FAR`
+/// stand-ins for "no end") and lie below the cap plane, as crossings of the
+/// open surface.
+fn paraboloid_insert_open(hits: &mut HitList, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
+    // Keep each root of the surface that lies below the cap plane
+    if side_in <= side_out {
+        if side_in > -T_FAR && side_in >= cap_in && side_in <= cap_out {
+            hits.insert(side_in, hit_tag(0, HIT_OPEN));
+        }
+        if side_out < T_FAR && side_out >= cap_in && side_out <= cap_out {
+            hits.insert(side_out, hit_tag(0, HIT_OPEN));
+        }
+    }
+}
+
+/// The surface point and outward normal of a hit: the cap's point with its
+/// height set exactly, or the surface point projected vertically onto
+/// y = x^2 + z^2 (well conditioned: the slope 2 sqrt(y) is at most 2) with
+/// the gradient (2x, -1, 2z) of x^2 + z^2 - y.
 pub fn paraboloid_surface(p: Vec3, part: u32) -> ShapeSurface {
-    ShapeSurface { p, n: Vec3::Y }
+    if part == 1 {
+        return ShapeSurface { p: Vec3::new(p.x, 1.0, p.z), n: Vec3::Y };
+    }
+    // Project vertically onto the surface
+    let y = p.x * p.x + p.z * p.z;
+    ShapeSurface { p: Vec3::new(p.x, y, p.z), n: Vec3::new(2.0 * p.x, -1.0, 2.0 * p.z) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::cylinder::capped_quadric_checks::{Cap, Figures, Subject};
+    use crate::shapes::tag_kind;
+    use glam::DVec3;
+
+    fn subject(open: bool) -> Subject {
+        let flags = if open { FLAG_OPEN } else { 0 };
+        let caps = if open { vec![] } else { vec![Cap { y: 1.0, radius: 1.0, sign: 1.0, part: 1 }] };
+        Subject {
+            name: format!("paraboloid open={open}"),
+            side: Box::new(|p: DVec3| p.x * p.x + p.z * p.z - p.y),
+            keep: Box::new(|p: DVec3| p.y <= 1.0),
+            rims: vec![1.0],
+            caps,
+            rim_circles: vec![(1.0, 1.0)],
+            apex: None,
+            open,
+            lo: DVec3::new(-1.0, 0.0, -1.0),
+            hi: DVec3::new(1.0, 1.0, 1.0),
+            intersect: Box::new(move |o, d| intersect_paraboloid(o, d, flags)),
+            surface: Box::new(paraboloid_surface),
+        }
+    }
+
+    #[test]
+    fn matches_f64_on_seeded_random_rays() {
+        let mut fig = Figures::default();
+        for (i, open) in [false, true].into_iter().enumerate() {
+            fig.merge(subject(open).compare_random_rays(401 + i as u32, 40_000));
+        }
+        eprintln!(
+            "FIGURE paraboloid: max_t_rel_err={:e} max_normal_err={:e} rays={}",
+            fig.max_t_rel_err, fig.max_normal_err, fig.rays
+        );
+    }
+
+    #[test]
+    fn crossings_alternate_from_outside_inside_and_at_rims() {
+        for (i, open) in [false, true].into_iter().enumerate() {
+            subject(open).check_parity(501 + i as u32, 20_000);
+        }
+    }
+
+    #[test]
+    fn normals_survive_non_uniform_scale_and_rotation() {
+        let mut fig = Figures::default();
+        for (i, open) in [false, true].into_iter().enumerate() {
+            fig.merge(subject(open).check_transformed_normals(601 + i as u32, 20_000));
+        }
+        eprintln!(
+            "FIGURE paraboloid world_normals: max_t_rel_err={:e} max_normal_err={:e} rays={}",
+            fig.max_t_rel_err, fig.max_normal_err, fig.rays
+        );
+    }
+
+    #[test]
+    fn closed_forms_vertical_rays_and_rim() {
+        // Down the axis: in through the cap, out at the vertex
+        let h = intersect_paraboloid(Vec3::new(0.0, 3.0, 0.0), -Vec3::Y, 0);
+        assert_eq!((h.count, h.t[0], h.t[1]), (2, 2.0, 3.0), "{h:?}");
+        assert_eq!((h.tag[0], h.tag[1]), (hit_tag(1, HIT_ENTER), hit_tag(0, HIT_LEAVE)));
+        // Off the axis (a = 0, the linear case): out where y = 0.25
+        let h = intersect_paraboloid(Vec3::new(0.5, 3.0, 0.0), Vec3::new(0.0, -2.0, 0.0), 0);
+        assert_eq!((h.count, h.t[0], h.t[1]), (2, 1.0, 1.375), "{h:?}");
+        // Up from below: the open surface only
+        let h = intersect_paraboloid(Vec3::new(0.5, -1.0, 0.0), Vec3::Y, FLAG_OPEN);
+        assert_eq!((h.count, h.t[0], h.tag[0]), (1, 1.25, hit_tag(0, HIT_OPEN)), "{h:?}");
+        // Across at y = 0.25: through the surface twice
+        let h = intersect_paraboloid(Vec3::new(-2.0, 0.25, 0.0), Vec3::X, 0);
+        assert_eq!((h.count, h.t[0], h.t[1]), (2, 1.5, 2.5), "{h:?}");
+        // Exactly through the rim at (1, 1, 0), from outside and below
+        for d in [Vec3::new(-1.0, 1.0, 0.0), Vec3::new(-1.0, 0.3, 0.2), Vec3::new(-1.0, 3.0, 0.0)] {
+            let h = intersect_paraboloid(Vec3::new(1.0, 1.0, 0.0) - 2.0 * d, d, 0);
+            assert!(h.count % 2 == 0 && (h.count == 0 || tag_kind(h.tag[0]) == HIT_ENTER), "{d} {h:?}");
+        }
+        // Surface: the cap snaps to y = 1, the side projects vertically
+        let s = paraboloid_surface(Vec3::new(0.3, 0.9999999, 0.1), 1);
+        assert_eq!((s.p.y, s.n), (1.0, Vec3::Y));
+        let s = paraboloid_surface(Vec3::new(0.5, 0.2500001, 0.0), 0);
+        assert_eq!((s.p.y, s.n), (0.25, Vec3::new(1.0, -1.0, 0.0)));
+    }
 }
