@@ -11,6 +11,7 @@ struct Surface {
     p: vec3<f32>,
     p_mag: vec3<f32>,
     n: vec3<f32>,
+    ns: vec3<f32>,
 }
 
 struct ObjectRay {
@@ -67,5 +68,6 @@ fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
         + abs(w[3].xyz);
     // Take the normal to world space by the inverse transpose
     let n = normalize(primitives[prim].normal_from_object * n_object);
-    return Surface(p, p_mag, n);
+    let ns = normalize(primitives[prim].normal_from_object * shading_normal(prim, p_object, n_object));
+    return Surface(p, p_mag, n, ns);
 }

@@ -51,6 +51,10 @@ struct Frame {
     num_primitives: u32,
     num_lights: u32,
     min_weight: f32,
+    pass_samples: u32,
+    accumulate: u32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 // The nearest hit of one ray of a batch (see ray_batch.wgsl).

@@ -14,14 +14,14 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
     return LightSample(lights[light].vector.xyz, T_FAR);
 }
 
-fn shade_local(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: Material, counts: ptr<function, RayCounts>) -> vec3<f32> {
+fn shade_local(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, v: vec3<f32>, mat: Material, counts: ptr<function, RayCounts>) -> vec3<f32> {
     let color = mat.color.xyz;
     var diffuse_sum = vec3<f32>(0.0);
     var specular_sum = vec3<f32>(0.0);
     for (var i = 0u; i < frame.num_lights; i++) {
         let ls = light_direction(i, p);
         let l = ls.l;
-        let n_dot_l = dot(n, l);
+        let n_dot_l = dot(ns, l);
         if n_dot_l <= 0.0 {
             continue;
         }
@@ -34,7 +34,7 @@ fn shade_local(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, v: vec3<f32>, mat: 
         // Accumulate the diffuse and specular terms
         let radiance = lights[i].radiance.xyz;
         diffuse_sum += radiance * n_dot_l;
-        let r = 2.0 * n_dot_l * n - l;
+        let r = 2.0 * n_dot_l * ns - l;
         let r_dot_v = dot(r, v);
         if r_dot_v > 0.0 && mat.specular > 0.0 {
             specular_sum += radiance * pow(r_dot_v, mat.shininess);

@@ -38,11 +38,14 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
         let mat = materials[primitives[hit.prim].material];
 
-        // Face the normal against the ray; entering when it already does
+        // Face the normals against the ray; entering when the geometric one
+        // already does. The geometric normal decides sides and offsets, the
+        // shading normal lights and bends the rays.
         let entering = dot(surf.n, ray.direction) < 0.0;
         let n = select(-surf.n, surf.n, entering);
+        let ns = select(surf.ns, -surf.ns, dot(surf.ns, n) < 0.0);
         let v = -ray.direction;
-        color += entry.weight * shade_local(surf.p, surf.p_mag, n, v, mat, counts);
+        color += entry.weight * shade_local(surf.p, surf.p_mag, n, ns, v, mat, counts);
         if entry.depth >= frame.max_depth {
             continue;
         }
@@ -53,7 +56,12 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         let kt = mat.transparency;
         if kt > 0.0 {
             let eta = select(mat.ior, 1.0 / mat.ior, entering);
-            let refraction = refract_dir(ray.direction, n, eta);
+            // A shading normal may bend the ray back out of the surface:
+            // then refract about the geometric normal instead
+            var refraction = refract_dir(ray.direction, ns, eta);
+            if refraction.valid && dot(refraction.direction, n) >= 0.0 {
+                refraction = refract_dir(ray.direction, n, eta);
+            }
             if refraction.valid {
                 let t = refraction.direction;
                 let weight = entry.weight * kt;
@@ -71,7 +79,12 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         if kr > 0.0 {
             let weight = entry.weight * kr;
             if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH {
-                let r = reflect_dir(ray.direction, n);
+                // Reflect about the shading normal, unless that sends the
+                // ray below the geometric surface
+                var r = reflect_dir(ray.direction, ns);
+                if dot(r, n) <= 0.0 {
+                    r = reflect_dir(ray.direction, n);
+                }
                 let origin = offset_ray_origin(surf.p, surf.p_mag, n, r);
                 stack[sp] = PendingRay(origin, r, weight, entry.depth + 1u);
                 sp += 1u;
@@ -81,27 +94,35 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
     return color;
 }
 
-fn render_pixel(x: u32, y: u32, counts: ptr<function, RayCounts>) -> vec3<f32> {
+fn sample_sum(x: u32, y: u32, first: u32, count: u32, counts: ptr<function, RayCounts>) -> vec3<f32> {
     var sum = vec3<f32>(0.0);
-    for (var s = 0u; s < frame.spp; s++) {
-        let uv = sample_offset(x, y, frame.sample_base + s, frame.spp);
+    for (var s = first; s < first + count; s++) {
+        let uv = sample_offset(x, y, s, frame.spp);
         let ray = camera_ray(f32(x) + uv.x, f32(y) + uv.y);
         sum += trace_ray(ray, counts);
     }
-    return sum * (1.0 / f32(frame.spp));
+    return sum;
 }
 
 var<workgroup> wg_primary: atomic<u32>;
 var<workgroup> wg_shadow: atomic<u32>;
 var<workgroup> wg_secondary: atomic<u32>;
 
+// Traces `frame.pass_samples` samples of each pixel of the tile and adds their
+// sum into `tile_pixels`; the host divides by `frame.spp` after the last pass.
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn render_tile(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) local_index: u32) {
     // Trace this invocation's pixel of the tile
     var counts = RayCounts(0u, 0u, 0u);
     if gid.x < frame.tile_width && gid.y < frame.tile_height {
-        let color = render_pixel(frame.tile_x + gid.x, frame.tile_y + gid.y, &counts);
-        tile_pixels[gid.y * frame.tile_width + gid.x] = vec4<f32>(color, 1.0);
+        let index = gid.y * frame.tile_width + gid.x;
+        let sum = sample_sum(frame.tile_x + gid.x, frame.tile_y + gid.y, frame.sample_base, frame.pass_samples, &counts);
+        // Add to the sum of the earlier passes, in the order the CPU adds
+        var total = sum;
+        if frame.accumulate != 0u {
+            total = tile_pixels[index].xyz + sum;
+        }
+        tile_pixels[index] = vec4<f32>(total, 1.0);
     }
 
     // Sum the ray counts in the workgroup, then add them to the 64-bit

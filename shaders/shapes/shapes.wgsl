@@ -24,7 +24,10 @@ fn tag_kind(tag: u32) -> u32 {
 }
 
 // Keeps the list sorted; an equal t goes after the entries already there
-// (strict comparison), which keeps leave-then-enter order at tangents.
+// (strict comparison), which keeps leave-then-enter order at tangents. The
+// shifts are unrolled (MAX_SHAPE_HITS - 1 = 3 of them) rather than looped:
+// lavapipe ends all loops of an invocation after 65535 iterations in total
+// (see src/gpu/renderer.rs), and this runs for every crossing of every ray.
 fn hit_list_insert(list: ptr<function, HitList>, t: f32, tag: u32) {
     if t <= 0.0 {
         return;
@@ -39,7 +42,17 @@ fn hit_list_insert(list: ptr<function, HitList>, t: f32, tag: u32) {
     } else {
         (*list).count += 1u;
     }
-    while i > 0u && (*list).t[i - 1u] > t {
+    if i > 0u && (*list).t[i - 1u] > t {
+        (*list).t[i] = (*list).t[i - 1u];
+        (*list).tag[i] = (*list).tag[i - 1u];
+        i -= 1u;
+    }
+    if i > 0u && (*list).t[i - 1u] > t {
+        (*list).t[i] = (*list).t[i - 1u];
+        (*list).tag[i] = (*list).tag[i - 1u];
+        i -= 1u;
+    }
+    if i > 0u && (*list).t[i - 1u] > t {
         (*list).t[i] = (*list).t[i - 1u];
         (*list).tag[i] = (*list).tag[i - 1u];
         i -= 1u;
@@ -48,97 +61,78 @@ fn hit_list_insert(list: ptr<function, HitList>, t: f32, tag: u32) {
     (*list).tag[i] = tag;
 }
 
+// The dispatches below are if-chains rather than switches, which lavapipe
+// also runs as loops (see hit_list_insert).
 fn intersect_shape(prim: u32, o: vec3<f32>, d: vec3<f32>) -> HitList {
     let params = primitives[prim].params;
     let flags = primitives[prim].flags;
     let data_offset = primitives[prim].data_offset;
-    switch primitives[prim].kind {
-        case SHAPE_SPHERE: {
-            return intersect_sphere(o, d);
-        }
-        case SHAPE_PLANE: {
-            return intersect_plane(o, d);
-        }
-        case SHAPE_BOX: {
-            return intersect_box(o, d);
-        }
-        case SHAPE_DISK: {
-            return intersect_disk(o, d);
-        }
-        case SHAPE_CYLINDER: {
-            return intersect_cylinder(o, d, flags);
-        }
-        case SHAPE_CONE: {
-            return intersect_cone(o, d, params, flags);
-        }
-        case SHAPE_PARABOLOID: {
-            return intersect_paraboloid(o, d, flags);
-        }
-        case SHAPE_HYPERBOLOID: {
-            return intersect_hyperboloid(o, d, params, flags);
-        }
-        case SHAPE_QUADRIC: {
-            return intersect_quadric(o, d, data_offset, flags);
-        }
-        case SHAPE_TORUS: {
-            return intersect_torus(o, d, params);
-        }
-        case SHAPE_SUPERELLIPSOID: {
-            return intersect_superellipsoid(o, d, params);
-        }
-        case SHAPE_TRIANGLE: {
-            return intersect_triangle(o, d, data_offset);
-        }
-        default: {
-            var none: HitList;
-            return none;
-        }
+    let kind = primitives[prim].kind;
+    if kind == SHAPE_SPHERE {
+        return intersect_sphere(o, d);
+    } else if kind == SHAPE_PLANE {
+        return intersect_plane(o, d);
+    } else if kind == SHAPE_BOX {
+        return intersect_box(o, d);
+    } else if kind == SHAPE_DISK {
+        return intersect_disk(o, d);
+    } else if kind == SHAPE_CYLINDER {
+        return intersect_cylinder(o, d, flags);
+    } else if kind == SHAPE_CONE {
+        return intersect_cone(o, d, params, flags);
+    } else if kind == SHAPE_PARABOLOID {
+        return intersect_paraboloid(o, d, flags);
+    } else if kind == SHAPE_HYPERBOLOID {
+        return intersect_hyperboloid(o, d, params, flags);
+    } else if kind == SHAPE_QUADRIC {
+        return intersect_quadric(o, d, data_offset, flags);
+    } else if kind == SHAPE_TORUS {
+        return intersect_torus(o, d, params);
+    } else if kind == SHAPE_SUPERELLIPSOID {
+        return intersect_superellipsoid(o, d, params);
+    } else if kind == SHAPE_TRIANGLE {
+        return intersect_triangle(o, d, data_offset);
     }
+    var none: HitList;
+    return none;
 }
 
 fn shape_surface(prim: u32, p: vec3<f32>, part: u32) -> ShapeSurface {
     let params = primitives[prim].params;
-    let flags = primitives[prim].flags;
     let data_offset = primitives[prim].data_offset;
-    switch primitives[prim].kind {
-        case SHAPE_SPHERE: {
-            return sphere_surface(p);
-        }
-        case SHAPE_PLANE: {
-            return plane_surface(p);
-        }
-        case SHAPE_BOX: {
-            return box_surface(p, part);
-        }
-        case SHAPE_DISK: {
-            return disk_surface(p);
-        }
-        case SHAPE_CYLINDER: {
-            return cylinder_surface(p, part);
-        }
-        case SHAPE_CONE: {
-            return cone_surface(p, part, params);
-        }
-        case SHAPE_PARABOLOID: {
-            return paraboloid_surface(p, part);
-        }
-        case SHAPE_HYPERBOLOID: {
-            return hyperboloid_surface(p, part, params);
-        }
-        case SHAPE_QUADRIC: {
-            return quadric_surface(p, part, data_offset);
-        }
-        case SHAPE_TORUS: {
-            return torus_surface(p, params);
-        }
-        case SHAPE_SUPERELLIPSOID: {
-            return superellipsoid_surface(p, params);
-        }
-        case SHAPE_TRIANGLE: {
-            return triangle_surface(p, data_offset, flags);
-        }
-        default: {
-            return ShapeSurface(p, vec3<f32>(0.0, 1.0, 0.0));
-        }
+    let kind = primitives[prim].kind;
+    if kind == SHAPE_SPHERE {
+        return sphere_surface(p);
+    } else if kind == SHAPE_PLANE {
+        return plane_surface(p);
+    } else if kind == SHAPE_BOX {
+        return box_surface(p, part);
+    } else if kind == SHAPE_DISK {
+        return disk_surface(p);
+    } else if kind == SHAPE_CYLINDER {
+        return cylinder_surface(p, part);
+    } else if kind == SHAPE_CONE {
+        return cone_surface(p, part, params);
+    } else if kind == SHAPE_PARABOLOID {
+        return paraboloid_surface(p, part);
+    } else if kind == SHAPE_HYPERBOLOID {
+        return hyperboloid_surface(p, part, params);
+    } else if kind == SHAPE_QUADRIC {
+        return quadric_surface(p, part, data_offset);
+    } else if kind == SHAPE_TORUS {
+        return torus_surface(p, params);
+    } else if kind == SHAPE_SUPERELLIPSOID {
+        return superellipsoid_surface(p, params);
+    } else if kind == SHAPE_TRIANGLE {
+        return triangle_surface(p, data_offset);
     }
+    return ShapeSurface(p, vec3<f32>(0.0, 1.0, 0.0));
+}
+
+fn shading_normal(prim: u32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let kind = primitives[prim].kind;
+    if kind == SHAPE_TRIANGLE {
+        return triangle_shading_normal(p, primitives[prim].data_offset, primitives[prim].flags, n);
+    }
+    return n;
 }

@@ -81,7 +81,7 @@ fn intersect_triangle(o: vec3<f32>, d: vec3<f32>, data_offset: u32) -> HitList {
     return hits;
 }
 
-fn triangle_surface(p: vec3<f32>, data_offset: u32, flags: u32) -> ShapeSurface {
+fn triangle_surface(p: vec3<f32>, data_offset: u32) -> ShapeSurface {
     let a = shape_data[data_offset].xyz;
     let b = shape_data[data_offset + 1u].xyz;
     let c = shape_data[data_offset + 2u].xyz;
@@ -90,20 +90,27 @@ fn triangle_surface(p: vec3<f32>, data_offset: u32, flags: u32) -> ShapeSurface 
     let nn = dot(n_g, n_g);
     // Project the point onto the triangle's plane
     let on_plane = p - (dot(n_g, p - a) / nn) * n_g;
+    return ShapeSurface(on_plane, n_g);
+}
+
+fn triangle_shading_normal(p: vec3<f32>, data_offset: u32, flags: u32, n_g: vec3<f32>) -> vec3<f32> {
     if (flags & FLAG_SMOOTH) == 0u {
-        return ShapeSurface(on_plane, n_g);
+        return n_g;
     }
+    let a = shape_data[data_offset].xyz;
+    let b = shape_data[data_offset + 1u].xyz;
+    let c = shape_data[data_offset + 2u].xyz;
+    let nn = dot(n_g, n_g);
     // Recover the barycentrics from the areas of the sub-triangles opposite a and b
-    let w_a = dot(cross(c - b, on_plane - b), n_g) / nn;
-    let w_b = dot(cross(a - c, on_plane - c), n_g) / nn;
+    let w_a = dot(cross(c - b, p - b), n_g) / nn;
+    let w_b = dot(cross(a - c, p - c), n_g) / nn;
     let w_c = 1.0 - w_a - w_b;
     // Interpolate the vertex normals
     let n_s = w_a * shape_data[data_offset + 3u].xyz + w_b * shape_data[data_offset + 4u].xyz
         + w_c * shape_data[data_offset + 5u].xyz;
     // Turn the shading normal to the geometric side, falling back to n_g where it vanishes
     if dot(n_s, n_s) == 0.0 {
-        return ShapeSurface(on_plane, n_g);
+        return n_g;
     }
-    let n = select(n_s, -n_s, dot(n_s, n_g) < 0.0);
-    return ShapeSurface(on_plane, n);
+    return select(n_s, -n_s, dot(n_s, n_g) < 0.0);
 }

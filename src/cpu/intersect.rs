@@ -10,7 +10,7 @@ use glam::{Mat3, Vec3};
 use crate::gpu::layout::GpuPrimitive;
 use crate::math::Ray;
 use crate::scene::build::SceneData;
-use crate::shapes::{intersect_shape, shape_surface, tag_part, HitList};
+use crate::shapes::{intersect_shape, shading_normal, shape_surface, tag_part, HitList};
 
 /// `Hit::prim` when nothing was hit.
 pub const NO_PRIMITIVE: u32 = u32::MAX;
@@ -37,6 +37,9 @@ pub struct Surface {
     pub p_mag: Vec3,
     /// Unit world-space geometric normal, pointing out of the solid.
     pub n: Vec3,
+    /// Unit world-space shading normal, on the same side as `n` (it differs
+    /// from `n` only where a shape interpolates normals).
+    pub ns: Vec3,
 }
 
 /// Moves a world-space ray into the primitive's object space: the origin as
@@ -95,5 +98,6 @@ pub fn surface_at(data: &SceneData, prim: &GpuPrimitive, ray: &Ray, t: f32, tag:
     let nm = prim.normal_from_object;
     let normal_from_object = Mat3::from_cols(nm[0].truncate(), nm[1].truncate(), nm[2].truncate());
     let n = (normal_from_object * n_object).normalize();
-    Surface { p, p_mag, n }
+    let ns = (normal_from_object * shading_normal(prim, &data.shape_data, p_object, n_object)).normalize();
+    Surface { p, p_mag, n, ns }
 }

@@ -23,13 +23,17 @@ pub fn light_direction(light: &GpuLight, p: Vec3) -> (Vec3, f32) {
 /// `(1 - kt) (ka c ambient + sum_l I_l kd c max(0, N.L)) + sum_l I_l ks max(0, R.V)^n`
 /// over the lights whose shadow ray reaches them.
 ///
-/// `p` and `p_mag` come from the surface record, `n` is the unit normal
-/// facing the incoming ray and `v` the unit direction towards the viewer.
+/// `p` and `p_mag` come from the surface record; `n` is the unit geometric
+/// normal and `ns` the unit shading normal, both facing the incoming ray;
+/// `v` is the unit direction towards the viewer. Shadow rays leave from the
+/// side of the geometric surface the light is on; the terms use `ns`.
+#[allow(clippy::too_many_arguments)]
 pub fn shade_local(
     data: &SceneData,
     p: Vec3,
     p_mag: Vec3,
     n: Vec3,
+    ns: Vec3,
     v: Vec3,
     mat: &GpuMaterial,
     counts: &mut RayCounts,
@@ -40,7 +44,7 @@ pub fn shade_local(
     for i in 0..data.frame.num_lights {
         let light = &data.lights[i as usize];
         let (l, dist) = light_direction(light, p);
-        let n_dot_l = n.dot(l);
+        let n_dot_l = ns.dot(l);
         if n_dot_l <= 0.0 {
             continue;
         }
@@ -53,7 +57,7 @@ pub fn shade_local(
         // Accumulate the diffuse and specular terms
         let radiance = light.radiance.truncate();
         diffuse_sum += radiance * n_dot_l;
-        let r = 2.0 * n_dot_l * n - l;
+        let r = 2.0 * n_dot_l * ns - l;
         let r_dot_v = r.dot(v);
         if r_dot_v > 0.0 && mat.specular > 0.0 {
             specular_sum += radiance * r_dot_v.powf(mat.shininess);

@@ -52,11 +52,14 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
         let surf = surface_at(data, prim, &ray, hit.t, hit.tag);
         let mat = &data.materials[prim.material as usize];
 
-        // Face the normal against the ray; entering when it already does
+        // Face the normals against the ray; entering when the geometric one
+        // already does. The geometric normal decides sides and offsets, the
+        // shading normal lights and bends the rays.
         let entering = surf.n.dot(ray.direction) < 0.0;
         let n = if entering { surf.n } else { -surf.n };
+        let ns = if surf.ns.dot(n) < 0.0 { -surf.ns } else { surf.ns };
         let v = -ray.direction;
-        color += entry.weight * shade_local(data, surf.p, surf.p_mag, n, v, mat, counts);
+        color += entry.weight * shade_local(data, surf.p, surf.p_mag, n, ns, v, mat, counts);
         if entry.depth >= frame.max_depth {
             continue;
         }
@@ -67,7 +70,13 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
         let kt = mat.transparency;
         if kt > 0.0 {
             let eta = if entering { 1.0 / mat.ior } else { mat.ior };
-            match refract_dir(ray.direction, n, eta) {
+            // A shading normal may bend the ray back out of the surface:
+            // then refract about the geometric normal instead
+            let refracted = match refract_dir(ray.direction, ns, eta) {
+                Some(t) if t.dot(n) >= 0.0 => refract_dir(ray.direction, n, eta),
+                other => other,
+            };
+            match refracted {
                 Some(t) => {
                     let weight = entry.weight * kt;
                     if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH as usize {
@@ -84,7 +93,12 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
         if kr > 0.0 {
             let weight = entry.weight * kr;
             if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH as usize {
-                let r = reflect_dir(ray.direction, n);
+                // Reflect about the shading normal, unless that sends the
+                // ray below the geometric surface
+                let mut r = reflect_dir(ray.direction, ns);
+                if r.dot(n) <= 0.0 {
+                    r = reflect_dir(ray.direction, n);
+                }
                 let origin = offset_ray_origin(surf.p, surf.p_mag, n, r);
                 stack[sp] = PendingRay { ray: Ray::new(origin, r), weight, depth: entry.depth + 1 };
                 sp += 1;
@@ -94,15 +108,23 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
     color
 }
 
-/// The colour of pixel `(x, y)`: the mean over its `spp` samples, numbered
-/// from `frame.sample_base`.
-pub fn render_pixel(data: &SceneData, x: u32, y: u32, counts: &mut RayCounts) -> Vec3 {
+/// The sum of the colours of samples `first..first + count` of pixel
+/// `(x, y)` (of `frame.spp` in all, which sets the strata), added in order.
+pub fn sample_sum(data: &SceneData, x: u32, y: u32, first: u32, count: u32, counts: &mut RayCounts) -> Vec3 {
     let frame = &data.frame;
     let mut sum = Vec3::ZERO;
-    for s in 0..frame.spp {
-        let (u, v) = sample_offset(x, y, frame.sample_base + s, frame.spp);
+    for s in first..first + count {
+        let (u, v) = sample_offset(x, y, s, frame.spp);
         let ray = camera_ray(frame, x as f32 + u, y as f32 + v);
         sum += trace_ray(data, ray, counts);
     }
-    sum * (1.0 / frame.spp as f32)
+    sum
+}
+
+/// The colour of pixel `(x, y)`: the mean over its `spp` samples, numbered
+/// from `frame.sample_base`. The GPU adds the same samples one dispatch at a
+/// time, in the same order, and divides the same way.
+pub fn render_pixel(data: &SceneData, x: u32, y: u32, counts: &mut RayCounts) -> Vec3 {
+    let frame = &data.frame;
+    sample_sum(data, x, y, frame.sample_base, frame.spp, counts) * (1.0 / frame.spp as f32)
 }

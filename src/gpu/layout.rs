@@ -111,6 +111,16 @@ pub struct GpuFrame {
     pub num_lights: u32,
     /// Weight below which secondary rays are not traced.
     pub min_weight: f32,
+    /// Samples this dispatch traces per pixel, from `sample_base` on (the
+    /// renderer traces one per dispatch: see `gpu::renderer`).
+    pub pass_samples: u32,
+    /// Non-zero: add this dispatch's sample sum to the tile buffer rather
+    /// than overwrite it.
+    pub accumulate: u32,
+    /// Padding.
+    pub _pad0: u32,
+    /// Padding.
+    pub _pad1: u32,
 }
 
 /// Counters of traced rays, kept as 64-bit values split into two u32 words
@@ -152,7 +162,7 @@ pub const LIGHT_DIRECTIONAL: u32 = 1;
 const _: () = assert!(std::mem::size_of::<GpuPrimitive>() == 208);
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 48);
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 144);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 160);
 const _: () = assert!(std::mem::size_of::<GpuRayCounters>() == 24);
 const _: () = assert!(std::mem::size_of::<GpuBatchHit>() == 48);
 
@@ -218,7 +228,11 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 max_depth,
                 num_primitives,
                 num_lights,
-                min_weight
+                min_weight,
+                pass_samples,
+                accumulate,
+                _pad0,
+                _pad1
             }
         ),
         layout_of!("RayCounters", GpuRayCounters { primary, shadow, secondary }),

@@ -20,17 +20,16 @@ use crate::error::Error;
 use crate::image::Image;
 use crate::scene::build::SceneData;
 
-/// The side of a square tile for `spp` samples per pixel: 256 pixels up to
-/// 4 spp, halving as the samples grow, so one submission traces at most
-/// about 2^18 camera rays.
-pub fn tile_size(spp: u32) -> u32 {
-    match spp {
-        0..=4 => 256,
-        5..=16 => 128,
-        17..=64 => 64,
-        _ => 32,
-    }
-}
+/// The side of a square tile, in pixels.
+pub const TILE_SIZE: u32 = 256;
+
+/// Samples per pixel traced by one dispatch. One: lavapipe (llvmpipe) ends
+/// every loop of a shader invocation early once all its loops together have
+/// run 65535 iterations (Mesa's LP_MAX_TGSI_LOOP_ITERATIONS), which a deep
+/// ray tree over a few dozen primitives reaches; one sample per dispatch
+/// keeps each invocation's work to one ray tree. It also keeps every
+/// submission short on any driver.
+pub const SAMPLES_PER_DISPATCH: u32 = 1;
 
 /// The compute pipeline, built once per device.
 pub struct GpuRenderer {
@@ -133,7 +132,7 @@ impl GpuRenderer {
             frame: GpuFrame::zeroed(),
         };
         let buffers = renderer.upload(device, &empty, 16)?;
-        renderer.dispatch_tile(device, queue, &buffers, &empty.frame)?;
+        renderer.dispatch_tile(device, queue, &buffers, &empty.frame, true)?;
         Ok(renderer)
     }
 
@@ -223,14 +222,16 @@ impl GpuRenderer {
         Ok(Buffers { frame, tile_pixels, tile_readback, counters, counters_readback, bind_group })
     }
 
-    /// Traces the tile described by `frame` and blocks until its pixels are
-    /// in `buffers.tile_readback`, mapped. The caller unmaps it.
+    /// Traces one pass over the tile described by `frame`; with `read_back`,
+    /// also copies the tile out and blocks until `buffers.tile_readback` is
+    /// mapped (the caller unmaps it).
     fn dispatch_tile(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         buffers: &Buffers,
         frame: &GpuFrame,
+        read_back: bool,
     ) -> Result<(), Error> {
         queue.write_buffer(&buffers.frame, 0, bytemuck::bytes_of(frame));
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tile") });
@@ -244,6 +245,10 @@ impl GpuRenderer {
                 frame.tile_height.div_ceil(WORKGROUP_SIZE_Y).max(1),
                 1,
             );
+        }
+        if !read_back {
+            queue.submit([encoder.finish()]);
+            return Ok(());
         }
         let used = ((frame.tile_width * frame.tile_height) as u64 * 16).max(16);
         encoder.copy_buffer_to_buffer(&buffers.tile_pixels, 0, &buffers.tile_readback, 0, used);
@@ -260,13 +265,17 @@ impl GpuRenderer {
         progress: &dyn Fn(u32, u32),
     ) -> Result<GpuRender, Error> {
         let (width, height) = (data.width(), data.height());
-        let tile = tile_size(data.frame.spp).min(width.max(height));
+        let tile = TILE_SIZE.min(width.max(height));
         let buffers = self.upload(device, data, (tile as u64) * (tile as u64) * 16)?;
 
-        // Render tile by tile, reading each back into the image
+        // Render tile by tile, one sample per dispatch, reading each tile's
+        // sums back into the image once its last sample is in
         let tiles_x = width.div_ceil(tile);
         let tiles_y = height.div_ceil(tile);
-        let total = tiles_x * tiles_y;
+        let spp = data.frame.spp;
+        let passes = spp.div_ceil(SAMPLES_PER_DISPATCH);
+        let total = tiles_x * tiles_y * passes;
+        let inv_spp = 1.0 / spp as f32;
         let mut pixels = vec![[0f32; 4]; (width * height) as usize];
         let start = Instant::now();
         for ty in 0..tiles_y {
@@ -276,7 +285,14 @@ impl GpuRenderer {
                 frame.tile_y = ty * tile;
                 frame.tile_width = tile.min(width - frame.tile_x);
                 frame.tile_height = tile.min(height - frame.tile_y);
-                self.dispatch_tile(device, queue, &buffers, &frame)?;
+                for pass in 0..passes {
+                    let first = pass * SAMPLES_PER_DISPATCH;
+                    frame.sample_base = data.frame.sample_base + first;
+                    frame.pass_samples = SAMPLES_PER_DISPATCH.min(spp - first);
+                    frame.accumulate = (pass > 0) as u32;
+                    self.dispatch_tile(device, queue, &buffers, &frame, pass + 1 == passes)?;
+                    progress((ty * tiles_x + tx) * passes + pass + 1, total);
+                }
                 {
                     let used = (frame.tile_width * frame.tile_height) as u64 * 16;
                     let view = buffers
@@ -285,15 +301,17 @@ impl GpuRenderer {
                         .get_mapped_range()
                         .map_err(|e| Error::Gpu(format!("{e}")))?;
                     let tile_data: &[[f32; 4]] = bytemuck::cast_slice(&view);
+                    // Divide the sums by spp exactly as the CPU path does
                     for row in 0..frame.tile_height {
                         let src = (row * frame.tile_width) as usize;
                         let dst = ((frame.tile_y + row) * width + frame.tile_x) as usize;
-                        let n = frame.tile_width as usize;
-                        pixels[dst..dst + n].copy_from_slice(&tile_data[src..src + n]);
+                        for k in 0..frame.tile_width as usize {
+                            let [r, g, b, _] = tile_data[src + k];
+                            pixels[dst + k] = [r * inv_spp, g * inv_spp, b * inv_spp, 1.0];
+                        }
                     }
                 }
                 buffers.tile_readback.unmap();
-                progress(ty * tiles_x + tx + 1, total);
             }
         }
 

@@ -73,6 +73,10 @@ impl SceneData {
             num_primitives: scene.objects.len() as u32,
             num_lights: scene.lights.len() as u32,
             min_weight: scene.render.min_weight,
+            pass_samples: options.spp.unwrap_or(1),
+            accumulate: 0,
+            _pad0: 0,
+            _pad1: 0,
         };
 
         // Invert each placement in f64, then store the matrices in f32

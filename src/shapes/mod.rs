@@ -72,6 +72,8 @@ pub const FLAG_SMOOTH: u32 = 4;
 /// four; every quadric (clipped or capped) at most four; the box, sphere and
 /// cylinder two. The superellipsoid reports its first four (see its module).
 pub const MAX_SHAPE_HITS: usize = 4;
+// The WGSL `hit_list_insert` unrolls its shifts for exactly this capacity
+const _: () = assert!(MAX_SHAPE_HITS == 4);
 
 /// Hit kind (low two bits of a tag): the ray leaves the solid here.
 pub const HIT_LEAVE: u32 = 0;
@@ -139,10 +141,13 @@ pub fn hit_list_insert(list: &mut HitList, t: f32, tag: u32) {
     } else {
         list.count += 1;
     }
-    while i > 0 && list.t[i - 1] > t {
-        list.t[i] = list.t[i - 1];
-        list.tag[i] = list.tag[i - 1];
-        i -= 1;
+    // At most MAX_SHAPE_HITS - 1 shifts (unrolled in the WGSL twin)
+    for _ in 0..MAX_SHAPE_HITS - 1 {
+        if i > 0 && list.t[i - 1] > t {
+            list.t[i] = list.t[i - 1];
+            list.tag[i] = list.tag[i - 1];
+            i -= 1;
+        }
     }
     list.t[i] = t;
     list.tag[i] = tag;
@@ -338,7 +343,7 @@ pub fn intersect_shape(prim: &GpuPrimitive, data: &[Vec4], o: Vec3, d: Vec3) -> 
 /// The surface record, in object space, of the hit at object-space point
 /// `p` on part `part` of the primitive's shape.
 pub fn shape_surface(prim: &GpuPrimitive, data: &[Vec4], p: Vec3, part: u32) -> ShapeSurface {
-    let (params, flags) = (prim.params, prim.flags);
+    let params = prim.params;
     match prim.kind {
         SHAPE_SPHERE => sphere::sphere_surface(p),
         SHAPE_PLANE => plane::plane_surface(p),
@@ -351,8 +356,18 @@ pub fn shape_surface(prim: &GpuPrimitive, data: &[Vec4], p: Vec3, part: u32) -> 
         SHAPE_QUADRIC => quadric::quadric_surface(p, part, data_of(prim, data)),
         SHAPE_TORUS => torus::torus_surface(p, params),
         SHAPE_SUPERELLIPSOID => superellipsoid::superellipsoid_surface(p, params),
-        SHAPE_TRIANGLE => triangle::triangle_surface(p, data_of(prim, data), flags),
+        SHAPE_TRIANGLE => triangle::triangle_surface(p, data_of(prim, data)),
         _ => ShapeSurface { p, n: Vec3::Y },
+    }
+}
+
+/// The object-space shading normal at the surface point `p` (from
+/// [`shape_surface`]) whose geometric normal is `n`: `n` itself except where
+/// a shape interpolates normals (smooth triangles).
+pub fn shading_normal(prim: &GpuPrimitive, data: &[Vec4], p: Vec3, n: Vec3) -> Vec3 {
+    match prim.kind {
+        SHAPE_TRIANGLE => triangle::triangle_shading_normal(p, data_of(prim, data), prim.flags, n),
+        _ => n,
     }
 }
 

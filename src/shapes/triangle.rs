@@ -146,7 +146,7 @@ pub fn intersect_triangle(o: Vec3, d: Vec3, data: &[Vec4]) -> HitList {
 /// The hit point projected onto the triangle's plane, and the normal there:
 /// the geometric `(b - a) x (c - a)`, or with `FLAG_SMOOTH` the interpolated
 /// vertex normal on the geometric normal's side.
-pub fn triangle_surface(p: Vec3, data: &[Vec4], flags: u32) -> ShapeSurface {
+pub fn triangle_surface(p: Vec3, data: &[Vec4]) -> ShapeSurface {
     let a = data[0].truncate();
     let b = data[1].truncate();
     let c = data[2].truncate();
@@ -155,21 +155,36 @@ pub fn triangle_surface(p: Vec3, data: &[Vec4], flags: u32) -> ShapeSurface {
     let nn = n_g.dot(n_g);
     // Project the point onto the triangle's plane
     let on_plane = p - (n_g.dot(p - a) / nn) * n_g;
+    ShapeSurface { p: on_plane, n: n_g }
+}
+
+/// The shading normal at the point `p` of the triangle's plane: with
+/// `FLAG_SMOOTH`, the barycentric blend of the vertex normals turned to the
+/// side of the geometric normal `n_g`; otherwise (or where the blend
+/// vanishes) `n_g` itself.
+pub fn triangle_shading_normal(p: Vec3, data: &[Vec4], flags: u32, n_g: Vec3) -> Vec3 {
     if flags & FLAG_SMOOTH == 0 {
-        return ShapeSurface { p: on_plane, n: n_g };
+        return n_g;
     }
+    let a = data[0].truncate();
+    let b = data[1].truncate();
+    let c = data[2].truncate();
+    let nn = n_g.dot(n_g);
     // Recover the barycentrics from the areas of the sub-triangles opposite a and b
-    let w_a = (c - b).cross(on_plane - b).dot(n_g) / nn;
-    let w_b = (a - c).cross(on_plane - c).dot(n_g) / nn;
+    let w_a = (c - b).cross(p - b).dot(n_g) / nn;
+    let w_b = (a - c).cross(p - c).dot(n_g) / nn;
     let w_c = 1.0 - w_a - w_b;
     // Interpolate the vertex normals
     let n_s = w_a * data[3].truncate() + w_b * data[4].truncate() + w_c * data[5].truncate();
     // Turn the shading normal to the geometric side, falling back to n_g where it vanishes
     if n_s.dot(n_s) == 0.0 {
-        return ShapeSurface { p: on_plane, n: n_g };
+        return n_g;
     }
-    let n = if n_s.dot(n_g) < 0.0 { -n_s } else { n_s };
-    ShapeSurface { p: on_plane, n }
+    if n_s.dot(n_g) < 0.0 {
+        -n_s
+    } else {
+        n_s
+    }
 }
 
 #[cfg(test)]
@@ -247,15 +262,16 @@ mod tests {
                 max_t_err = max_t_err.max((t as f64 - t_ref).abs() / t_ref);
                 // The geometric normal, and the smooth one against f64 interpolation
                 let p = o32 + t * d32;
-                let s = triangle_surface(p, &data, 0);
+                let s = triangle_surface(p, &data);
                 max_n_err = max_n_err.max(s.n.as_dvec3().angle_between(n_ref));
                 let mut smooth_ref = b[0] * ns[0].as_dvec3() + b[1] * ns[1].as_dvec3() + b[2] * ns[2].as_dvec3();
                 if smooth_ref.dot(n_ref) < 0.0 {
                     smooth_ref = -smooth_ref;
                 }
                 if smooth_ref.length() > 0.1 {
-                    let s = triangle_surface(p, &data, FLAG_SMOOTH);
-                    let err = s.n.as_dvec3().angle_between(smooth_ref);
+                    let s = triangle_surface(p, &data);
+                    let n_s = triangle_shading_normal(s.p, &data, FLAG_SMOOTH, s.n);
+                    let err = n_s.as_dvec3().angle_between(smooth_ref);
                     max_smooth_err = max_smooth_err.max(err);
                 }
                 hits += 1;
@@ -293,11 +309,12 @@ mod tests {
             assert_eq!(intersect_triangle(Vec3::new(0.25, 0.25, 2.0), Vec3::ZERO, &data).count, 0);
         }
         // The geometric normal follows the vertex order
-        assert_eq!(triangle_surface(Vec3::new(0.2, 0.2, 0.0), &tri_data(v, None), 0).n, Vec3::Z);
-        assert_eq!(triangle_surface(Vec3::new(0.2, 0.2, 0.0), &tri_data(flipped, None), 0).n, Vec3::NEG_Z);
+        assert_eq!(triangle_surface(Vec3::new(0.2, 0.2, 0.0), &tri_data(v, None)).n, Vec3::Z);
+        assert_eq!(triangle_surface(Vec3::new(0.2, 0.2, 0.0), &tri_data(flipped, None)).n, Vec3::NEG_Z);
         // Smooth normals are turned to the geometric side
         let data = tri_data(v, Some([Vec3::NEG_Z; 3]));
-        assert_eq!(triangle_surface(Vec3::new(0.2, 0.2, 0.0), &data, FLAG_SMOOTH).n, Vec3::Z);
+        let p = Vec3::new(0.2, 0.2, 0.0);
+        assert_eq!(triangle_shading_normal(p, &data, FLAG_SMOOTH, triangle_surface(p, &data).n), Vec3::Z);
     }
 
     #[test]
@@ -325,7 +342,7 @@ mod tests {
             if h.count == 0 {
                 continue;
             }
-            let n = (n_matrix * triangle_surface(o + h.t[0] * d, &data, 0).n).normalize().as_dvec3();
+            let n = (n_matrix * triangle_surface(o + h.t[0] * d, &data).n).normalize().as_dvec3();
             max_n_err = max_n_err.max(n.angle_between(n_ref));
             hits_seen += 1;
         }
