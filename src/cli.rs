@@ -184,7 +184,7 @@ fn render_gpu(
     bar: &indicatif::ProgressBar,
 ) -> Result<(Image, RayCounts, f64, f64), Error> {
     let t = Instant::now();
-    let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)?;
+    let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, data)?;
     let pipeline_secs = t.elapsed().as_secs_f64();
     let out = renderer.render(&ctx.device, &ctx.queue, data, &|done, total| {
         bar.set_length(total as u64);
@@ -270,7 +270,7 @@ pub struct Comparison {
 /// Renders `scene` on both paths and measures the difference.
 pub fn compare_scene(ctx: &GpuContext, scene: &Scene, options: &RenderOptions) -> Result<Comparison, Error> {
     let data = SceneData::build(scene, options);
-    let renderer = GpuRenderer::new(&ctx.device, &ctx.queue)?;
+    let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, &data)?;
     let gpu = renderer.render(&ctx.device, &ctx.queue, &data, &|_, _| {})?;
     let t = Instant::now();
     let (cpu_image, _) = cpu::render(&data, &|_, _| {});

@@ -78,11 +78,24 @@ impl GpuRenderer {
     /// the pipeline lazily at its first use, and the warm-up keeps that cost
     /// in pipeline creation rather than in the first render's tracing time.
     /// Shader or pipeline validation errors come back as [`Error::Gpu`].
+    /// The pipeline handles every shape kind; see [`GpuRenderer::for_scene`].
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, Error> {
+        Self::for_kinds(device, queue, &shader::all_kinds())
+    }
+
+    /// A pipeline specialised to the shape kinds `data` holds: much faster
+    /// on drivers that run every branch under a mask (lavapipe), and a
+    /// smaller program everywhere.
+    pub fn for_scene(device: &wgpu::Device, queue: &wgpu::Queue, data: &SceneData) -> Result<Self, Error> {
+        Self::for_kinds(device, queue, &data.kinds())
+    }
+
+    /// A pipeline for the shape kinds `kinds` (tags).
+    pub fn for_kinds(device: &wgpu::Device, queue: &wgpu::Queue, kinds: &[u32]) -> Result<Self, Error> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("glint render"),
-            source: wgpu::ShaderSource::Wgsl(shader::source().into()),
+            source: wgpu::ShaderSource::Wgsl(shader::source_for(kinds).into()),
         });
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glint render"),

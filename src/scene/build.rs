@@ -140,6 +140,14 @@ impl SceneData {
         SceneData { primitives, materials, lights, shape_data, frame }
     }
 
+    /// The shape kind tags present, sorted, each once.
+    pub fn kinds(&self) -> Vec<u32> {
+        let mut kinds: Vec<u32> = self.primitives.iter().map(|p| p.kind).collect();
+        kinds.sort_unstable();
+        kinds.dedup();
+        kinds
+    }
+
     /// Image width in pixels.
     pub fn width(&self) -> u32 {
         self.frame.width

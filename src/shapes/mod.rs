@@ -257,13 +257,7 @@ impl Shape {
             Shape::Cylinder { open }
             | Shape::Cone { open, .. }
             | Shape::Paraboloid { open }
-            | Shape::Hyperboloid { open, .. } => {
-                if *open {
-                    FLAG_OPEN
-                } else {
-                    0
-                }
-            }
+            | Shape::Hyperboloid { open, .. } => FLAG_OPEN * (*open as u32),
             Shape::Quadric { clip: Some(_), .. } => FLAG_CLIPPED,
             Shape::Triangle { normals: Some(_), .. } => FLAG_SMOOTH,
             _ => 0,

@@ -49,9 +49,27 @@ pub fn gpu() -> Option<&'static Gpu> {
     gpu.as_ref()
 }
 
-/// Renders `data` on the GPU.
+/// Renders `data` on the GPU, with a pipeline specialised to its shape
+/// kinds as the CLI builds it (pipelines are kept per set of kinds).
 pub fn render_gpu(gpu: &Gpu, data: &SceneData) -> Image {
-    gpu.renderer.render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {}).expect("GPU render").image
+    static PIPELINES: std::sync::Mutex<Vec<(Vec<u32>, std::sync::Arc<GpuRenderer>)>> =
+        std::sync::Mutex::new(Vec::new());
+    let kinds = data.kinds();
+    let renderer = {
+        let mut cache = PIPELINES.lock().unwrap();
+        match cache.iter().find(|(k, _)| *k == kinds) {
+            Some((_, r)) => r.clone(),
+            None => {
+                let r = std::sync::Arc::new(
+                    GpuRenderer::for_kinds(&gpu.ctx.device, &gpu.ctx.queue, &kinds)
+                        .expect("the render pipeline must build"),
+                );
+                cache.push((kinds, r.clone()));
+                r
+            }
+        }
+    };
+    renderer.render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {}).expect("GPU render").image
 }
 
 /// Renders `data` on the CPU.
