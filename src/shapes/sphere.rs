@@ -83,7 +83,7 @@ mod tests {
             state = crate::sampling::pcg_hash(state);
             crate::sampling::hash_to_unit(state) as f64 * 2.0 - 1.0
         };
-        let (mut hits, mut misses) = (0, 0);
+        let (mut hits, mut misses, mut max_t_err, mut max_n_err) = (0, 0, 0f64, 0f64);
         for _ in 0..20_000 {
             let o = DVec3::new(next(), next(), next()) * 5.0 + DVec3::new(0.0, 0.0, 6.0);
             let target = DVec3::new(next(), next(), next()) * 1.3;
@@ -98,6 +98,10 @@ mod tests {
                     }
                     assert!(t != NO_HIT, "missed: o {o} d {d} ref {r}");
                     assert!((t as f64 - r).abs() <= 1e-5 * r, "t {t} vs {r}");
+                    max_t_err = max_t_err.max((t as f64 - r).abs() / r);
+                    // The normal of the projected point against the f64 one
+                    let n = sphere_surface(o.as_vec3() + t * d.as_vec3()).n.as_dvec3();
+                    max_n_err = max_n_err.max(n.angle_between((o + r * d).normalize()));
                     hits += 1;
                 }
                 None => {
@@ -107,6 +111,8 @@ mod tests {
             }
         }
         assert!(hits > 1000 && misses > 1000, "hits {hits} misses {misses}");
+        assert!(max_n_err < 1e-5, "normal error {max_n_err}");
+        eprintln!("FIGURE sphere: max_t_rel_err={max_t_err:e} max_normal_err={max_n_err:e} rays={}", hits + misses);
     }
 
     #[test]
