@@ -94,43 +94,11 @@ fn intersect_cone(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32) -> 
     // List the crossings
     var hits: HitList;
     if (flags & FLAG_OPEN) != 0u {
-        cone_insert_open(&hits, side_in, side_out, cap_in, cap_out);
+        insert_open_span(&hits, side_in, side_out, cap_in, cap_out);
     } else {
-        cone_insert_span(&hits, side_in, side_out, cap_in, cap_out, cap_in_part, cap_out_part);
+        insert_capped_span(&hits, side_in, side_out, cap_in, cap_out, cap_in_part, cap_out_part);
     }
     return hits;
-}
-
-fn cone_insert_span(
-    hits: ptr<function, HitList>,
-    side_in: f32,
-    side_out: f32,
-    cap_in: f32,
-    cap_out: f32,
-    cap_in_part: u32,
-    cap_out_part: u32,
-) {
-    // Keep the later start and the earlier end, tagged by the part they come from
-    let t_in = max(side_in, cap_in);
-    let t_out = min(side_out, cap_out);
-    if t_in < t_out {
-        let part_in = select(cap_in_part, 0u, side_in >= cap_in);
-        let part_out = select(cap_out_part, 0u, side_out <= cap_out);
-        hit_list_insert(hits, t_in, hit_tag(part_in, HIT_ENTER));
-        hit_list_insert(hits, t_out, hit_tag(part_out, HIT_LEAVE));
-    }
-}
-
-fn cone_insert_open(hits: ptr<function, HitList>, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
-    // Keep each root of the side that lies between the cap planes
-    if side_in <= side_out {
-        if side_in > -T_FAR && side_in >= cap_in && side_in <= cap_out {
-            hit_list_insert(hits, side_in, hit_tag(0u, HIT_OPEN));
-        }
-        if side_out < T_FAR && side_out >= cap_in && side_out <= cap_out {
-            hit_list_insert(hits, side_out, hit_tag(0u, HIT_OPEN));
-        }
-    }
 }
 
 fn cone_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurface {

@@ -61,6 +61,39 @@ fn hit_list_insert(list: ptr<function, HitList>, t: f32, tag: u32) {
     (*list).tag[i] = tag;
 }
 
+// The capped quadrics' span logic (twins of src/shapes/mod.rs).
+fn insert_capped_span(
+    hits: ptr<function, HitList>,
+    side_in: f32,
+    side_out: f32,
+    cap_in: f32,
+    cap_out: f32,
+    cap_in_part: u32,
+    cap_out_part: u32,
+) {
+    // Keep the later start and the earlier end, tagged by the part they come from
+    let t_in = max(side_in, cap_in);
+    let t_out = min(side_out, cap_out);
+    if t_in < t_out {
+        let part_in = select(cap_in_part, 0u, side_in >= cap_in);
+        let part_out = select(cap_out_part, 0u, side_out <= cap_out);
+        hit_list_insert(hits, t_in, hit_tag(part_in, HIT_ENTER));
+        hit_list_insert(hits, t_out, hit_tag(part_out, HIT_LEAVE));
+    }
+}
+
+fn insert_open_span(hits: ptr<function, HitList>, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
+    // Keep each root of the surface that lies between the cap planes
+    if side_in <= side_out {
+        if side_in > -T_FAR && side_in >= cap_in && side_in <= cap_out {
+            hit_list_insert(hits, side_in, hit_tag(0u, HIT_OPEN));
+        }
+        if side_out < T_FAR && side_out >= cap_in && side_out <= cap_out {
+            hit_list_insert(hits, side_out, hit_tag(0u, HIT_OPEN));
+        }
+    }
+}
+
 // The dispatch on the kind tag (intersect_shape, shape_surface,
 // shading_normal) is generated per scene by src/gpu/shader.rs, for the kinds
 // the scene holds only: drivers that run every branch under a mask

@@ -33,6 +33,7 @@ pub mod triangle;
 use glam::{Vec3, Vec4};
 
 use crate::gpu::layout::GpuPrimitive;
+use crate::math::T_FAR;
 
 /// Kind tag of the unit sphere.
 pub const SHAPE_SPHERE: u32 = 0;
@@ -151,6 +152,47 @@ pub fn hit_list_insert(list: &mut HitList, t: f32, tag: u32) {
     }
     list.t[i] = t;
     list.tag[i] = tag;
+}
+
+/// Lists the part of a surface's inside span `[side_in, side_out]` that lies
+/// between its cap planes `[cap_in, cap_out]`: entering at the later start,
+/// leaving at the earlier end, each tagged with the part that bounds it (the
+/// surface, part 0, on ties), so a ray through a rim gives exactly one enter
+/// and one leave. Shared by the capped quadrics (cylinder, cone, paraboloid,
+/// hyperboloid); twin of the WGSL `insert_capped_span`.
+pub fn insert_capped_span(
+    hits: &mut HitList,
+    side_in: f32,
+    side_out: f32,
+    cap_in: f32,
+    cap_out: f32,
+    cap_in_part: u32,
+    cap_out_part: u32,
+) {
+    // Keep the later start and the earlier end, tagged by the part they come from
+    let t_in = side_in.max(cap_in);
+    let t_out = side_out.min(cap_out);
+    if t_in < t_out {
+        let part_in = if side_in >= cap_in { 0 } else { cap_in_part };
+        let part_out = if side_out <= cap_out { 0 } else { cap_out_part };
+        hits.insert(t_in, hit_tag(part_in, HIT_ENTER));
+        hits.insert(t_out, hit_tag(part_out, HIT_LEAVE));
+    }
+}
+
+/// Lists the ends of a surface span that are real roots (not the `T_FAR`
+/// stand-ins for "no end") and lie between the cap planes, as crossings of
+/// an open surface. Twin of the WGSL `insert_open_span`.
+pub fn insert_open_span(hits: &mut HitList, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
+    // Keep each root of the surface that lies between the cap planes
+    if side_in <= side_out {
+        if side_in > -T_FAR && side_in >= cap_in && side_in <= cap_out {
+            hits.insert(side_in, hit_tag(0, HIT_OPEN));
+        }
+        if side_out < T_FAR && side_out >= cap_in && side_out <= cap_out {
+            hits.insert(side_out, hit_tag(0, HIT_OPEN));
+        }
+    }
 }
 
 /// The object-space point and outward normal of a shaded hit.

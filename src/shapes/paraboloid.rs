@@ -17,7 +17,7 @@
 
 use glam::Vec3;
 
-use super::{hit_tag, HitList, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
+use super::{insert_capped_span, insert_open_span, HitList, ShapeSurface, FLAG_OPEN};
 use crate::math::{quadratic_roots, T_FAR};
 
 /// Every crossing of the object-space ray `o + t d` with the paraboloid:
@@ -70,41 +70,11 @@ pub fn intersect_paraboloid(o: Vec3, d: Vec3, flags: u32) -> HitList {
     // List the crossings
     let mut hits = HitList::new();
     if flags & FLAG_OPEN != 0 {
-        paraboloid_insert_open(&mut hits, side_in, side_out, cap_in, cap_out);
+        insert_open_span(&mut hits, side_in, side_out, cap_in, cap_out);
     } else {
-        paraboloid_insert_span(&mut hits, side_in, side_out, cap_in, cap_out);
+        insert_capped_span(&mut hits, side_in, side_out, cap_in, cap_out, 1, 1);
     }
     hits
-}
-
-/// Lists the part of the surface span `[side_in, side_out]` below the cap
-/// plane `[cap_in, cap_out]`: entering at the later start, leaving at the
-/// earlier end, each tagged with the part that bounds it (the surface on ties).
-fn paraboloid_insert_span(hits: &mut HitList, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
-    // Keep the later start and the earlier end, tagged by the part they come from
-    let t_in = side_in.max(cap_in);
-    let t_out = side_out.min(cap_out);
-    if t_in < t_out {
-        let part_in = if side_in >= cap_in { 0 } else { 1 };
-        let part_out = if side_out <= cap_out { 0 } else { 1 };
-        hits.insert(t_in, hit_tag(part_in, HIT_ENTER));
-        hits.insert(t_out, hit_tag(part_out, HIT_LEAVE));
-    }
-}
-
-/// Lists the ends of the surface span that are real roots (not the `T_FAR`
-/// stand-ins for "no end") and lie below the cap plane, as crossings of the
-/// open surface.
-fn paraboloid_insert_open(hits: &mut HitList, side_in: f32, side_out: f32, cap_in: f32, cap_out: f32) {
-    // Keep each root of the surface that lies below the cap plane
-    if side_in <= side_out {
-        if side_in > -T_FAR && side_in >= cap_in && side_in <= cap_out {
-            hits.insert(side_in, hit_tag(0, HIT_OPEN));
-        }
-        if side_out < T_FAR && side_out >= cap_in && side_out <= cap_out {
-            hits.insert(side_out, hit_tag(0, HIT_OPEN));
-        }
-    }
 }
 
 /// The surface point and outward normal of a hit: the cap's point with its
@@ -125,6 +95,8 @@ mod tests {
     use super::*;
     use crate::shapes::cylinder::capped_quadric_checks::{Cap, Figures, Subject};
     use crate::shapes::tag_kind;
+    #[allow(unused_imports)]
+    use crate::shapes::{hit_tag, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
     use glam::DVec3;
 
     fn subject(open: bool) -> Subject {
