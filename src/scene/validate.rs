@@ -546,3 +546,67 @@ fn describe(problem: TransformProblem) -> &'static str {
         TransformProblem::Singular => "transform is singular (a zero or near-zero scale flattens the object)",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::Scene;
+    use crate::shapes::Shape;
+    use std::path::Path;
+
+    fn object(body: &str) -> Result<Scene, String> {
+        let src = format!("[camera]\n[[object]]\n{body}\n");
+        Scene::parse(Path::new("t.toml"), &src).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn every_shape_type_validates_with_its_keys() {
+        for body in [
+            "type = \"box\"\nmin = [0, 0, 0]\nmax = [1, 2, 3]",
+            "type = \"disk\"\ncenter = [1, 0, 0]\nnormal = [0, 0, 1]\nradius = 2",
+            "type = \"cylinder\"\nbase = [0, 0, 0]\ncap = [0, 0, 2]\nradius = 0.5\nopen = true",
+            "type = \"cone\"\nbase_radius = 2\ncap_radius = 1",
+            "type = \"paraboloid\"",
+            "type = \"hyperboloid\"\nsheets = 2\nheight = 3",
+            "type = \"quadric\"\ncoefficients = [1, 1, 1, 0, 0, 0, 0, 0, 0, -1]\nclip_min = [-1, -1, -1]\nclip_max = [1, 1, 1]",
+            "type = \"torus\"\nmajor_radius = 2\nminor_radius = 0.5",
+            "type = \"superellipsoid\"\nexponents = [0.1, 4]",
+            "type = \"triangle\"\nvertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\nnormals = [[0, 0, 1], [0, 0, 1], [0, 1, 1]]",
+        ] {
+            object(body).unwrap_or_else(|e| panic!("{body}: {e}"));
+        }
+        // The cone's radii are normalised so the larger is 1, its placement scaled
+        let s = object("type = \"cone\"\nbase_radius = 2\ncap_radius = 1").unwrap();
+        assert_eq!(s.objects[0].shape, Shape::Cone { base_radius: 1.0, cap_radius: 0.5, open: false });
+        assert!((s.objects[0].world_from_object.x_axis.x - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn shape_errors_are_located_and_say_what_is_wrong() {
+        for (body, located, needle) in [
+            ("type = \"box\"\nradius = 1", "t.toml:4:10", "`radius` is not a key of a box"),
+            ("type = \"box\"\nmin = [0, 0, 0]\nmax = [1, 0, 1]", "t.toml:5:7", "max must exceed min"),
+            ("type = \"torus\"\nminor_radius = 2", "t.toml:4:16", "must be less than major_radius"),
+            ("type = \"superellipsoid\"\nexponents = [0.05, 1]", "t.toml:4:13", "between 0.1 and 4"),
+            ("type = \"triangle\"\nvertices = [[0, 0, 0], [1, 1, 1], [2, 2, 2]]", "t.toml:4:12", "collinear"),
+            ("type = \"hyperboloid\"\nsheets = 3", "t.toml:4:10", "sheets must be 1 or 2"),
+            ("type = \"hyperboloid\"\nsheets = 2\nheight = 1", "t.toml:5:10", "height must exceed 1"),
+            ("type = \"cylinder\"\nbase = [1, 1, 1]\ncap = [1, 1, 1]", "t.toml:5:7", "cap must differ from base"),
+            ("type = \"cone\"\nbase_radius = 0", "t.toml:4:15", "cannot both be 0"),
+            (
+                "type = \"quadric\"\ncoefficients = [0, 0, 0, 0, 0, 0, 0, 0, 0, 1]",
+                "t.toml:4:16",
+                "not all of A..I zero",
+            ),
+            (
+                "type = \"quadric\"\ncoefficients = [1, 1, 1, 0, 0, 0, 0, 0, 0, -1]\nclip_min = [0, 0, 0]",
+                "t.toml:5:12",
+                "go together",
+            ),
+            ("type = \"quadric\"", "t.toml:2:1", "needs `coefficients`"),
+            ("type = \"sphere\"\nopen = true", "t.toml:4:8", "`open` is not a key of a sphere"),
+        ] {
+            let e = object(body).expect_err(body);
+            assert!(e.starts_with(located) && e.contains(needle), "{body}: {e}");
+        }
+    }
+}
