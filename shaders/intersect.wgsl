@@ -26,32 +26,10 @@ fn object_ray(prim: u32, ray: Ray) -> ObjectRay {
     return ObjectRay(o, d);
 }
 
-fn intersect_primitive(prim: u32, ray: Ray) -> HitList {
-    let od = object_ray(prim, ray);
-    return intersect_shape(prim, od.o, od.d);
-}
-
-fn closest_hit(ray: Ray, t_max: f32) -> Hit {
-    var best = Hit(t_max, NO_PRIMITIVE, 0u);
-    for (var i = 0u; i < frame.num_primitives; i++) {
-        // The list is sorted, so its first entry is the primitive's nearest
-        let hits = intersect_primitive(i, ray);
-        if hits.count > 0u && hits.t[0] < best.t {
-            best = Hit(hits.t[0], i, hits.tag[0]);
-        }
-    }
-    return best;
-}
-
-fn any_hit(ray: Ray, t_max: f32) -> bool {
-    for (var i = 0u; i < frame.num_primitives; i++) {
-        let hits = intersect_primitive(i, ray);
-        if hits.count > 0u && hits.t[0] < t_max {
-            return true;
-        }
-    }
-    return false;
-}
+// closest_hit and any_hit are generated per scene by src/gpu/shader.rs: one
+// loop per shape kind present, over that kind's range of the (kind-sorted)
+// primitives, so each test runs only its own shape's code (lavapipe runs
+// every branch of a dispatch under a mask).
 
 fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
     // Find the hit point in object space and project it onto the surface

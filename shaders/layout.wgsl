@@ -55,6 +55,7 @@ struct Frame {
     accumulate: u32,
     _pad0: u32,
     _pad1: u32,
+    kind_start: array<vec4<u32>, 4>,
 }
 
 // The nearest hit of one ray of a batch (see ray_batch.wgsl).

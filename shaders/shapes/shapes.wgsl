@@ -94,7 +94,8 @@ fn insert_open_span(hits: ptr<function, HitList>, side_in: f32, side_out: f32, c
     }
 }
 
-// The dispatch on the kind tag (intersect_shape, shape_surface,
-// shading_normal) is generated per scene by src/gpu/shader.rs, for the kinds
-// the scene holds only: drivers that run every branch under a mask
-// (lavapipe) would otherwise pay for every shape's code on every test.
+// The code that depends on the shape kinds (closest_hit and any_hit with one
+// loop per kind, the dispatch of shape_surface and shading_normal) is
+// generated per scene by src/gpu/shader.rs, for the kinds the scene holds
+// only: drivers that run every branch under a mask (lavapipe) would otherwise
+// pay for every shape's code on every test.

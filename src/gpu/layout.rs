@@ -8,7 +8,7 @@
 //! Storage structs use `vec4` rather than `vec3` members.
 
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat4, Vec4};
+use glam::{Mat4, UVec4, Vec4};
 
 /// One primitive: a canonical shape placed by its matrices.
 #[repr(C)]
@@ -121,6 +121,10 @@ pub struct GpuFrame {
     pub _pad0: u32,
     /// Padding.
     pub _pad1: u32,
+    /// Index of the first primitive of each shape kind (primitives are
+    /// ordered by kind): kind k occupies `kind_start[k]..kind_start[k + 1]`
+    /// of the 16 entries, read as `[k / 4][k % 4]`.
+    pub kind_start: [UVec4; 4],
 }
 
 /// Counters of traced rays, kept as 64-bit values split into two u32 words
@@ -162,7 +166,7 @@ pub const LIGHT_DIRECTIONAL: u32 = 1;
 const _: () = assert!(std::mem::size_of::<GpuPrimitive>() == 208);
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 48);
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 160);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 224);
 const _: () = assert!(std::mem::size_of::<GpuRayCounters>() == 24);
 const _: () = assert!(std::mem::size_of::<GpuBatchHit>() == 48);
 
@@ -232,7 +236,8 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 pass_samples,
                 accumulate,
                 _pad0,
-                _pad1
+                _pad1,
+                kind_start
             }
         ),
         layout_of!("RayCounters", GpuRayCounters { primary, shadow, secondary }),

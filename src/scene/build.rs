@@ -3,7 +3,7 @@
 //! very same records that are uploaded to the GPU, so the two consume
 //! identical data.
 
-use glam::Vec4;
+use glam::{UVec4, Vec4};
 
 use super::transform::normal_from_object;
 use super::{Light, Scene};
@@ -77,12 +77,23 @@ impl SceneData {
             accumulate: 0,
             _pad0: 0,
             _pad1: 0,
+            kind_start: [UVec4::ZERO; 4],
         };
+
+        // Order the primitives by kind (stably, so scene order stays within
+        // a kind): the GPU tests each kind in a loop of its own
+        let mut objects: Vec<_> = scene.objects.iter().collect();
+        objects.sort_by_key(|o| o.shape.kind());
+        let mut kind_start = [0u32; 16];
+        for (k, start) in kind_start.iter_mut().enumerate() {
+            *start = objects.iter().filter(|o| o.shape.kind() < k as u32).count() as u32;
+        }
+        let mut frame = frame;
+        frame.kind_start = [0, 4, 8, 12].map(|i| UVec4::from_slice(&kind_start[i..i + 4]));
 
         // Invert each placement in f64, then store the matrices in f32
         let mut shape_data = Vec::new();
-        let primitives = scene
-            .objects
+        let primitives = objects
             .iter()
             .map(|o| {
                 let object_from_world = o.world_from_object.inverse();
