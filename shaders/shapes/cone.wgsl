@@ -71,26 +71,11 @@ fn intersect_cone(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32) -> 
     // end is the apex, part of the side
     let base_part = select(0u, 1u, r0 > 0.0);
     let top_part = select(0u, 2u, r1 > 0.0);
-    var cap_in = T_FAR;
-    var cap_out = -T_FAR;
-    var cap_in_part = base_part;
-    var cap_out_part = top_part;
-    if d.y != 0.0 {
-        let t_base = -o.y / d.y;
-        let t_top = (1.0 - o.y) / d.y;
-        if d.y > 0.0 {
-            cap_in = t_base;
-            cap_out = t_top;
-        } else {
-            cap_in = t_top;
-            cap_out = t_base;
-            cap_in_part = top_part;
-            cap_out_part = base_part;
-        }
-    } else if o.y > 0.0 && o.y < 1.0 {
-        cap_in = -T_FAR;
-        cap_out = T_FAR;
-    }
+    let slab = cap_slab(o.y, d.y, 0.0, 1.0, base_part, top_part);
+    let cap_in = slab.t_in;
+    let cap_out = slab.t_out;
+    let cap_in_part = slab.part_in;
+    let cap_out_part = slab.part_out;
     // List the crossings
     var hits: HitList;
     if (flags & FLAG_OPEN) != 0u {

@@ -28,26 +28,11 @@ fn intersect_cylinder(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
         side_out = T_FAR;
     }
     // Find the span of t between the cap planes y = 0 and y = 1
-    var cap_in = T_FAR;
-    var cap_out = -T_FAR;
-    var cap_in_part = 1u;
-    var cap_out_part = 2u;
-    if d.y != 0.0 {
-        let t_base = -o.y / d.y;
-        let t_top = (1.0 - o.y) / d.y;
-        if d.y > 0.0 {
-            cap_in = t_base;
-            cap_out = t_top;
-        } else {
-            cap_in = t_top;
-            cap_out = t_base;
-            cap_in_part = 2u;
-            cap_out_part = 1u;
-        }
-    } else if o.y > 0.0 && o.y < 1.0 {
-        cap_in = -T_FAR;
-        cap_out = T_FAR;
-    }
+    let slab = cap_slab(o.y, d.y, 0.0, 1.0, 1u, 2u);
+    let cap_in = slab.t_in;
+    let cap_out = slab.t_out;
+    let cap_in_part = slab.part_in;
+    let cap_out_part = slab.part_out;
     // List the crossings
     var hits: HitList;
     if (flags & FLAG_OPEN) != 0u {

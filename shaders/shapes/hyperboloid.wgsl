@@ -57,26 +57,11 @@ fn intersect_hyperboloid(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u
         first_out = T_FAR;
     }
     // Find the span of t between the cap planes y = -h and y = h
-    var cap_in = T_FAR;
-    var cap_out = -T_FAR;
-    var cap_in_part = 1u;
-    var cap_out_part = 2u;
-    if d.y != 0.0 {
-        let t_low = (-h - o.y) / d.y;
-        let t_high = (h - o.y) / d.y;
-        if d.y > 0.0 {
-            cap_in = t_low;
-            cap_out = t_high;
-        } else {
-            cap_in = t_high;
-            cap_out = t_low;
-            cap_in_part = 2u;
-            cap_out_part = 1u;
-        }
-    } else if o.y > -h && o.y < h {
-        cap_in = -T_FAR;
-        cap_out = T_FAR;
-    }
+    let slab = cap_slab(o.y, d.y, -h, h, 1u, 2u);
+    let cap_in = slab.t_in;
+    let cap_out = slab.t_out;
+    let cap_in_part = slab.part_in;
+    let cap_out_part = slab.part_out;
     // List the crossings, span by span
     var hits: HitList;
     if (flags & FLAG_OPEN) != 0u {

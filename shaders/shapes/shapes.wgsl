@@ -62,6 +62,28 @@ fn hit_list_insert(list: ptr<function, HitList>, t: f32, tag: u32) {
 }
 
 // The capped quadrics' span logic (twins of src/shapes/mod.rs).
+struct CapSlab {
+    t_in: f32,
+    t_out: f32,
+    part_in: u32,
+    part_out: u32,
+}
+
+fn cap_slab(oy: f32, dy: f32, lo: f32, hi: f32, lo_part: u32, hi_part: u32) -> CapSlab {
+    if dy != 0.0 {
+        let t_lo = (lo - oy) / dy;
+        let t_hi = (hi - oy) / dy;
+        if dy > 0.0 {
+            return CapSlab(t_lo, t_hi, lo_part, hi_part);
+        }
+        return CapSlab(t_hi, t_lo, hi_part, lo_part);
+    }
+    if oy > lo && oy < hi {
+        return CapSlab(-T_FAR, T_FAR, lo_part, hi_part);
+    }
+    return CapSlab(T_FAR, -T_FAR, lo_part, hi_part);
+}
+
 fn insert_capped_span(
     hits: ptr<function, HitList>,
     side_in: f32,

@@ -29,7 +29,7 @@
 
 use glam::{Vec3, Vec4};
 
-use super::{insert_capped_span, insert_open_span, HitList, ShapeSurface, FLAG_OPEN};
+use super::{cap_slab, insert_capped_span, insert_open_span, CapSlab, HitList, ShapeSurface, FLAG_OPEN};
 use crate::math::{quadratic_roots, T_FAR};
 
 /// Every crossing of the object-space ray `o + t d` with the cone: the
@@ -101,26 +101,8 @@ pub fn intersect_cone(o: Vec3, d: Vec3, params: Vec4, flags: u32) -> HitList {
     // end is the apex, part of the side
     let base_part = if r0 > 0.0 { 1 } else { 0 };
     let top_part = if r1 > 0.0 { 2 } else { 0 };
-    let mut cap_in = T_FAR;
-    let mut cap_out = -T_FAR;
-    let mut cap_in_part = base_part;
-    let mut cap_out_part = top_part;
-    if d.y != 0.0 {
-        let t_base = -o.y / d.y;
-        let t_top = (1.0 - o.y) / d.y;
-        if d.y > 0.0 {
-            cap_in = t_base;
-            cap_out = t_top;
-        } else {
-            cap_in = t_top;
-            cap_out = t_base;
-            cap_in_part = top_part;
-            cap_out_part = base_part;
-        }
-    } else if o.y > 0.0 && o.y < 1.0 {
-        cap_in = -T_FAR;
-        cap_out = T_FAR;
-    }
+    let CapSlab { t_in: cap_in, t_out: cap_out, part_in: cap_in_part, part_out: cap_out_part } =
+        cap_slab(o.y, d.y, 0.0, 1.0, base_part, top_part);
     // List the crossings
     let mut hits = HitList::new();
     if flags & FLAG_OPEN != 0 {

@@ -27,7 +27,7 @@
 
 use glam::{Vec3, Vec4};
 
-use super::{insert_capped_span, insert_open_span, HitList, ShapeSurface, FLAG_OPEN};
+use super::{cap_slab, insert_capped_span, insert_open_span, CapSlab, HitList, ShapeSurface, FLAG_OPEN};
 use crate::math::{quadratic_roots, T_FAR};
 
 /// Every crossing of the object-space ray `o + t d` with the hyperboloid:
@@ -84,26 +84,8 @@ pub fn intersect_hyperboloid(o: Vec3, d: Vec3, params: Vec4, flags: u32) -> HitL
         first_out = T_FAR;
     }
     // Find the span of t between the cap planes y = -h and y = h
-    let mut cap_in = T_FAR;
-    let mut cap_out = -T_FAR;
-    let mut cap_in_part = 1;
-    let mut cap_out_part = 2;
-    if d.y != 0.0 {
-        let t_low = (-h - o.y) / d.y;
-        let t_high = (h - o.y) / d.y;
-        if d.y > 0.0 {
-            cap_in = t_low;
-            cap_out = t_high;
-        } else {
-            cap_in = t_high;
-            cap_out = t_low;
-            cap_in_part = 2;
-            cap_out_part = 1;
-        }
-    } else if o.y > -h && o.y < h {
-        cap_in = -T_FAR;
-        cap_out = T_FAR;
-    }
+    let CapSlab { t_in: cap_in, t_out: cap_out, part_in: cap_in_part, part_out: cap_out_part } =
+        cap_slab(o.y, d.y, -h, h, 1, 2);
     // List the crossings, span by span
     let mut hits = HitList::new();
     if flags & FLAG_OPEN != 0 {

@@ -154,6 +154,39 @@ pub fn hit_list_insert(list: &mut HitList, t: f32, tag: u32) {
     list.tag[i] = tag;
 }
 
+/// The span of `t` over which a ray is between the planes `y = lo` and
+/// `y = hi`, and the part (cap) bounding each end.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CapSlab {
+    /// Where the ray enters the slab (`-T_FAR`: it starts and stays inside).
+    pub t_in: f32,
+    /// Where it leaves (`t_in > t_out`: it never is inside).
+    pub t_out: f32,
+    /// The part whose plane `t_in` is on.
+    pub part_in: u32,
+    /// The part whose plane `t_out` is on.
+    pub part_out: u32,
+}
+
+/// The slab `lo <= y <= hi` along the ray with origin height `oy` and
+/// direction height `dy`, bounded by parts `lo_part` and `hi_part`; a ray
+/// parallel to the planes is inside for every `t` or for none. Shared by
+/// the capped quadrics; twin of the WGSL `cap_slab`.
+pub fn cap_slab(oy: f32, dy: f32, lo: f32, hi: f32, lo_part: u32, hi_part: u32) -> CapSlab {
+    if dy != 0.0 {
+        let t_lo = (lo - oy) / dy;
+        let t_hi = (hi - oy) / dy;
+        if dy > 0.0 {
+            return CapSlab { t_in: t_lo, t_out: t_hi, part_in: lo_part, part_out: hi_part };
+        }
+        return CapSlab { t_in: t_hi, t_out: t_lo, part_in: hi_part, part_out: lo_part };
+    }
+    if oy > lo && oy < hi {
+        return CapSlab { t_in: -T_FAR, t_out: T_FAR, part_in: lo_part, part_out: hi_part };
+    }
+    CapSlab { t_in: T_FAR, t_out: -T_FAR, part_in: lo_part, part_out: hi_part }
+}
+
 /// Lists the part of a surface's inside span `[side_in, side_out]` that lies
 /// between its cap planes `[cap_in, cap_out]`: entering at the later start,
 /// leaving at the earlier end, each tagged with the part that bounds it (the
