@@ -9,14 +9,17 @@
 //! radiance that [`image`] encodes to sRGB PNG and [`compare`] measures.
 #![warn(missing_docs)]
 
+pub mod bvh;
 pub mod compare;
 pub mod cpu;
 pub mod error;
 pub mod gpu;
 pub mod image;
 pub mod math;
+pub mod mesh;
 pub mod sampling;
 pub mod scene;
 pub mod shapes;
+pub mod viewer;
 
 pub use error::Error;

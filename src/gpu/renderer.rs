@@ -151,7 +151,7 @@ impl GpuRenderer {
 
     /// Creates the buffers and bind group for `data`, with a tile buffer of
     /// `tile_bytes`. Refuses, with the sizes, a scene the device cannot hold.
-    fn upload(&self, device: &wgpu::Device, data: &SceneData, tile_bytes: u64) -> Result<Buffers, Error> {
+    pub fn upload(&self, device: &wgpu::Device, data: &SceneData, tile_bytes: u64) -> Result<SceneBuffers, Error> {
         // Check the buffers against the device's limits before creating them
         let limits = device.limits();
         let sizes = [
@@ -232,7 +232,7 @@ impl GpuRenderer {
                 wgpu::BindGroupEntry { binding: 6, resource: shape_data.as_entire_binding() },
             ],
         });
-        Ok(Buffers { frame, tile_pixels, tile_readback, counters, counters_readback, bind_group })
+        Ok(SceneBuffers { frame, tile_pixels, tile_readback, counters, counters_readback, bind_group })
     }
 
     /// Traces one pass over the tile described by `frame`; with `read_back`,
@@ -242,7 +242,7 @@ impl GpuRenderer {
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        buffers: &Buffers,
+        buffers: &SceneBuffers,
         frame: &GpuFrame,
         read_back: bool,
     ) -> Result<(), Error> {
@@ -267,6 +267,43 @@ impl GpuRenderer {
         encoder.copy_buffer_to_buffer(&buffers.tile_pixels, 0, &buffers.tile_readback, 0, used);
         queue.submit([encoder.finish()]);
         map_read(device, &buffers.tile_readback)
+    }
+
+    /// Traces one pass of `frame` (its tile, `frame.pass_samples` samples
+    /// from `frame.sample_base`, added to the tile's sums when
+    /// `frame.accumulate` is 1) into `buffers.tile_pixels()`, without
+    /// reading anything back. The tile's sums are linear RGBA f32, row-major
+    /// with a stride of `frame.tile_width` pixels.
+    pub fn trace_pass(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        buffers: &SceneBuffers,
+        frame: &GpuFrame,
+    ) -> Result<(), Error> {
+        self.dispatch_tile(device, queue, buffers, frame, false)
+    }
+
+    /// The rays traced so far into `buffers`, counted on the GPU (blocks
+    /// until the device is idle).
+    pub fn read_counts(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        buffers: &SceneBuffers,
+    ) -> Result<RayCounts, Error> {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("counters") });
+        encoder.copy_buffer_to_buffer(&buffers.counters, 0, &buffers.counters_readback, 0, None);
+        queue.submit([encoder.finish()]);
+        map_read(device, &buffers.counters_readback)?;
+        let c: GpuRayCounters = {
+            let view =
+                buffers.counters_readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+            *bytemuck::from_bytes(&view)
+        };
+        buffers.counters_readback.unmap();
+        let word = |w: [u32; 2]| (w[1] as u64) << 32 | w[0] as u64;
+        Ok(RayCounts { primary: word(c.primary), shadow: word(c.shadow), secondary: word(c.secondary) })
     }
 
     /// Renders `data`, calling `progress(done, total)` after each tile.
@@ -329,29 +366,27 @@ impl GpuRenderer {
         }
 
         // Read the ray counters back
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("counters") });
-        encoder.copy_buffer_to_buffer(&buffers.counters, 0, &buffers.counters_readback, 0, None);
-        queue.submit([encoder.finish()]);
-        map_read(device, &buffers.counters_readback)?;
-        let c: GpuRayCounters = {
-            let view =
-                buffers.counters_readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
-            *bytemuck::from_bytes(&view)
-        };
-        buffers.counters_readback.unmap();
+        let counts = self.read_counts(device, queue, &buffers)?;
         let trace_secs = start.elapsed().as_secs_f64();
-        let word = |w: [u32; 2]| (w[1] as u64) << 32 | w[0] as u64;
-        let counts = RayCounts { primary: word(c.primary), shadow: word(c.shadow), secondary: word(c.secondary) };
         Ok(GpuRender { image: Image { width, height, pixels }, counts, trace_secs })
     }
 }
 
-/// The device resources of one render.
-struct Buffers {
+/// The device resources of one render: the scene, the frame uniform, the
+/// tile of pixel sums and the ray counters.
+pub struct SceneBuffers {
     frame: wgpu::Buffer,
     tile_pixels: wgpu::Buffer,
     tile_readback: wgpu::Buffer,
     counters: wgpu::Buffer,
     counters_readback: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+}
+
+impl SceneBuffers {
+    /// The tile's pixel sums (linear RGBA f32 per pixel), usable as a
+    /// read-only storage buffer by other pipelines (the viewer's display).
+    pub fn tile_pixels(&self) -> &wgpu::Buffer {
+        &self.tile_pixels
+    }
 }

@@ -6,7 +6,7 @@
 use glam::{UVec4, Vec4};
 
 use super::transform::normal_from_object;
-use super::{Light, Scene};
+use super::{Camera, Light, Scene};
 use crate::gpu::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT};
 
 /// Per-render settings that override the scene file (command-line flags).
@@ -20,6 +20,21 @@ pub struct RenderOptions {
     pub spp: Option<u32>,
     /// Longest ray path; the scene's `render.max_depth` when `None`.
     pub max_depth: Option<u32>,
+}
+
+/// Sets the camera fields of `frame` from `cam` for the frame's image size
+/// (`frame.width` by `frame.height`). The basis is computed in f64, then
+/// stored in f32.
+pub fn set_camera(frame: &mut GpuFrame, cam: &Camera) {
+    let forward = (cam.look_at - cam.position).normalize();
+    let right = forward.cross(cam.up).normalize();
+    let up = right.cross(forward);
+    let half_height = (cam.fov_deg.to_radians() * 0.5).tan();
+    let half_width = half_height * frame.width as f64 / frame.height as f64;
+    frame.camera_origin = cam.position.as_vec3().extend(1.0);
+    frame.camera_forward = forward.as_vec3().extend(0.0);
+    frame.camera_right = (right * half_width).as_vec3().extend(0.0);
+    frame.camera_up = (up * half_height).as_vec3().extend(0.0);
 }
 
 /// Everything one render reads, in GPU layout.
@@ -46,19 +61,11 @@ impl SceneData {
         let width = options.width.unwrap_or(scene.camera.width);
         let height = options.height.unwrap_or(scene.camera.height);
 
-        // Compute the camera basis in f64, then store it in f32
-        let cam = &scene.camera;
-        let forward = (cam.look_at - cam.position).normalize();
-        let right = forward.cross(cam.up).normalize();
-        let up = right.cross(forward);
-        let half_height = (cam.fov_deg.to_radians() * 0.5).tan();
-        let half_width = half_height * width as f64 / height as f64;
-
-        let frame = GpuFrame {
-            camera_origin: cam.position.as_vec3().extend(1.0),
-            camera_forward: forward.as_vec3().extend(0.0),
-            camera_right: (right * half_width).as_vec3().extend(0.0),
-            camera_up: (up * half_height).as_vec3().extend(0.0),
+        let mut frame = GpuFrame {
+            camera_origin: Vec4::ZERO,
+            camera_forward: Vec4::ZERO,
+            camera_right: Vec4::ZERO,
+            camera_up: Vec4::ZERO,
             background: scene.render.background.extend(0.0),
             ambient_light: scene.render.ambient_light.extend(0.0),
             width,
@@ -79,6 +86,7 @@ impl SceneData {
             _pad1: 0,
             kind_start: [UVec4::ZERO; 4],
         };
+        set_camera(&mut frame, &scene.camera);
 
         // Order the primitives by kind (stably, so scene order stays within
         // a kind): the GPU tests each kind in a loop of its own
@@ -88,7 +96,6 @@ impl SceneData {
         for (k, start) in kind_start.iter_mut().enumerate() {
             *start = objects.iter().filter(|o| o.shape.kind() < k as u32).count() as u32;
         }
-        let mut frame = frame;
         frame.kind_start = [0, 4, 8, 12].map(|i| UVec4::from_slice(&kind_start[i..i + 4]));
 
         // Invert each placement in f64, then store the matrices in f32

@@ -1,0 +1,2 @@
+//! Bounding volume hierarchies: a binned-SAH builder and the flattened node
+//! layout both renderers traverse.

@@ -1,0 +1,1 @@
+//! `glint view`: an interactive window over the GPU renderer.
