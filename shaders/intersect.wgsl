@@ -45,7 +45,12 @@ fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
         + abs(w[2].xyz) * abs(p_object.z)
         + abs(w[3].xyz);
     // Take the normal to world space by the inverse transpose
-    let n = normalize(primitives[prim].normal_from_object * n_object);
-    let ns = normalize(primitives[prim].normal_from_object * shading_normal(prim, p_object, n_object));
+    var n = normalize(primitives[prim].normal_from_object * n_object);
+    var ns = normalize(primitives[prim].normal_from_object * shading_normal(prim, p_object, n_object));
+    // A surface cut by a CSG difference is seen from inside its solid
+    if (tag & HIT_FLIP) != 0u {
+        n = -n;
+        ns = -ns;
+    }
     return Surface(p, p_mag, n, ns);
 }

@@ -12,6 +12,7 @@
 pub mod bvh;
 pub mod compare;
 pub mod cpu;
+pub mod csg;
 pub mod error;
 pub mod gpu;
 pub mod image;

@@ -16,7 +16,7 @@ fn hit_tag(part: u32, kind: u32) -> u32 {
 }
 
 fn tag_part(tag: u32) -> u32 {
-    return tag >> 2u;
+    return (tag & ~HIT_FLIP) >> 2u;
 }
 
 fn tag_kind(tag: u32) -> u32 {

@@ -104,8 +104,8 @@ pub struct MaterialDesc {
     pub ior: Option<Spanned<f64>>,
 }
 
-/// `[[object]]`: a primitive, its material and its placement. The keys valid
-/// for each `type` are checked in validation.
+/// `[[object]]`: a primitive or a CSG node, its material and its placement.
+/// The keys valid for each `type` are checked in validation.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectDesc {
@@ -160,6 +160,9 @@ pub struct ObjectDesc {
     pub vertices: Option<Spanned<[[f64; 3]; 3]>>,
     /// Triangle: per-vertex shading normals.
     pub normals: Option<Spanned<[[f64; 3]; 3]>>,
+    /// CSG nodes (`union`, `intersection`, `difference`, `merge`): the
+    /// operands, primitives or nodes, in order.
+    pub children: Option<Spanned<Vec<Spanned<ObjectDesc>>>>,
 }
 
 /// An object's material: the name of a `[material.NAME]` table, or a table.

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3, Vec3};
 
+use crate::csg::CsgOp;
 use crate::error::SceneError;
 use crate::shapes::Shape;
 
@@ -35,8 +36,12 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Materials, indexed by [`Object::material`].
     pub materials: Vec<Material>,
-    /// The objects.
+    /// The primitives placed on their own (including the children of a
+    /// `union` at the top of a tree, which is the same as placing them
+    /// separately).
     pub objects: Vec<Object>,
+    /// The CSG trees.
+    pub csg: Vec<CsgObject>,
 }
 
 /// A pinhole camera.
@@ -133,6 +138,31 @@ pub struct Object {
     pub material: u32,
     /// Placement of the canonical shape.
     pub world_from_object: DMat4,
+}
+
+/// A CSG tree placed in the world, its leaves placed and with their
+/// materials resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsgObject {
+    /// The label errors and statistics use.
+    pub label: String,
+    /// The root node.
+    pub root: CsgNode,
+}
+
+/// A node of a CSG tree.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CsgNode {
+    /// A closed primitive, with the transforms of the nodes above composed
+    /// into its placement.
+    Leaf(Object),
+    /// An operation over two or more children.
+    Node {
+        /// The operation.
+        op: CsgOp,
+        /// The operands, in order.
+        children: Vec<CsgNode>,
+    },
 }
 
 impl Scene {

@@ -9,7 +9,8 @@ use toml::Spanned;
 
 use super::format::{Color, LightDesc, MaterialDesc, MaterialRef, ObjectDesc, SceneFile};
 use super::transform::{check_placement, op_matrix, TransformProblem};
-use super::{Camera, Light, Material, Object, RenderSettings, Scene, MAX_TRACE_DEPTH};
+use super::{Camera, CsgNode, CsgObject, Light, Material, Object, RenderSettings, Scene, MAX_TRACE_DEPTH};
+use crate::csg::{leaf_interval_bound, CsgOp, TreeBound, CSG_MAX_INTERVALS, CSG_MAX_STACK};
 use crate::error::SceneError;
 use crate::shapes::Shape;
 
@@ -72,12 +73,211 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
         materials.push(m);
     }
 
-    let mut objects = Vec::with_capacity(file.object.len());
+    let mut placed = Placed { objects: Vec::with_capacity(file.object.len()), csg: Vec::new() };
+    let mut mats = Materials { list: materials, by_name };
     for (index, obj) in file.object.iter().enumerate() {
-        objects.push(validate_object(&ctx, index, obj, &mut materials, &by_name)?);
+        let label = object_label(obj.get_ref(), &format!("object {}", index + 1));
+        validate_top(&ctx, &label, obj, &Inherited::top(), &mut mats, &mut placed)?;
     }
 
-    Ok(Scene { path: path.to_path_buf(), camera, render, lights, materials, objects })
+    Ok(Scene {
+        path: path.to_path_buf(),
+        camera,
+        render,
+        lights,
+        materials: mats.list,
+        objects: placed.objects,
+        csg: placed.csg,
+    })
+}
+
+/// The materials so far and the names of the named ones.
+struct Materials {
+    list: Vec<Material>,
+    by_name: HashMap<String, u32>,
+}
+
+/// The validated objects so far.
+struct Placed {
+    objects: Vec<Object>,
+    csg: Vec<CsgObject>,
+}
+
+/// What a CSG node hands down to its children.
+struct Inherited {
+    /// The composed placement of the nodes above.
+    world_from_node: DMat4,
+    /// The material of a child that names none.
+    material: u32,
+    /// The material every leaf below must show: set by a `difference` with
+    /// a material of its own, for the surfaces its cutters leave.
+    forced: Option<u32>,
+}
+
+impl Inherited {
+    fn top() -> Self {
+        Self { world_from_node: DMat4::IDENTITY, material: 0, forced: None }
+    }
+}
+
+/// `object `name`` when the object has a name, else `fallback`.
+fn object_label(o: &ObjectDesc, fallback: &str) -> String {
+    match &o.name {
+        Some(n) => format!("object `{}`", n.get_ref()),
+        None => fallback.to_owned(),
+    }
+}
+
+/// Validates a top-level object (or a child of a top-level `union`, which
+/// is the same as an object of its own) into `placed`.
+fn validate_top(
+    ctx: &Ctx,
+    label: &str,
+    obj: &Spanned<ObjectDesc>,
+    inherited: &Inherited,
+    mats: &mut Materials,
+    placed: &mut Placed,
+) -> Result<(), SceneError> {
+    let o = obj.get_ref();
+    match CsgOp::from_name(o.kind.get_ref()) {
+        None => {
+            let mut object = validate_object(ctx, label, obj, mats, inherited.material)?;
+            place_leaf(ctx, label, obj, &mut object, inherited)?;
+            placed.objects.push(object);
+        }
+        Some(CsgOp::Union) => {
+            // A union at the top is its children placed separately
+            let (children, down, _) = validate_node_keys(ctx, label, obj, inherited, mats)?;
+            for (k, child) in children.iter().enumerate() {
+                let child_label = object_label(child.get_ref(), &format!("{label}, child {}", k + 1));
+                validate_top(ctx, &child_label, child, &down, mats, placed)?;
+            }
+        }
+        Some(_) => {
+            let (root, bound) = validate_csg(ctx, label, obj, inherited, mats)?;
+            if bound.intervals as usize > CSG_MAX_INTERVALS {
+                return ctx.err(
+                    o.kind.span(),
+                    format!(
+                        "{label}: this tree can produce {} intervals along a ray, more than the {CSG_MAX_INTERVALS} \
+                         the GPU holds; use `merge` for opaque unions or split the tree into separate objects",
+                        bound.intervals
+                    ),
+                );
+            }
+            if bound.stack as usize > CSG_MAX_STACK {
+                return ctx.err(
+                    o.kind.span(),
+                    format!(
+                        "{label}: this tree nests too deep for the GPU (it needs {} lists on the evaluation stack, \
+                         which holds {CSG_MAX_STACK}); put nested operations in the first child where you can",
+                        bound.stack
+                    ),
+                );
+            }
+            placed.csg.push(CsgObject { label: label.to_owned(), root });
+        }
+    }
+    Ok(())
+}
+
+/// Checks a CSG node's own keys and children count; returns its children,
+/// what they inherit and the node's own material.
+fn validate_node_keys<'o>(
+    ctx: &Ctx,
+    label: &str,
+    obj: &'o Spanned<ObjectDesc>,
+    inherited: &Inherited,
+    mats: &mut Materials,
+) -> Result<(&'o [Spanned<ObjectDesc>], Inherited, Option<u32>), SceneError> {
+    let o = obj.get_ref();
+    let type_name = o.kind.get_ref();
+    for (key, span) in shape_keys(o) {
+        if let Some(span) = span {
+            return ctx.err(span, format!("{label}: `{key}` is not a key of a {type_name} (a CSG node)"));
+        }
+    }
+    let children = match &o.children {
+        Some(c) if c.get_ref().len() >= 2 => c.get_ref().as_slice(),
+        Some(c) => {
+            return ctx.err(
+                c.span(),
+                format!("{label}: a {type_name} needs at least two children, not {}", c.get_ref().len()),
+            )
+        }
+        None => {
+            return ctx.err(
+                obj.span(),
+                format!("{label}: a {type_name} needs at least two children (`[[object.children]]` tables)"),
+            )
+        }
+    };
+    let world_from_node = inherited.world_from_node * transform_matrix(ctx, label, obj, DMat4::IDENTITY)?;
+    let own = object_material(ctx, label, o, mats)?;
+    let down = Inherited { world_from_node, material: own.unwrap_or(inherited.material), forced: inherited.forced };
+    Ok((children, down, own))
+}
+
+/// Validates a CSG node below the top (or a non-union root) and bounds what
+/// it produces along a ray.
+fn validate_csg(
+    ctx: &Ctx,
+    label: &str,
+    obj: &Spanned<ObjectDesc>,
+    inherited: &Inherited,
+    mats: &mut Materials,
+) -> Result<(CsgNode, TreeBound), SceneError> {
+    let o = obj.get_ref();
+    let Some(op) = CsgOp::from_name(o.kind.get_ref()) else {
+        // A leaf: a closed primitive
+        let mut object = validate_object(ctx, label, obj, mats, inherited.material)?;
+        if !object.shape.is_closed() {
+            return ctx.err(
+                o.kind.span(),
+                format!(
+                    "{label}: a {} is an open surface, not a solid, so it cannot be a CSG operand \
+                     (use closed solids, planes or quadrics)",
+                    o.kind.get_ref()
+                ),
+            );
+        }
+        place_leaf(ctx, label, obj, &mut object, inherited)?;
+        let bound = TreeBound::leaf(leaf_interval_bound(&object.shape));
+        return Ok((CsgNode::Leaf(object), bound));
+    };
+    let (children, mut down, own) = validate_node_keys(ctx, label, obj, inherited, mats)?;
+    let mut nodes = Vec::with_capacity(children.len());
+    let mut bounds = Vec::with_capacity(children.len());
+    for (k, child) in children.iter().enumerate() {
+        // The surfaces cut by a difference with a material of its own show it
+        if op == CsgOp::Difference && k == 1 && own.is_some() && down.forced.is_none() {
+            down.forced = own;
+        }
+        let child_label = object_label(child.get_ref(), &format!("{label}, child {}", k + 1));
+        let (node, bound) = validate_csg(ctx, &child_label, child, &down, mats)?;
+        nodes.push(node);
+        bounds.push(bound);
+    }
+    Ok((CsgNode::Node { op, children: nodes }, TreeBound::node(op, &bounds)))
+}
+
+/// Composes the placement of the nodes above into a leaf's and applies the
+/// material a cutting `difference` forces.
+fn place_leaf(
+    ctx: &Ctx,
+    label: &str,
+    obj: &Spanned<ObjectDesc>,
+    object: &mut Object,
+    inherited: &Inherited,
+) -> Result<(), SceneError> {
+    object.world_from_object = inherited.world_from_node * object.world_from_object;
+    if let Err(problem) = check_placement(&object.world_from_object) {
+        return ctx.err(obj.span(), format!("{label}: {}", describe(problem)));
+    }
+    if let Some(m) = inherited.forced {
+        object.material = m;
+    }
+    Ok(())
 }
 
 fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
@@ -293,26 +493,34 @@ const SHAPE_TYPES: &[(&str, &[&str])] = &[
     ("triangle", &["vertices", "normals"]),
 ];
 
+/// Validates a primitive; `default_material` is the material when it names
+/// none.
 fn validate_object(
     ctx: &Ctx,
-    index: usize,
+    label: &str,
     obj: &Spanned<ObjectDesc>,
-    materials: &mut Vec<Material>,
-    by_name: &HashMap<String, u32>,
+    mats: &mut Materials,
+    default_material: u32,
 ) -> Result<Object, SceneError> {
     let o = obj.get_ref();
-    let label = match &o.name {
-        Some(n) => format!("object `{}`", n.get_ref()),
-        None => format!("object {}", index + 1),
-    };
     let type_name = o.kind.get_ref().as_str();
     let Some(&(_, allowed)) = SHAPE_TYPES.iter().find(|(name, _)| *name == type_name) else {
-        let names: Vec<_> = SHAPE_TYPES.iter().map(|(n, _)| format!("`{n}`")).collect();
+        let mut names: Vec<_> = SHAPE_TYPES.iter().map(|(n, _)| format!("`{n}`")).collect();
+        names.extend(["union", "intersection", "difference", "merge"].map(|n| format!("`{n}`")));
         return ctx.err(
             o.kind.span(),
             format!("{label}: unknown object type `{type_name}` (expected one of {})", names.join(", ")),
         );
     };
+
+    if let Some(c) = &o.children {
+        return ctx.err(
+            c.span(),
+            format!(
+                "{label}: `children` belongs to CSG nodes (union, intersection, difference, merge), not a {type_name}"
+            ),
+        );
+    }
 
     // Keys that belong to other shapes are mistakes, not ignored
     for (key, span) in shape_keys(o) {
@@ -501,42 +709,48 @@ fn validate_object(
         }
     };
 
-    // Apply the transform list in the order written
-    let mut world_from_object = shape_placement;
-    for op in o.transform.iter().flatten() {
-        world_from_object = op_matrix(op.get_ref()) * world_from_object;
-        if let Err(problem) = check_placement(&world_from_object) {
+    let world_from_object = transform_matrix(ctx, label, obj, shape_placement)?;
+    let material = object_material(ctx, label, o, mats)?.unwrap_or(default_material);
+    Ok(Object { shape, material, world_from_object })
+}
+
+/// The object's transform list applied in the order written to `initial`.
+fn transform_matrix(ctx: &Ctx, label: &str, obj: &Spanned<ObjectDesc>, initial: DMat4) -> Result<DMat4, SceneError> {
+    let mut m = initial;
+    for op in obj.get_ref().transform.iter().flatten() {
+        m = op_matrix(op.get_ref()) * m;
+        if let Err(problem) = check_placement(&m) {
             return ctx.err(op.span(), format!("{label}: {}", describe(problem)));
         }
     }
-    if let Err(problem) = check_placement(&world_from_object) {
+    if let Err(problem) = check_placement(&m) {
         return ctx.err(obj.span(), format!("{label}: {}", describe(problem)));
     }
+    Ok(m)
+}
 
-    let material = match &o.material {
-        None => 0,
-        Some(m) => match m.get_ref() {
-            MaterialRef::Name(name) => match by_name.get(name) {
-                Some(&i) => i,
-                None => {
-                    let mut known: Vec<_> = by_name.keys().map(|k| format!("`{k}`")).collect();
-                    known.sort();
-                    let hint = if known.is_empty() {
-                        "no materials are defined".to_owned()
-                    } else {
-                        format!("defined: {}", known.join(", "))
-                    };
-                    return ctx.err(m.span(), format!("{label}: unknown material `{name}` ({hint})"));
-                }
-            },
-            MaterialRef::Inline(desc) => {
-                materials.push(validate_material(ctx, desc)?);
-                (materials.len() - 1) as u32
+/// The material the object names (or defines inline), if any.
+fn object_material(ctx: &Ctx, label: &str, o: &ObjectDesc, mats: &mut Materials) -> Result<Option<u32>, SceneError> {
+    let Some(m) = &o.material else { return Ok(None) };
+    match m.get_ref() {
+        MaterialRef::Name(name) => match mats.by_name.get(name) {
+            Some(&i) => Ok(Some(i)),
+            None => {
+                let mut known: Vec<_> = mats.by_name.keys().map(|k| format!("`{k}`")).collect();
+                known.sort();
+                let hint = if known.is_empty() {
+                    "no materials are defined".to_owned()
+                } else {
+                    format!("defined: {}", known.join(", "))
+                };
+                ctx.err(m.span(), format!("{label}: unknown material `{name}` ({hint})"))
             }
         },
-    };
-
-    Ok(Object { shape, material, world_from_object })
+        MaterialRef::Inline(desc) => {
+            mats.list.push(validate_material(ctx, desc)?);
+            Ok(Some((mats.list.len() - 1) as u32))
+        }
+    }
 }
 
 fn describe(problem: TransformProblem) -> &'static str {

@@ -59,6 +59,9 @@ pub const SHAPE_TORUS: u32 = 9;
 pub const SHAPE_SUPERELLIPSOID: u32 = 10;
 /// Kind tag of the triangle.
 pub const SHAPE_TRIANGLE: u32 = 11;
+/// Kind tag of a CSG tree's root record (not a shape: its leaves are
+/// primitives stored after the top-level ones; see `crate::csg`).
+pub const SHAPE_CSG: u32 = 12;
 
 /// Primitive flag: the surface has no caps (cylinder, cone, paraboloid,
 /// hyperboloid), so it is open and its hits have no inside/outside.
@@ -83,6 +86,11 @@ pub const HIT_ENTER: u32 = 1;
 /// Hit kind: the ray crosses an open surface, which has no inside.
 pub const HIT_OPEN: u32 = 2;
 
+/// Tag bit: the surface is seen from the inside of the solid it bounds (a
+/// face of a solid subtracted by a CSG difference), so its normal is
+/// reversed when shaded.
+pub const HIT_FLIP: u32 = 1 << 31;
+
 /// A hit's tag: the part of the shape (a face of the box, the cap of a
 /// cylinder, ...) shifted left by 2, above the hit kind.
 pub fn hit_tag(part: u32, kind: u32) -> u32 {
@@ -91,7 +99,7 @@ pub fn hit_tag(part: u32, kind: u32) -> u32 {
 
 /// The part number of a tag.
 pub fn tag_part(tag: u32) -> u32 {
-    tag >> 2
+    (tag & !HIT_FLIP) >> 2
 }
 
 /// The hit kind of a tag (`HIT_ENTER`, `HIT_LEAVE` or `HIT_OPEN`).
