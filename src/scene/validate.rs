@@ -147,7 +147,7 @@ fn validate_top(
         }
         Some(CsgOp::Union) => {
             // A union at the top is its children placed separately
-            let (children, down, _) = validate_node_keys(ctx, label, obj, inherited, mats)?;
+            let NodeParts { children, down, .. } = validate_node_keys(ctx, label, obj, inherited, mats)?;
             for (k, child) in children.iter().enumerate() {
                 let child_label = object_label(child.get_ref(), &format!("{label}, child {}", k + 1));
                 validate_top(ctx, &child_label, child, &down, mats, placed)?;
@@ -189,9 +189,10 @@ fn validate_node_keys<'o>(
     obj: &'o Spanned<ObjectDesc>,
     inherited: &Inherited,
     mats: &mut Materials,
-) -> Result<(&'o [Spanned<ObjectDesc>], Inherited, Option<u32>), SceneError> {
+) -> Result<NodeParts<'o>, SceneError> {
     let o = obj.get_ref();
     let type_name = o.kind.get_ref();
+    let a = if type_name.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
     for (key, span) in shape_keys(o) {
         if let Some(span) = span {
             return ctx.err(span, format!("{label}: `{key}` is not a key of a {type_name} (a CSG node)"));
@@ -202,20 +203,27 @@ fn validate_node_keys<'o>(
         Some(c) => {
             return ctx.err(
                 c.span(),
-                format!("{label}: a {type_name} needs at least two children, not {}", c.get_ref().len()),
+                format!("{label}: {a} {type_name} needs at least two children, not {}", c.get_ref().len()),
             )
         }
         None => {
             return ctx.err(
                 obj.span(),
-                format!("{label}: a {type_name} needs at least two children (`[[object.children]]` tables)"),
+                format!("{label}: {a} {type_name} needs at least two children (`[[object.children]]` tables)"),
             )
         }
     };
     let world_from_node = inherited.world_from_node * transform_matrix(ctx, label, obj, DMat4::IDENTITY)?;
     let own = object_material(ctx, label, o, mats)?;
     let down = Inherited { world_from_node, material: own.unwrap_or(inherited.material), forced: inherited.forced };
-    Ok((children, down, own))
+    Ok(NodeParts { children, down, own })
+}
+
+/// A CSG node's children, what they inherit and its own material.
+struct NodeParts<'o> {
+    children: &'o [Spanned<ObjectDesc>],
+    down: Inherited,
+    own: Option<u32>,
 }
 
 /// Validates a CSG node below the top (or a non-union root) and bounds what
@@ -245,7 +253,7 @@ fn validate_csg(
         let bound = TreeBound::leaf(leaf_interval_bound(&object.shape));
         return Ok((CsgNode::Leaf(object), bound));
     };
-    let (children, mut down, own) = validate_node_keys(ctx, label, obj, inherited, mats)?;
+    let NodeParts { children, mut down, own } = validate_node_keys(ctx, label, obj, inherited, mats)?;
     let mut nodes = Vec::with_capacity(children.len());
     let mut bounds = Vec::with_capacity(children.len());
     for (k, child) in children.iter().enumerate() {
