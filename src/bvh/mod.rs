@@ -1,2 +1,282 @@
 //! Bounding volume hierarchies: a binned-SAH builder and the flattened node
 //! layout both renderers traverse.
+//!
+//! # Design
+//! A [`Bvh`] is built over a slice of [`Aabb`]s: world-space boxes of
+//! primitives (one top-level BVH per shape kind) or object-space boxes of a
+//! mesh's triangles (one bottom-level BVH per mesh). The builder
+//! ([`build`]) never moves the caller's data; it returns the permutation
+//! [`Bvh::order`], and the caller stores its items in that order, so that a
+//! leaf's items are the contiguous range `offset .. offset + count` and the
+//! traversal indexes them without an indirection.
+//!
+//! The nodes are flattened depth first into [`GpuBvhNode`]s, the 32-byte
+//! layout of pbrt-v3's `LinearBVHNode`: an interior node's left child is the
+//! next node and its right child is `offset`; a leaf's items start at
+//! `offset`. Both indices are relative to the BVH's own first node and first
+//! item, so several BVHs concatenate into one node buffer and one item
+//! buffer, and the traversal adds a node base and an item base.
+//!
+//! The traversal ([`traverse`]) is iterative with a fixed stack of
+//! [`BVH_STACK_SIZE`] entries; the builder guarantees that no leaf is deeper
+//! than that (see [`build`]). `shaders/bvh.wgsl` holds the WGSL twins of the
+//! node struct and of the helpers; the loop itself is generated per scene,
+//! following [`traverse::traverse`] step for step.
+//!
+//! # Conservative boxes
+//! Every node box is rounded one ulp outward from the union of its items'
+//! boxes, so geometry lies strictly inside it. This matters for rays with a
+//! zero direction component (see [`traverse::RayBoxQuery`]): such a ray
+//! lying exactly in a face plane of a node box is treated as leaving the
+//! slab there, which is only right because nothing inside the box touches
+//! that plane.
+
+pub mod bounds;
+pub mod build;
+pub mod traverse;
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+pub use bounds::{object_bounds, world_bounds};
+pub use build::{build, build_with, BvhOptions};
+pub use traverse::{ray_box, traverse, BvhHit, RayBoxQuery};
+
+/// The most items in one leaf. The builder makes leaves of at most this many
+/// items; the GPU's leaf loop may rely on it (e.g. to unroll).
+pub const BVH_MAX_LEAF_SIZE: usize = 4;
+
+/// Entries in the traversal's fixed-size stack, and the maximum depth (edges
+/// from the root to a leaf) the builder produces: the traversal holds at
+/// most one pending far child per interior node on the current path.
+pub const BVH_STACK_SIZE: usize = 32;
+
+/// Cost of traversing one interior node in the surface area heuristic,
+/// relative to [`SAH_INTERSECT_COST`].
+pub const SAH_TRAVERSAL_COST: f32 = 1.0;
+
+/// Cost of testing one item in the surface area heuristic.
+pub const SAH_INTERSECT_COST: f32 = 1.0;
+
+/// An axis-aligned box, `min <= max` componentwise when not empty.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// The lower corner.
+    pub min: Vec3,
+    /// The upper corner.
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The empty box (min = +inf, max = -inf), the identity of [`Aabb::union`].
+    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+
+    /// The box with corners `min` and `max`.
+    pub fn new(min: Vec3, max: Vec3) -> Self {
+        Self { min, max }
+    }
+
+    /// The smallest box holding every point of `points` (empty for none).
+    pub fn from_points(points: &[Vec3]) -> Self {
+        points.iter().fold(Self::EMPTY, |b, &p| Self { min: b.min.min(p), max: b.max.max(p) })
+    }
+
+    /// The smallest box holding both boxes.
+    pub fn union(&self, other: &Aabb) -> Aabb {
+        Aabb { min: self.min.min(other.min), max: self.max.max(other.max) }
+    }
+
+    /// The centre, which the builder sorts and bins by.
+    pub fn centroid(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    /// Whether the box holds no point.
+    pub fn is_empty(&self) -> bool {
+        !(self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z)
+    }
+
+    /// Half the surface area, `xy + yz + zx` of the extent (0 when empty):
+    /// the SAH only uses ratios of areas.
+    pub fn half_area(&self) -> f32 {
+        if self.is_empty() {
+            return 0.0;
+        }
+        let e = self.max - self.min;
+        e.x * e.y + e.y * e.z + e.z * e.x
+    }
+
+    /// Whether `other` lies inside this box (boundary included).
+    pub fn contains(&self, other: &Aabb) -> bool {
+        self.min.cmple(other.min).all() && self.max.cmpge(other.max).all()
+    }
+}
+
+/// One flattened BVH node, 32 bytes (WGSL `BvhNode` in `shaders/bvh.wgsl`).
+///
+/// - Interior node: the left child is the next node (this index + 1), the
+///   right child is node `offset`; `count_axis` is the split axis (0, 1, 2)
+///   in its low 2 bits and 0 above them.
+/// - Leaf: `offset` is the first of its items (in [`Bvh::order`] order) and
+///   `count_axis >> 2` their number, at least 1.
+///
+/// Node and item indices are relative to the BVH's own root and first item.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
+pub struct GpuBvhNode {
+    /// Lower corner of the node's box.
+    pub bounds_min: [f32; 3],
+    /// Right child (interior) or first item (leaf).
+    pub offset: u32,
+    /// Upper corner of the node's box.
+    pub bounds_max: [f32; 3],
+    /// Item count << 2 | split axis; the count is 0 for interior nodes.
+    pub count_axis: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<GpuBvhNode>() == 32);
+
+impl GpuBvhNode {
+    /// Whether the node is a leaf (it has items).
+    pub fn is_leaf(&self) -> bool {
+        self.count() != 0
+    }
+
+    /// The number of items of a leaf (0 for an interior node).
+    pub fn count(&self) -> u32 {
+        self.count_axis >> 2
+    }
+
+    /// The split axis of an interior node (0 = x, 1 = y, 2 = z).
+    pub fn axis(&self) -> u32 {
+        self.count_axis & 3
+    }
+
+    /// The node's box.
+    pub fn bounds(&self) -> Aabb {
+        Aabb { min: Vec3::from(self.bounds_min), max: Vec3::from(self.bounds_max) }
+    }
+}
+
+/// A flattened BVH over a list of boxes (see the module docs).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Bvh {
+    /// The nodes, depth first, the root first (empty for no boxes).
+    pub nodes: Vec<GpuBvhNode>,
+    /// `order[i]` is the input index of the item the leaves call `i`: store
+    /// items as `order.iter().map(|&j| items[j])`.
+    pub order: Vec<u32>,
+}
+
+impl Bvh {
+    /// Builds the BVH of `boxes` with the default options (see [`build`]).
+    pub fn new(boxes: &[Aabb]) -> Self {
+        build(boxes)
+    }
+
+    /// Whether the BVH has no node (it was built over no box).
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The tree's expected cost under the surface area heuristic: the sum
+    /// over interior nodes of [`SAH_TRAVERSAL_COST`] and over leaves of
+    /// [`SAH_INTERSECT_COST`] times their item count, each weighted by its
+    /// box's area relative to the root's (the probability that a random ray
+    /// through the root meets it). 0 for an empty BVH; when the root box has
+    /// no area (every box on one line), each node is weighted 1.
+    pub fn sah_cost(&self) -> f32 {
+        let Some(root) = self.nodes.first() else {
+            return 0.0;
+        };
+        let root_area = root.bounds().half_area() as f64;
+        let mut cost = 0.0f64;
+        for n in &self.nodes {
+            let p = if root_area > 0.0 { n.bounds().half_area() as f64 / root_area } else { 1.0 };
+            cost +=
+                p * if n.is_leaf() { SAH_INTERSECT_COST as f64 * n.count() as f64 } else { SAH_TRAVERSAL_COST as f64 };
+        }
+        cost as f32
+    }
+
+    /// The depth of the deepest leaf (edges from the root; 0 for one leaf or
+    /// an empty BVH).
+    pub fn depth(&self) -> usize {
+        let mut deepest = 0;
+        let mut stack = vec![(0usize, 0usize)];
+        while let Some((i, d)) = stack.pop() {
+            let Some(n) = self.nodes.get(i) else {
+                continue;
+            };
+            if n.is_leaf() {
+                deepest = deepest.max(d);
+            } else {
+                stack.push((i + 1, d + 1));
+                stack.push((n.offset as usize, d + 1));
+            }
+        }
+        deepest
+    }
+}
+
+/// Seeded random numbers and scenes shared by the BVH tests.
+#[cfg(test)]
+pub(crate) mod testing {
+    use super::Aabb;
+    use crate::sampling::{hash_to_unit, pcg_hash};
+    use glam::Vec3;
+
+    /// A PCG-hash stream.
+    pub struct Rng(pub u32);
+
+    impl Rng {
+        /// Uniform in [0, 1).
+        pub fn unit(&mut self) -> f32 {
+            self.0 = pcg_hash(self.0);
+            hash_to_unit(self.0)
+        }
+
+        /// Uniform in [lo, hi).
+        pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * self.unit()
+        }
+
+        /// Uniform in the cube [-s, s]^3.
+        pub fn in_cube(&mut self, s: f32) -> Vec3 {
+            Vec3::new(self.range(-s, s), self.range(-s, s), self.range(-s, s))
+        }
+
+        /// A uniform unit direction.
+        pub fn direction(&mut self) -> Vec3 {
+            loop {
+                let v = self.in_cube(1.0);
+                let l = v.length();
+                if l > 0.05 && l <= 1.0 {
+                    return v / l;
+                }
+            }
+        }
+    }
+
+    /// `n` boxes: uniform in [-10, 10]^3 with sizes up to 1, or (with
+    /// `clustered`) in a few tight clusters of varied sizes, a few of them
+    /// large.
+    pub fn random_boxes(rng: &mut Rng, n: usize, clustered: bool) -> Vec<Aabb> {
+        let clusters: Vec<(Vec3, f32)> = (0..5).map(|_| (rng.in_cube(10.0), rng.range(0.05, 2.0))).collect();
+        (0..n)
+            .map(|i| {
+                let (c, half) = if clustered {
+                    let (centre, spread) = clusters[i % clusters.len()];
+                    // A sum of uniforms: denser in the middle of the cluster
+                    let offset = (rng.in_cube(spread) + rng.in_cube(spread) + rng.in_cube(spread)) / 3.0;
+                    let half = if rng.unit() < 0.01 { rng.range(1.0, 8.0) } else { rng.range(0.0, 0.1) * spread };
+                    (centre + offset, half)
+                } else {
+                    (rng.in_cube(10.0), rng.range(0.0, 0.5))
+                };
+                let e = Vec3::new(rng.unit(), rng.unit(), rng.unit()) * half;
+                Aabb::new(c - e, c + e)
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,669 @@
+//! The binned-SAH builder (Wald, "On fast Construction of SAH-based Bounding
+//! Volume Hierarchies", 2007; pbrt-v4's `BVHAggregate::buildRecursive`).
+//!
+//! # Algorithm
+//! Top down, over a working copy of the items (box and input index):
+//! 1. A node over one item is a leaf.
+//! 2. Otherwise the items' centroids are binned into [`BvhOptions::bins`]
+//!    equal bins along the longest axis of their bounds (or along each of
+//!    the three axes with [`BvhOptions::all_axes`]), and every plane between
+//!    two bins is scored by the SAH with [`SAH_TRAVERSAL_COST`] and
+//!    [`SAH_INTERSECT_COST`]: `C_trav + (A_l N_l + A_r N_r) / A C_isect`.
+//! 3. The node becomes a leaf when it has at most [`BVH_MAX_LEAF_SIZE`]
+//!    items and testing them all (`N C_isect`) costs no more than the best
+//!    split; otherwise the items are partitioned in place at the best plane,
+//!    left (lower coordinates) first.
+//! 4. When every centroid coincides (nothing to bin), or a split would leave
+//!    one side empty (non-finite input), or the depth budget below is spent,
+//!    the node is split at the median centroid along the longest axis.
+//!
+//! # Depth guarantee
+//! A median split halves the count, so a node at depth `d` over `c` items
+//! can always finish with leaves no deeper than `d + ceil(log2 c)`. An SAH
+//! split is taken only while `d + 1 + ceil(log2 c) <= BVH_STACK_SIZE`, so
+//! that its children can still finish in time; past that the node splits by
+//! the median. Every leaf is therefore at depth at most `BVH_STACK_SIZE`
+//! (for up to 2^32 items), whatever the input: identical boxes or
+//! exponentially spaced ones included.
+//!
+//! # Node storage and parallelism
+//! A subtree over `c` items has at most `2c - 1` nodes. Each subtree is
+//! written into its own slice of that size of one scratch array, its root
+//! first, its left subtree's slice next and its right subtree's after
+//! (`2 c_left - 1` slots further), so the two halves are disjoint slices
+//! that [`rayon::join`] builds in parallel above
+//! [`PARALLEL_MIN_ITEMS`] items. The scratch array is in depth-first order
+//! with gaps; one final walk copies it into the dense depth-first array,
+//! renumbering the right-child offsets.
+//!
+//! # Non-finite input
+//! Boxes with NaN coordinates are the caller's bug; they do not panic or
+//! hang the builder: `f32::min`/`max` skip NaN, so such a box lands in some
+//! leaf (every item stays reachable) but may not be covered by its bounds.
+
+use bytemuck::Zeroable;
+use glam::Vec3;
+use rayon::join;
+
+use super::{Aabb, Bvh, GpuBvhNode, BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE, SAH_INTERSECT_COST, SAH_TRAVERSAL_COST};
+
+/// Subtrees over more items than this are built with their sibling in
+/// parallel; below it the overhead of a task outweighs the work.
+pub const PARALLEL_MIN_ITEMS: usize = 4096;
+
+/// The most bins the builder supports per axis.
+pub const MAX_BINS: usize = 32;
+
+/// Builder settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BvhOptions {
+    /// Bins per axis, 2..=[`MAX_BINS`] (clamped).
+    pub bins: usize,
+    /// Bin along all three axes and keep the best plane, instead of only the
+    /// longest axis of the centroid bounds.
+    pub all_axes: bool,
+}
+
+impl Default for BvhOptions {
+    /// 16 bins along the longest axis; see the benchmark in this module's
+    /// tests for the figures behind the choice.
+    fn default() -> Self {
+        Self { bins: 16, all_axes: false }
+    }
+}
+
+/// One item being sorted: its box and its index in the input.
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    min: Vec3,
+    max: Vec3,
+    index: u32,
+}
+
+impl Item {
+    fn centroid(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+}
+
+/// The bounds of a set of items and of their centroids.
+#[derive(Clone, Copy, Debug)]
+struct Extent {
+    bounds: Aabb,
+    centroids: Aabb,
+}
+
+impl Extent {
+    const EMPTY: Extent = Extent { bounds: Aabb::EMPTY, centroids: Aabb::EMPTY };
+
+    fn add(&mut self, item: &Item) {
+        self.bounds.min = self.bounds.min.min(item.min);
+        self.bounds.max = self.bounds.max.max(item.max);
+        let c = item.centroid();
+        self.centroids.min = self.centroids.min.min(c);
+        self.centroids.max = self.centroids.max.max(c);
+    }
+
+    fn of(items: &[Item]) -> Extent {
+        let mut e = Extent::EMPTY;
+        for item in items {
+            e.add(item);
+        }
+        e
+    }
+}
+
+/// One bin: how many centroids fall in it and the bounds of their boxes.
+#[derive(Clone, Copy, Debug)]
+struct Bin {
+    count: u32,
+    bounds: Aabb,
+}
+
+const EMPTY_BIN: Bin = Bin { count: 0, bounds: Aabb::EMPTY };
+
+/// Maps a centroid coordinate to its bin: `(c - lo) * scale`, clamped to the
+/// last bin (NaN goes to bin 0). The binning and the partition use this
+/// same function, so an item is always on the side its bin was counted on.
+fn bin_of(c: f32, lo: f32, scale: f32, bins: usize) -> usize {
+    (((c - lo) * scale) as usize).min(bins - 1)
+}
+
+/// `ceil(log2(c))` for `c >= 1`.
+fn ceil_log2(c: usize) -> usize {
+    (usize::BITS - (c.max(1) - 1).leading_zeros()) as usize
+}
+
+/// One ulp towards -inf (`f32::next_down`, written out for the crate's
+/// minimum Rust version); NaN and -inf stay.
+pub(crate) fn next_down(x: f32) -> f32 {
+    if x.is_nan() || x == f32::NEG_INFINITY {
+        return x;
+    }
+    if x == 0.0 {
+        return -f32::from_bits(1);
+    }
+    let bits = x.to_bits();
+    f32::from_bits(if x > 0.0 { bits - 1 } else { bits + 1 })
+}
+
+/// One ulp towards +inf; NaN and +inf stay.
+pub(crate) fn next_up(x: f32) -> f32 {
+    -next_down(-x)
+}
+
+/// The node's box rounded one ulp outward (see the module docs of `bvh`).
+fn node_bounds(b: &Aabb) -> ([f32; 3], [f32; 3]) {
+    (b.min.to_array().map(next_down), b.max.to_array().map(next_up))
+}
+
+/// The scratch node of a subtree root: its box, and whether it is a leaf
+/// with its first item or an interior node with its split axis and the
+/// scratch index of its right child. The dense copy renumbers the latter.
+fn scratch_node(extent: &Extent, offset: u32, count: usize, axis: usize) -> GpuBvhNode {
+    let (bounds_min, bounds_max) = node_bounds(&extent.bounds);
+    GpuBvhNode { bounds_min, offset, bounds_max, count_axis: ((count as u32) << 2) | axis as u32 }
+}
+
+/// The largest axis of a box's extent (0 for an empty or point box).
+fn longest_axis(b: &Aabb) -> usize {
+    let e = b.max - b.min;
+    if e.y > e.x && e.y >= e.z {
+        1
+    } else if e.z > e.x && e.z > e.y {
+        2
+    } else {
+        0
+    }
+}
+
+/// The result of scoring the bin planes: the best split, if any is valid.
+#[derive(Clone, Copy, Debug)]
+struct Split {
+    axis: usize,
+    /// Items in bins `< bin` go left.
+    bin: usize,
+    cost: f32,
+    scale: f32,
+}
+
+/// Bins the items along `axis` and returns the best plane, or `None` when
+/// the centroids do not spread along it.
+fn best_split_on(items: &[Item], extent: &Extent, axis: usize, bins: usize) -> Option<Split> {
+    let lo = extent.centroids.min[axis];
+    let width = extent.centroids.max[axis] - lo;
+    let scale = bins as f32 / width;
+    if !(width > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    // Count the centroids per bin and grow each bin's bounds
+    let mut bin = [EMPTY_BIN; MAX_BINS];
+    for item in items {
+        let b = &mut bin[bin_of(item.centroid()[axis], lo, scale, bins)];
+        b.count += 1;
+        b.bounds.min = b.bounds.min.min(item.min);
+        b.bounds.max = b.bounds.max.max(item.max);
+    }
+    // Sweep from the right for the right-side areas and counts
+    let mut right_area = [0.0f32; MAX_BINS];
+    let mut right_count = [0u32; MAX_BINS];
+    let mut acc = EMPTY_BIN;
+    for i in (1..bins).rev() {
+        acc.count += bin[i].count;
+        acc.bounds = acc.bounds.union(&bin[i].bounds);
+        right_area[i] = acc.bounds.half_area();
+        right_count[i] = acc.count;
+    }
+    // Sweep from the left and score the plane before each bin
+    let area = extent.bounds.half_area();
+    let mut best: Option<Split> = None;
+    let mut acc = EMPTY_BIN;
+    for i in 1..bins {
+        acc.count += bin[i - 1].count;
+        acc.bounds = acc.bounds.union(&bin[i - 1].bounds);
+        if acc.count == 0 || right_count[i] == 0 {
+            continue;
+        }
+        let (nl, nr) = (acc.count as f32, right_count[i] as f32);
+        // A box without area (items on a line) weighs each side by its count
+        let weighted = if area > 0.0 { (acc.bounds.half_area() * nl + right_area[i] * nr) / area } else { nl + nr };
+        let cost = SAH_TRAVERSAL_COST + weighted * SAH_INTERSECT_COST;
+        if best.is_none_or(|b| cost < b.cost) {
+            best = Some(Split { axis, bin: i, cost, scale });
+        }
+    }
+    best
+}
+
+/// Partitions `items` in place so that those satisfying `left` come first;
+/// returns how many do.
+fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> usize {
+    let mut first_right = 0;
+    for i in 0..items.len() {
+        if left(&items[i]) {
+            items.swap(i, first_right);
+            first_right += 1;
+        }
+    }
+    first_right
+}
+
+/// Builds the subtree over `items` (whose first item has index `first` in
+/// the reordered list) into `nodes`, a slice of exactly `2 items.len() - 1`
+/// scratch slots, the subtree's root in `nodes[0]`. `base` is the scratch
+/// index of `nodes[0]`, for the right-child offsets.
+fn build_node(
+    items: &mut [Item],
+    extent: Extent,
+    first: u32,
+    nodes: &mut [GpuBvhNode],
+    base: u32,
+    depth: usize,
+    options: &BvhOptions,
+) {
+    let count = items.len();
+    // Make a leaf of a single item
+    if count == 1 {
+        nodes[0] = scratch_node(&extent, first, 1, 0);
+        return;
+    }
+    // Find the best SAH split, unless the depth budget demands a median split
+    let sah_allowed = depth + 1 + ceil_log2(count) <= BVH_STACK_SIZE;
+    let longest = longest_axis(&extent.centroids);
+    let mut split = None;
+    if sah_allowed {
+        let bins = options.bins.clamp(2, MAX_BINS);
+        if options.all_axes {
+            for axis in 0..3 {
+                if let Some(s) = best_split_on(items, &extent, axis, bins) {
+                    if split.is_none_or(|b: Split| s.cost < b.cost) {
+                        split = Some(s);
+                    }
+                }
+            }
+        } else {
+            split = best_split_on(items, &extent, longest, bins);
+        }
+    }
+    // Make a leaf when testing every item costs no more than splitting (or
+    // when the depth budget is spent and the items fit in one)
+    let leaf_cost = count as f32 * SAH_INTERSECT_COST;
+    if count <= BVH_MAX_LEAF_SIZE && (!sah_allowed || split.is_none_or(|s| leaf_cost <= s.cost)) {
+        nodes[0] = scratch_node(&extent, first, count, 0);
+        return;
+    }
+    // Partition at the chosen plane, or at the median centroid
+    let bins = options.bins.clamp(2, MAX_BINS);
+    let mut axis = longest;
+    let mut mid = 0;
+    if let Some(s) = split {
+        let lo = extent.centroids.min[s.axis];
+        mid = partition(items, |it| bin_of(it.centroid()[s.axis], lo, s.scale, bins) < s.bin);
+        axis = s.axis;
+    }
+    if mid == 0 || mid == count {
+        mid = count / 2;
+        items.select_nth_unstable_by(mid, |a, b| a.centroid()[axis].total_cmp(&b.centroid()[axis]));
+    }
+    let (left_items, right_items) = items.split_at_mut(mid);
+    // Write this node and build the two halves in their disjoint slices
+    let right_slot = 2 * mid;
+    nodes[0] = scratch_node(&extent, base + right_slot as u32, 0, axis);
+    let (left_nodes, right_nodes) = nodes[1..].split_at_mut(right_slot - 1);
+    let right_first = first + mid as u32;
+    let right_base = base + right_slot as u32;
+    let build_left = |items: &mut [Item], nodes: &mut [GpuBvhNode]| {
+        let e = Extent::of(items);
+        build_node(items, e, first, nodes, base + 1, depth + 1, options)
+    };
+    let build_right = |items: &mut [Item], nodes: &mut [GpuBvhNode]| {
+        let e = Extent::of(items);
+        build_node(items, e, right_first, nodes, right_base, depth + 1, options)
+    };
+    if count > PARALLEL_MIN_ITEMS {
+        join(|| build_left(left_items, left_nodes), || build_right(right_items, right_nodes));
+    } else {
+        build_left(left_items, left_nodes);
+        build_right(right_items, right_nodes);
+    }
+}
+
+/// Copies the scratch tree (depth first with gaps) into the dense
+/// depth-first array, renumbering each interior node's right child.
+fn compact(scratch: &[GpuBvhNode]) -> Vec<GpuBvhNode> {
+    let mut nodes = Vec::with_capacity(scratch.len());
+    // Pending right children: (scratch index, dense index of their parent)
+    let mut pending: Vec<(usize, usize)> = Vec::new();
+    let mut next = Some(0usize);
+    while let Some(i) = next {
+        let node = scratch[i];
+        let dense = nodes.len();
+        nodes.push(node);
+        if node.is_leaf() {
+            next = pending.pop().map(|(right, parent)| {
+                nodes[parent].offset = nodes.len() as u32;
+                right
+            });
+        } else {
+            pending.push((node.offset as usize, dense));
+            next = Some(i + 1);
+        }
+    }
+    nodes
+}
+
+/// Builds the BVH of `boxes` with [`BvhOptions::default`]. No boxes give an
+/// empty BVH; one box gives a single leaf.
+pub fn build(boxes: &[Aabb]) -> Bvh {
+    build_with(boxes, &BvhOptions::default())
+}
+
+/// Builds the BVH of `boxes` with the given options (see the module docs).
+pub fn build_with(boxes: &[Aabb], options: &BvhOptions) -> Bvh {
+    if boxes.is_empty() {
+        return Bvh::default();
+    }
+    let mut items: Vec<Item> =
+        boxes.iter().enumerate().map(|(i, b)| Item { min: b.min, max: b.max, index: i as u32 }).collect();
+    let extent = Extent::of(&items);
+    let mut scratch = vec![GpuBvhNode::zeroed(); 2 * items.len() - 1];
+    build_node(&mut items, extent, 0, &mut scratch, 0, 0, options);
+    Bvh { nodes: compact(&scratch), order: items.iter().map(|it| it.index).collect() }
+}
+
+/// Boxes of the triangles of a tessellated bumpy sphere (a latitude-longitude
+/// grid of radius `1 + 0.1 sin 7 theta sin 5 phi`) with about `n` triangles:
+/// the input of [`build_benchmark`], shaped like a scanned mesh (small
+/// boxes of similar size on a closed surface, thin slivers near the poles).
+pub fn bumpy_sphere_boxes(n: usize) -> Vec<Aabb> {
+    let rows = ((n as f64 / 4.0).sqrt().round() as usize).max(2);
+    let cols = 2 * rows;
+    let vertex = |i: usize, j: usize| {
+        let theta = std::f64::consts::PI * j as f64 / rows as f64;
+        let phi = std::f64::consts::TAU * i as f64 / cols as f64;
+        let r = 1.0 + 0.1 * (7.0 * theta).sin() * (5.0 * phi).sin();
+        Vec3::new((r * theta.sin() * phi.cos()) as f32, (r * theta.cos()) as f32, (r * theta.sin() * phi.sin()) as f32)
+    };
+    let mut boxes = Vec::with_capacity(2 * rows * cols);
+    for j in 0..rows {
+        for i in 0..cols {
+            let (a, b, c, d) = (vertex(i, j), vertex(i + 1, j), vertex(i, j + 1), vertex(i + 1, j + 1));
+            boxes.push(Aabb::from_points(&[a, b, d]));
+            boxes.push(Aabb::from_points(&[a, d, c]));
+        }
+    }
+    boxes
+}
+
+/// One line of [`build_benchmark`].
+#[derive(Clone, Debug)]
+pub struct BenchRow {
+    /// The builder settings.
+    pub options: BvhOptions,
+    /// Input boxes.
+    pub boxes: usize,
+    /// Best build time of the runs, seconds.
+    pub seconds: f64,
+    /// The tree's SAH cost ([`Bvh::sah_cost`]).
+    pub sah_cost: f32,
+    /// Node count.
+    pub nodes: usize,
+    /// Deepest leaf.
+    pub depth: usize,
+}
+
+impl std::fmt::Display for BenchRow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "bins={:2} all_axes={:5} boxes={:8} build={:8.2} ms  {:6.2} Mtri/s  sah={:7.3}  nodes={:8}  depth={:2}",
+            self.options.bins,
+            self.options.all_axes,
+            self.boxes,
+            self.seconds * 1e3,
+            self.boxes as f64 / self.seconds / 1e6,
+            self.sah_cost,
+            self.nodes,
+            self.depth
+        )
+    }
+}
+
+/// Builds the BVH of [`bumpy_sphere_boxes`] of each size with each option
+/// set, keeping the best time of `runs`, and returns the figures.
+pub fn build_benchmark(sizes: &[usize], options: &[BvhOptions], runs: usize) -> Vec<BenchRow> {
+    let mut rows = Vec::new();
+    for &n in sizes {
+        let boxes = bumpy_sphere_boxes(n);
+        for o in options {
+            let mut best = f64::INFINITY;
+            let mut bvh = Bvh::default();
+            for _ in 0..runs.max(1) {
+                let start = std::time::Instant::now();
+                bvh = build_with(&boxes, o);
+                best = best.min(start.elapsed().as_secs_f64());
+            }
+            rows.push(BenchRow {
+                options: *o,
+                boxes: boxes.len(),
+                seconds: best,
+                sah_cost: bvh.sah_cost(),
+                nodes: bvh.nodes.len(),
+                depth: bvh.depth(),
+            });
+        }
+    }
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bvh::testing::{random_boxes, Rng};
+
+    /// Checks every structural invariant of `bvh` over `boxes`.
+    fn check_invariants(bvh: &Bvh, boxes: &[Aabb], what: &str) {
+        let n = boxes.len();
+        // The order is a permutation of the inputs
+        let mut seen = vec![false; n];
+        assert_eq!(bvh.order.len(), n, "{what}: order length");
+        for &j in &bvh.order {
+            assert!(!seen[j as usize], "{what}: input {j} twice in the order");
+            seen[j as usize] = true;
+        }
+        if n == 0 {
+            assert!(bvh.nodes.is_empty(), "{what}: nodes without boxes");
+            return;
+        }
+        assert!(bvh.nodes.len() < 2 * n, "{what}: {} nodes for {n} boxes", bvh.nodes.len());
+        // Walk the tree: every node once, every item once, boxes nested
+        let mut node_seen = vec![false; bvh.nodes.len()];
+        let mut item_seen = vec![false; n];
+        let mut stack = vec![(0usize, 0usize)];
+        while let Some((i, depth)) = stack.pop() {
+            assert!(!node_seen[i], "{what}: node {i} reached twice");
+            node_seen[i] = true;
+            assert!(depth <= BVH_STACK_SIZE, "{what}: depth {depth}");
+            let node = bvh.nodes[i];
+            let b = node.bounds();
+            if node.is_leaf() {
+                let count = node.count() as usize;
+                assert!(count <= BVH_MAX_LEAF_SIZE, "{what}: leaf of {count}");
+                for k in node.offset as usize..node.offset as usize + count {
+                    assert!(!item_seen[k], "{what}: item {k} in two leaves");
+                    item_seen[k] = true;
+                    let item = &boxes[bvh.order[k] as usize];
+                    assert!(b.contains(item), "{what}: leaf {i} {b:?} misses item {item:?}");
+                }
+            } else {
+                assert!(node.axis() < 3, "{what}: axis {}", node.axis());
+                let right = node.offset as usize;
+                assert!(right > i + 1 && right < bvh.nodes.len(), "{what}: node {i} right child {right}");
+                for child in [i + 1, right] {
+                    let c = bvh.nodes[child].bounds();
+                    assert!(b.contains(&c), "{what}: node {i} {b:?} misses child {child} {c:?}");
+                    stack.push((child, depth + 1));
+                }
+            }
+        }
+        assert!(node_seen.iter().all(|&s| s), "{what}: unreachable nodes");
+        assert!(item_seen.iter().all(|&s| s), "{what}: unreachable items");
+    }
+
+    #[test]
+    fn random_scenes_keep_every_invariant() {
+        let mut rng = Rng(7);
+        for n in [1, 2, 3, 4, 5, 6, 9, 17, 64, 100, 257, 1000, 5000] {
+            for clustered in [false, true] {
+                let boxes = random_boxes(&mut rng, n, clustered);
+                let what = format!("n={n} clustered={clustered}");
+                check_invariants(&build(&boxes), &boxes, &what);
+                check_invariants(&build_with(&boxes, &BvhOptions { bins: 32, all_axes: true }), &boxes, &what);
+            }
+        }
+    }
+
+    #[test]
+    fn empty_and_single_inputs() {
+        let bvh = build(&[]);
+        assert!(bvh.is_empty() && bvh.order.is_empty());
+        assert_eq!((bvh.sah_cost(), bvh.depth()), (0.0, 0));
+        let b = Aabb::new(Vec3::new(1.0, 2.0, 3.0), Vec3::new(2.0, 2.0, 5.0));
+        let bvh = build(&[b]);
+        assert_eq!(bvh.nodes.len(), 1);
+        assert_eq!(bvh.order, vec![0]);
+        let root = bvh.nodes[0];
+        assert!(root.is_leaf() && root.count() == 1 && root.offset == 0);
+        assert!(root.bounds().contains(&b));
+        assert_eq!(bvh.sah_cost(), 1.0);
+    }
+
+    #[test]
+    fn node_boxes_lie_strictly_outside_their_items() {
+        // One ulp outward on every side, so no item touches a node's face plane
+        let boxes = random_boxes(&mut Rng(3), 300, true);
+        let bvh = build(&boxes);
+        for node in bvh.nodes.iter().filter(|n| n.is_leaf()) {
+            let range = node.offset as usize..(node.offset + node.count()) as usize;
+            let union = bvh.order[range].iter().fold(Aabb::EMPTY, |u, &j| u.union(&boxes[j as usize]));
+            assert!(node.bounds().min.cmplt(union.min).all() && node.bounds().max.cmpgt(union.max).all());
+        }
+    }
+
+    #[test]
+    fn two_separated_boxes_split_and_cost_as_the_sah_says() {
+        // Root [0, 11] x [0, 1]^2 (half area 23), two unit leaves (3 each):
+        // splitting costs 1 + 6/23 < 2, the cost of one leaf of both
+        let boxes = [
+            Aabb::new(Vec3::splat(0.0), Vec3::splat(1.0)),
+            Aabb::new(Vec3::new(10.0, 0.0, 0.0), Vec3::new(11.0, 1.0, 1.0)),
+        ];
+        let bvh = build(&boxes);
+        assert_eq!(bvh.nodes.len(), 3);
+        assert_eq!((bvh.nodes[0].axis(), bvh.nodes[0].offset), (0, 2));
+        assert_eq!(bvh.order, vec![0, 1], "the lower box goes left");
+        assert!((bvh.sah_cost() - (1.0 + 6.0 / 23.0)).abs() < 1e-5, "sah {}", bvh.sah_cost());
+        // Overlapping boxes stay in one leaf: a split would cost 1 + 2 > 2
+        let same = [boxes[0], Aabb::new(Vec3::splat(0.001), Vec3::splat(1.0))];
+        let bvh = build(&same);
+        assert_eq!(bvh.nodes.len(), 1);
+        assert!((bvh.sah_cost() - 2.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn adversarial_inputs_stay_within_the_stack_depth() {
+        let unit = Aabb::new(Vec3::ZERO, Vec3::ONE);
+        let cases: Vec<(&str, Vec<Aabb>)> = vec![
+            ("identical", vec![unit; 3000]),
+            // Nested boxes with one centroid: nothing to bin
+            ("nested", (0..120).map(|i| Aabb::new(Vec3::splat(-(2f32.powi(i))), Vec3::splat(2f32.powi(i)))).collect()),
+            // Exponentially spaced: the SAH peels one box per level
+            (
+                "exponential",
+                (0..200)
+                    .map(|i| {
+                        let x = 1.5f32.powi(i);
+                        Aabb::new(Vec3::new(x, 0.0, 0.0), Vec3::new(x * 1.01, 1.0, 1.0))
+                    })
+                    .collect(),
+            ),
+            (
+                "exponential small",
+                (0..5000)
+                    .map(|i| {
+                        let x = 1.01f32.powi(i);
+                        Aabb::new(Vec3::new(x, 0.0, 0.0), Vec3::new(x + 1e-3, 1e-3, 1e-3))
+                    })
+                    .collect(),
+            ),
+            (
+                "tiny spacing",
+                (0..2000)
+                    .map(|i| {
+                        let x = 1.0 + i as f32 * f32::EPSILON;
+                        Aabb::new(Vec3::splat(x), Vec3::splat(x))
+                    })
+                    .collect(),
+            ),
+        ];
+        for (what, boxes) in &cases {
+            for all_axes in [false, true] {
+                let bvh = build_with(boxes, &BvhOptions { bins: 16, all_axes });
+                check_invariants(&bvh, boxes, what);
+                assert!(bvh.depth() <= BVH_STACK_SIZE, "{what}: depth {}", bvh.depth());
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_boxes_neither_panic_nor_get_lost() {
+        let mut boxes = random_boxes(&mut Rng(11), 500, false);
+        for i in (0..500).step_by(7) {
+            boxes[i].min.y = f32::NAN;
+        }
+        boxes[3] = Aabb::new(Vec3::splat(f32::NAN), Vec3::splat(f32::NAN));
+        boxes[5].max.x = f32::INFINITY;
+        boxes[6].min.z = f32::NEG_INFINITY;
+        let bvh = build(&boxes);
+        // Every item is still in exactly one leaf
+        let mut seen = vec![0; boxes.len()];
+        for node in bvh.nodes.iter().filter(|n| n.is_leaf()) {
+            for k in node.offset..node.offset + node.count() {
+                seen[bvh.order[k as usize] as usize] += 1;
+            }
+        }
+        assert!(seen.iter().all(|&s| s == 1));
+        assert!(bvh.depth() <= BVH_STACK_SIZE);
+        // All NaN: no centroid to bin
+        let bvh = build(&[Aabb::new(Vec3::splat(f32::NAN), Vec3::splat(f32::NAN)); 50]);
+        assert_eq!(bvh.order.len(), 50);
+    }
+
+    #[test]
+    fn sah_builds_beat_median_splits_and_match_across_thread_splits() {
+        // The SAH tree of a clustered scene is cheaper than one that splits
+        // every node at the median (forced here by exhausting the depth
+        // budget is not possible from outside, so compare with 2 bins, a
+        // poor but valid SAH)
+        let boxes = random_boxes(&mut Rng(5), 20_000, true);
+        let good = build(&boxes);
+        let coarse = build_with(&boxes, &BvhOptions { bins: 2, all_axes: false });
+        assert!(good.sah_cost() < coarse.sah_cost(), "{} vs {}", good.sah_cost(), coarse.sah_cost());
+        // The parallel build is deterministic: the same tree every time
+        assert_eq!(build(&boxes), good);
+        check_invariants(&good, &boxes, "20k clustered");
+    }
+
+    #[test]
+    #[ignore = "benchmark: cargo test --release --lib bvh:: -- --ignored --nocapture"]
+    fn build_benchmark_figures() {
+        let options = [
+            BvhOptions { bins: 16, all_axes: false },
+            BvhOptions { bins: 32, all_axes: false },
+            BvhOptions { bins: 16, all_axes: true },
+        ];
+        for row in build_benchmark(&[1_000, 10_000, 100_000, 1_000_000], &options, 3) {
+            println!("FIGURE bvh build: {row}");
+        }
+    }
+}
