@@ -97,11 +97,11 @@ impl Extent {
     const EMPTY: Extent = Extent { bounds: Aabb::EMPTY, centroids: Aabb::EMPTY };
 
     fn add(&mut self, item: &Item) {
-        self.bounds.min = self.bounds.min.min(item.min);
-        self.bounds.max = self.bounds.max.max(item.max);
+        self.bounds.min = vmin(self.bounds.min, item.min);
+        self.bounds.max = vmax(self.bounds.max, item.max);
         let c = item.centroid();
-        self.centroids.min = self.centroids.min.min(c);
-        self.centroids.max = self.centroids.max.max(c);
+        self.centroids.min = vmin(self.centroids.min, c);
+        self.centroids.max = vmax(self.centroids.max, c);
     }
 
     fn of(items: &[Item]) -> Extent {
@@ -111,6 +111,28 @@ impl Extent {
         }
         e
     }
+}
+
+/// The componentwise minimum of `acc` and `v`, where a NaN in `v` never
+/// wins. Written as a comparison so that it compiles to one `minss` per
+/// component (`f32::min` adds NaN blending, which dominated the binning).
+#[inline]
+fn vmin(acc: Vec3, v: Vec3) -> Vec3 {
+    Vec3::new(
+        if v.x < acc.x { v.x } else { acc.x },
+        if v.y < acc.y { v.y } else { acc.y },
+        if v.z < acc.z { v.z } else { acc.z },
+    )
+}
+
+/// The componentwise maximum of `acc` and `v`, where a NaN in `v` never wins.
+#[inline]
+fn vmax(acc: Vec3, v: Vec3) -> Vec3 {
+    Vec3::new(
+        if v.x > acc.x { v.x } else { acc.x },
+        if v.y > acc.y { v.y } else { acc.y },
+        if v.z > acc.z { v.z } else { acc.z },
+    )
 }
 
 /// One bin: how many centroids fall in it and the bounds of their boxes.
@@ -185,6 +207,8 @@ struct Split {
     bin: usize,
     cost: f32,
     scale: f32,
+    /// The number of bins used.
+    bins: usize,
 }
 
 /// Bins the items along `axis` and returns the best plane, or `None` when
@@ -196,13 +220,32 @@ fn best_split_on(items: &[Item], extent: &Extent, axis: usize, bins: usize) -> O
     if !(width > 0.0 && scale.is_finite()) {
         return None;
     }
-    // Count the centroids per bin and grow each bin's bounds
-    let mut bin = [EMPTY_BIN; MAX_BINS];
-    for item in items {
-        let b = &mut bin[bin_of(item.centroid()[axis], lo, scale, bins)];
+    // Count the centroids per bin and grow each bin's bounds, in four
+    // interleaved copies of the bins: neighbouring items usually share a
+    // bin, and one copy would chain every update through the previous
+    // one's store
+    let mut copies = [[EMPTY_BIN; MAX_BINS]; 4];
+    let add = |copy: &mut [Bin; MAX_BINS], item: &Item| {
+        let b = &mut copy[bin_of(item.centroid()[axis], lo, scale, bins)];
         b.count += 1;
-        b.bounds.min = b.bounds.min.min(item.min);
-        b.bounds.max = b.bounds.max.max(item.max);
+        b.bounds.min = vmin(b.bounds.min, item.min);
+        b.bounds.max = vmax(b.bounds.max, item.max);
+    };
+    let mut chunks = items.chunks_exact(4);
+    for chunk in &mut chunks {
+        for (copy, item) in copies.iter_mut().zip(chunk) {
+            add(copy, item);
+        }
+    }
+    for item in chunks.remainder() {
+        add(&mut copies[0], item);
+    }
+    let mut bin = copies[0];
+    for copy in &copies[1..] {
+        for (b, c) in bin.iter_mut().zip(copy).take(bins) {
+            b.count += c.count;
+            b.bounds = b.bounds.union(&c.bounds);
+        }
     }
     // Sweep from the right for the right-side areas and counts
     let mut right_area = [0.0f32; MAX_BINS];
@@ -229,23 +272,27 @@ fn best_split_on(items: &[Item], extent: &Extent, axis: usize, bins: usize) -> O
         let weighted = if area > 0.0 { (acc.bounds.half_area() * nl + right_area[i] * nr) / area } else { nl + nr };
         let cost = SAH_TRAVERSAL_COST + weighted * SAH_INTERSECT_COST;
         if best.is_none_or(|b| cost < b.cost) {
-            best = Some(Split { axis, bin: i, cost, scale });
+            best = Some(Split { axis, bin: i, cost, scale, bins });
         }
     }
     best
 }
 
 /// Partitions `items` in place so that those satisfying `left` come first;
-/// returns how many do.
-fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> usize {
+/// returns how many do, and the extents of both sides.
+fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> (usize, Extent, Extent) {
+    let (mut l, mut r) = (Extent::EMPTY, Extent::EMPTY);
     let mut first_right = 0;
     for i in 0..items.len() {
         if left(&items[i]) {
+            l.add(&items[i]);
             items.swap(i, first_right);
             first_right += 1;
+        } else {
+            r.add(&items[i]);
         }
     }
-    first_right
+    (first_right, l, r)
 }
 
 /// Builds the subtree over `items` (whose first item has index `first` in
@@ -272,7 +319,9 @@ fn build_node(
     let longest = longest_axis(&extent.centroids);
     let mut split = None;
     if sah_allowed {
-        let bins = options.bins.clamp(2, MAX_BINS);
+        // Give small nodes no more bins than items: the per-bin sweeps
+        // dominate there, and few items gain little from finer planes
+        let bins = options.bins.clamp(2, MAX_BINS).min(count);
         if options.all_axes {
             for axis in 0..3 {
                 if let Some(s) = best_split_on(items, &extent, axis, bins) {
@@ -293,18 +342,21 @@ fn build_node(
         return;
     }
     // Partition at the chosen plane, or at the median centroid
-    let bins = options.bins.clamp(2, MAX_BINS);
     let mut axis = longest;
-    let mut mid = 0;
+    let mut sides = None;
     if let Some(s) = split {
         let lo = extent.centroids.min[s.axis];
-        mid = partition(items, |it| bin_of(it.centroid()[s.axis], lo, s.scale, bins) < s.bin);
+        let (mid, l, r) = partition(items, |it| bin_of(it.centroid()[s.axis], lo, s.scale, s.bins) < s.bin);
         axis = s.axis;
+        if mid > 0 && mid < count {
+            sides = Some((mid, l, r));
+        }
     }
-    if mid == 0 || mid == count {
-        mid = count / 2;
+    let (mid, left_extent, right_extent) = sides.unwrap_or_else(|| {
+        let mid = count / 2;
         items.select_nth_unstable_by(mid, |a, b| a.centroid()[axis].total_cmp(&b.centroid()[axis]));
-    }
+        (mid, Extent::of(&items[..mid]), Extent::of(&items[mid..]))
+    });
     let (left_items, right_items) = items.split_at_mut(mid);
     // Write this node and build the two halves in their disjoint slices
     let right_slot = 2 * mid;
@@ -312,19 +364,14 @@ fn build_node(
     let (left_nodes, right_nodes) = nodes[1..].split_at_mut(right_slot - 1);
     let right_first = first + mid as u32;
     let right_base = base + right_slot as u32;
-    let build_left = |items: &mut [Item], nodes: &mut [GpuBvhNode]| {
-        let e = Extent::of(items);
-        build_node(items, e, first, nodes, base + 1, depth + 1, options)
-    };
-    let build_right = |items: &mut [Item], nodes: &mut [GpuBvhNode]| {
-        let e = Extent::of(items);
-        build_node(items, e, right_first, nodes, right_base, depth + 1, options)
-    };
     if count > PARALLEL_MIN_ITEMS {
-        join(|| build_left(left_items, left_nodes), || build_right(right_items, right_nodes));
+        join(
+            || build_node(left_items, left_extent, first, left_nodes, base + 1, depth + 1, options),
+            || build_node(right_items, right_extent, right_first, right_nodes, right_base, depth + 1, options),
+        );
     } else {
-        build_left(left_items, left_nodes);
-        build_right(right_items, right_nodes);
+        build_node(left_items, left_extent, first, left_nodes, base + 1, depth + 1, options);
+        build_node(right_items, right_extent, right_first, right_nodes, right_base, depth + 1, options);
     }
 }
 
@@ -402,8 +449,12 @@ pub struct BenchRow {
     pub options: BvhOptions,
     /// Input boxes.
     pub boxes: usize,
-    /// Best build time of the runs, seconds.
+    /// Best build time of the runs, seconds (wall clock).
     pub seconds: f64,
+    /// Processor time (all threads) of that run, seconds, where the system
+    /// reports it (Linux): on a shared machine the wall time depends on the
+    /// load, this does much less.
+    pub cpu_seconds: Option<f64>,
     /// The tree's SAH cost ([`Bvh::sah_cost`]).
     pub sah_cost: f32,
     /// Node count.
@@ -416,17 +467,30 @@ impl std::fmt::Display for BenchRow {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "bins={:2} all_axes={:5} boxes={:8} build={:8.2} ms  {:6.2} Mtri/s  sah={:7.3}  nodes={:8}  depth={:2}",
+            "bins={:2} all_axes={:5} boxes={:8} build={:8.2} ms (cpu {:7.1} ms)  {:6.2} Mtri/s  sah={:7.3}  nodes={:8}  depth={:2}",
             self.options.bins,
             self.options.all_axes,
             self.boxes,
             self.seconds * 1e3,
+            self.cpu_seconds.map_or(f64::NAN, |c| c * 1e3),
             self.boxes as f64 / self.seconds / 1e6,
             self.sah_cost,
             self.nodes,
             self.depth
         )
     }
+}
+
+/// The processor time of this process so far (user + system, all
+/// threads), from `/proc/self/stat` in clock ticks of 1/100 s; `None`
+/// where that file is missing or unreadable.
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name, which may hold spaces
+    let mut fields = stat.get(stat.rfind(')')? + 2..)?.split(' ');
+    let utime: f64 = fields.nth(11)?.parse().ok()?;
+    let stime: f64 = fields.next()?.parse().ok()?;
+    Some((utime + stime) / 100.0)
 }
 
 /// Builds the BVH of [`bumpy_sphere_boxes`] of each size with each option
@@ -436,17 +500,23 @@ pub fn build_benchmark(sizes: &[usize], options: &[BvhOptions], runs: usize) -> 
     for &n in sizes {
         let boxes = bumpy_sphere_boxes(n);
         for o in options {
-            let mut best = f64::INFINITY;
+            let (mut best, mut best_cpu) = (f64::INFINITY, None);
             let mut bvh = Bvh::default();
             for _ in 0..runs.max(1) {
+                let cpu_start = process_cpu_seconds();
                 let start = std::time::Instant::now();
                 bvh = build_with(&boxes, o);
-                best = best.min(start.elapsed().as_secs_f64());
+                let seconds = start.elapsed().as_secs_f64();
+                if seconds < best {
+                    best = seconds;
+                    best_cpu = cpu_start.zip(process_cpu_seconds()).map(|(a, b)| b - a);
+                }
             }
             rows.push(BenchRow {
                 options: *o,
                 boxes: boxes.len(),
                 seconds: best,
+                cpu_seconds: best_cpu,
                 sah_cost: bvh.sah_cost(),
                 nodes: bvh.nodes.len(),
                 depth: bvh.depth(),
