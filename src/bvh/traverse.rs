@@ -187,3 +187,276 @@ where
     }
     hit
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bvh::testing::{random_boxes, Rng};
+    use crate::bvh::{build, Aabb, Bvh};
+    use crate::math::{NO_HIT, T_FAR};
+
+    /// A ball, the item of the traversal tests.
+    #[derive(Clone, Copy, Debug)]
+    struct Ball {
+        c: Vec3,
+        r: f32,
+    }
+
+    /// The nearest `t > 0` of the ray on the ball, or `NO_HIT`.
+    fn ray_ball(b: &Ball, o: Vec3, d: Vec3) -> f32 {
+        let oc = o - b.c;
+        let a = d.dot(d);
+        let half_b = oc.dot(d);
+        // The discriminant from the closest approach, as in intersect_sphere:
+        // the textbook form loses every digit for a small, distant ball
+        let f = (oc - (half_b / a) * d).length();
+        let disc = a * ((b.r - f) * (b.r + f));
+        if disc < 0.0 {
+            return NO_HIT;
+        }
+        let s = disc.sqrt();
+        for t in [(-half_b - s) / a, (-half_b + s) / a] {
+            if t > 0.0 {
+                return t;
+            }
+        }
+        NO_HIT
+    }
+
+    /// The box of a ball, grown by 1e-4 of its radius and 1e-5 absolute
+    /// (ulps of the scene's coordinates): the f32 ball test can report a
+    /// grazing hit just outside the exact ball.
+    fn ball_box(b: &Ball) -> Aabb {
+        let r = b.r * (1.0 + 1e-4) + 1e-5;
+        Aabb::new(b.c - Vec3::splat(r), b.c + Vec3::splat(r))
+    }
+
+    /// Balls from random boxes (centre, half the largest extent), with a
+    /// tenth of them exactly duplicated so that ties occur.
+    fn random_balls(rng: &mut Rng, n: usize, clustered: bool) -> Vec<Ball> {
+        let mut balls: Vec<Ball> = random_boxes(rng, n, clustered)
+            .iter()
+            .map(|b| Ball { c: b.centroid(), r: (b.max - b.min).max_element() * 0.5 + 0.01 })
+            .collect();
+        for _ in 0..n / 10 {
+            let j = (rng.unit() * balls.len() as f32) as usize;
+            balls.push(balls[j.min(balls.len() - 1)]);
+        }
+        balls
+    }
+
+    /// The closest (or with `any`, the first) hit by testing every ball in
+    /// input order.
+    fn brute_force(balls: &[Ball], o: Vec3, d: Vec3, t_max: f32) -> Option<BvhHit> {
+        let mut best: Option<BvhHit> = None;
+        for (i, b) in balls.iter().enumerate() {
+            let t = ray_ball(b, o, d);
+            if t > 0.0 && t < best.map_or(t_max, |h| h.t) {
+                best = Some(BvhHit { item: i as u32, t });
+            }
+        }
+        best
+    }
+
+    /// A random ray: uniform or axis-aligned directions (with both signs of
+    /// zero), or one zero component; origins in or around the scene.
+    fn random_ray(rng: &mut Rng) -> (Vec3, Vec3) {
+        let o = rng.in_cube(16.0);
+        // Half the rays aim into the scene's middle, where most items are
+        let mut d = if rng.unit() < 0.5 { (rng.in_cube(8.0) - o).normalize() } else { rng.direction() };
+        match (rng.unit() * 8.0) as u32 {
+            0 => {
+                let axis = (rng.unit() * 3.0) as usize % 3;
+                let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+                d = Vec3::splat(if rng.unit() < 0.5 { 0.0 } else { -0.0 });
+                d[axis] = sign;
+            }
+            1 => {
+                d[(rng.unit() * 3.0) as usize % 3] = if rng.unit() < 0.5 { 0.0 } else { -0.0 };
+                d = d.normalize();
+            }
+            _ => {}
+        }
+        (o, d)
+    }
+
+    #[test]
+    fn closest_and_any_hit_agree_with_brute_force() {
+        let mut rng = Rng(19);
+        let mut hits = 0;
+        let mut rays = 0;
+        for n in [1, 2, 7, 50, 500, 3000] {
+            for clustered in [false, true] {
+                let balls = random_balls(&mut rng, n, clustered);
+                let bvh: Bvh = build(&balls.iter().map(ball_box).collect::<Vec<_>>());
+                let sorted: Vec<Ball> = bvh.order.iter().map(|&j| balls[j as usize]).collect();
+                for _ in 0..1500 {
+                    let (o, mut d) = random_ray(&mut rng);
+                    if rng.unit() < 0.5 {
+                        // Aim at some ball, so that most rays hit something
+                        let b = balls[((rng.unit() * balls.len() as f32) as usize).min(balls.len() - 1)];
+                        d = (b.c + rng.in_cube(b.r) - o).normalize();
+                    }
+                    let t_max = if rng.unit() < 0.3 { rng.range(0.0, 20.0) } else { T_FAR };
+                    let q = RayBoxQuery::new(o, d);
+                    let expected = brute_force(&balls, o, d, t_max);
+                    let got = traverse(&bvh.nodes, &q, t_max, false, |i, _| ray_ball(&sorted[i as usize], o, d));
+                    rays += 1;
+                    // Same nearest distance; on ties any item at that distance
+                    match (expected, got) {
+                        (None, None) => {}
+                        (Some(e), Some(g)) => {
+                            hits += 1;
+                            assert_eq!(e.t, g.t, "n {n}: o {o} d {d} t_max {t_max}");
+                            assert_eq!(ray_ball(&sorted[g.item as usize], o, d), g.t);
+                        }
+                        _ => panic!("n {n} clustered {clustered}: brute {expected:?} bvh {got:?}: o {o} d {d}"),
+                    }
+                    // Any hit: found exactly when there is one, and a real one
+                    let any = traverse(&bvh.nodes, &q, t_max, true, |i, _| ray_ball(&sorted[i as usize], o, d));
+                    assert_eq!(any.is_some(), expected.is_some(), "any-hit: o {o} d {d}");
+                    if let Some(a) = any {
+                        assert!(a.t > 0.0 && a.t < t_max && ray_ball(&sorted[a.item as usize], o, d) == a.t);
+                    }
+                }
+            }
+        }
+        assert!(hits > rays / 5, "only {hits} of {rays} rays hit");
+    }
+
+    #[test]
+    fn ties_go_to_the_first_item_visited() {
+        // Two copies of one ball: the leaf tests them in order, strict <
+        let ball = Ball { c: Vec3::ZERO, r: 1.0 };
+        let bvh = build(&[ball_box(&ball), ball_box(&ball)]);
+        let q = RayBoxQuery::new(Vec3::new(0.0, 0.0, -5.0), Vec3::Z);
+        let hit = traverse(&bvh.nodes, &q, T_FAR, false, |_, _| ray_ball(&ball, q.o, Vec3::Z));
+        assert_eq!(hit, Some(BvhHit { item: 0, t: 4.0 }));
+        // Nothing nearer than t_max is accepted, nor a t at t_max
+        assert_eq!(traverse(&bvh.nodes, &q, 4.0, false, |_, _| ray_ball(&ball, q.o, Vec3::Z)), None);
+        assert_eq!(traverse(&[], &q, T_FAR, false, |_, _| 1.0), None);
+    }
+
+    #[test]
+    fn the_bvh_tests_far_fewer_items_than_brute_force() {
+        let mut rng = Rng(23);
+        let balls = random_balls(&mut rng, 5000, false);
+        let n = balls.len();
+        let bvh = build(&balls.iter().map(ball_box).collect::<Vec<_>>());
+        let mut tests = 0usize;
+        let rays = 500;
+        for _ in 0..rays {
+            let (o, d) = random_ray(&mut rng);
+            traverse(&bvh.nodes, &RayBoxQuery::new(o, d), T_FAR, false, |i, _| {
+                tests += 1;
+                ray_ball(&balls[bvh.order[i as usize] as usize], o, d)
+            });
+        }
+        let mean = tests as f64 / rays as f64;
+        assert!(mean < n as f64 / 20.0, "{mean} item tests per ray for {n} items");
+        eprintln!("FIGURE bvh traversal: {mean:.1} item tests per ray over {n} balls");
+    }
+
+    /// Whether the f32 ray meets the closed box, decided in f64 (exact for
+    /// these inputs up to f64 rounding), and its entry distance.
+    fn reference_entry(b: &Aabb, o: Vec3, d: Vec3) -> Option<f64> {
+        let (lo, hi, o, d) = (b.min.as_dvec3(), b.max.as_dvec3(), o.as_dvec3(), d.as_dvec3());
+        let (mut t_near, mut t_far) = (0.0f64, f64::INFINITY);
+        for a in 0..3 {
+            if d[a] == 0.0 {
+                if o[a] < lo[a] || o[a] > hi[a] {
+                    return None;
+                }
+                continue;
+            }
+            let (t0, t1) = ((lo[a] - o[a]) / d[a], (hi[a] - o[a]) / d[a]);
+            t_near = t_near.max(t0.min(t1));
+            t_far = t_far.min(t0.max(t1));
+        }
+        (t_near <= t_far).then_some(t_near)
+    }
+
+    #[test]
+    fn ray_box_never_misses_a_box_the_ray_touches() {
+        let mut rng = Rng(29);
+        let (mut touching, mut grazing) = (0, 0);
+        for i in 0..200_000 {
+            let c = rng.in_cube(50.0);
+            let mut e = Vec3::new(rng.unit(), rng.unit(), rng.unit()) * rng.range(1e-3, 10.0);
+            if i % 5 == 0 {
+                e[i % 3] = 0.0; // a flat box, like an axis-aligned triangle's
+            }
+            let b = Aabb::new(c - e, c + e);
+            // Aim at a point of the box: inside, or snapped to a face, an edge or a corner
+            let mut p = b.min + (b.max - b.min) * Vec3::new(rng.unit(), rng.unit(), rng.unit());
+            for a in 0..3 {
+                if rng.unit() < 0.3 {
+                    p[a] = if rng.unit() < 0.5 { b.min[a] } else { b.max[a] };
+                }
+            }
+            let (_, mut d) = random_ray(&mut rng);
+            if i % 7 == 0 {
+                d = rng.direction() * rng.range(1e-3, 1e3); // unnormalised, as in object space
+            }
+            let o = p - d * rng.range(0.0, 30.0);
+            let q = RayBoxQuery::new(o, d);
+            let got = ray_box(&q, b.min, b.max, T_FAR);
+            // A zero component on a face plane is the one documented exception
+            let on_face_plane = (0..3).any(|a| d[a] == 0.0 && (o[a] == b.min[a] || o[a] == b.max[a]));
+            match reference_entry(&b, o, d) {
+                Some(t) if !on_face_plane => {
+                    touching += 1;
+                    assert!(got != BVH_BOX_MISS, "missed {b:?}: o {o} d {d}, entry {t}");
+                    assert!((got as f64 - t).abs() <= 1e-5 * (t + 1.0), "entry {got} vs {t}");
+                }
+                None => {
+                    // A clear miss must be reported; one within rounding may go either way
+                    // (the far scale and the rounding of the slab distances
+                    // allow a slack proportional to the origin's distance)
+                    let slack = Vec3::splat(1e-5 * ((o - c).length() + (b.max - b.min).length() + 1.0));
+                    let grown = Aabb::new(b.min - slack, b.max + slack);
+                    if reference_entry(&grown, o, d).is_none() {
+                        assert_eq!(got, BVH_BOX_MISS, "spurious hit on {b:?}: o {o} d {d}");
+                    } else {
+                        grazing += 1;
+                    }
+                }
+                _ => {}
+            }
+        }
+        assert!(touching > 100_000, "{touching} touching rays");
+        eprintln!("FIGURE ray_box: {touching} touching rays none missed, {grazing} within rounding of the box");
+    }
+
+    #[test]
+    fn ray_box_limits_and_zero_directions() {
+        let b = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+        let q = RayBoxQuery::new(Vec3::new(-3.0, 0.0, 0.0), Vec3::X);
+        assert_eq!(ray_box(&q, b.min, b.max, T_FAR), 2.0);
+        // Beyond t_max, or behind the origin
+        assert_eq!(ray_box(&q, b.min, b.max, 1.5), BVH_BOX_MISS);
+        assert_eq!(ray_box(&RayBoxQuery::new(Vec3::new(3.0, 0.0, 0.0), Vec3::X), b.min, b.max, T_FAR), BVH_BOX_MISS);
+        // From inside the entry is 0
+        assert_eq!(ray_box(&RayBoxQuery::new(Vec3::ZERO, -Vec3::Y), b.min, b.max, T_FAR), 0.0);
+        // Zero components: inside the slab for all t, or never; both zeros count as positive
+        assert!(RayBoxQuery::new(Vec3::ZERO, Vec3::new(1.0, 0.0, -0.0)).inv_d.is_finite());
+        assert!(!bvh_dir_is_neg(&RayBoxQuery::new(Vec3::ZERO, Vec3::new(1.0, 0.0, -0.0)), 2));
+        assert!(bvh_dir_is_neg(&RayBoxQuery::new(Vec3::ZERO, Vec3::new(-1e-35, 0.0, 0.0)), 0));
+        let inside = RayBoxQuery::new(Vec3::new(-5.0, 0.999, -0.999), Vec3::X);
+        assert_eq!(ray_box(&inside, b.min, b.max, T_FAR), 4.0);
+        let outside = RayBoxQuery::new(Vec3::new(-5.0, 1.001, 0.0), Vec3::X);
+        assert_eq!(ray_box(&outside, b.min, b.max, T_FAR), BVH_BOX_MISS);
+        // Far boxes stay finite: no inf from a huge slab distance
+        let far = ray_box(&RayBoxQuery::new(Vec3::new(-1e7, 0.5, 0.5), Vec3::X), b.min, b.max, T_FAR);
+        assert!((far as f64 - (1e7 - 1.0)).abs() < 1.0);
+    }
+
+    #[test]
+    fn far_scale_is_one_plus_two_gamma3() {
+        // gamma(3) in f64 from pbrt-v4's definition, u = 2^-24
+        let u = 2f64.powi(-24);
+        let expected = 1.0 + 2.0 * (3.0 * u / (1.0 - 3.0 * u));
+        assert!((BVH_FAR_SCALE as f64 - expected).abs() < f32::EPSILON as f64);
+        assert!(BVH_FAR_SCALE > 1.0);
+    }
+}
