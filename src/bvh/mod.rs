@@ -280,3 +280,84 @@ pub(crate) mod testing {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::traverse::{BVH_BOX_MISS, BVH_FAR_SCALE, BVH_MIN_DIR};
+    use super::*;
+    use naga::{Expression, Literal};
+
+    /// `shaders/bvh.wgsl`, parsed and validated on its own.
+    fn bvh_module() -> naga::Module {
+        let src = include_str!("../../shaders/bvh.wgsl");
+        let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
+        module
+    }
+
+    #[test]
+    fn wgsl_node_struct_has_the_rust_layout() {
+        let module = bvh_module();
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("layout");
+        let (handle, ty) =
+            module.types.iter().find(|(_, t)| t.name.as_deref() == Some("BvhNode")).expect("WGSL struct BvhNode");
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("BvhNode is not a struct");
+        };
+        assert_eq!(layouter[handle].size, *span);
+        assert_eq!(*span as usize, std::mem::size_of::<GpuBvhNode>());
+        let wgsl: Vec<(&str, usize)> =
+            members.iter().map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize)).collect();
+        let rust = vec![
+            ("bounds_min", std::mem::offset_of!(GpuBvhNode, bounds_min)),
+            ("offset", std::mem::offset_of!(GpuBvhNode, offset)),
+            ("bounds_max", std::mem::offset_of!(GpuBvhNode, bounds_max)),
+            ("count_axis", std::mem::offset_of!(GpuBvhNode, count_axis)),
+        ];
+        assert_eq!(wgsl, rust);
+    }
+
+    #[test]
+    fn wgsl_constants_and_helpers_match_the_rust_twins() {
+        let module = bvh_module();
+        let constant = |name: &str| {
+            let (_, c) = module
+                .constants
+                .iter()
+                .find(|(_, c)| c.name.as_deref() == Some(name))
+                .unwrap_or_else(|| panic!("WGSL constant {name} missing"));
+            module.global_expressions[c.init].clone()
+        };
+        for (name, value) in
+            [("BVH_MAX_LEAF_SIZE", BVH_MAX_LEAF_SIZE as u32), ("BVH_STACK_SIZE", BVH_STACK_SIZE as u32)]
+        {
+            assert_eq!(constant(name), Expression::Literal(Literal::U32(value)), "{name}");
+        }
+        for (name, value) in
+            [("BVH_MIN_DIR", BVH_MIN_DIR), ("BVH_BOX_MISS", BVH_BOX_MISS), ("BVH_FAR_SCALE", BVH_FAR_SCALE)]
+        {
+            // Bitwise: both paths must round with the same constants
+            match constant(name) {
+                Expression::Literal(Literal::F32(v)) => assert_eq!(v.to_bits(), value.to_bits(), "{name}"),
+                other => panic!("{name} is {other:?}"),
+            }
+        }
+        for f in ["ray_box_query", "ray_box", "bvh_dir_is_neg", "bvh_is_leaf", "bvh_count", "bvh_axis"] {
+            assert!(module.functions.iter().any(|(_, g)| g.name.as_deref() == Some(f)), "WGSL function {f} missing");
+        }
+    }
+
+    #[test]
+    fn node_accessors_decode_the_packed_word() {
+        let leaf = GpuBvhNode { bounds_min: [0.0; 3], offset: 7, bounds_max: [1.0; 3], count_axis: 3 << 2 };
+        assert!(leaf.is_leaf() && leaf.count() == 3);
+        let interior = GpuBvhNode { count_axis: 2, ..leaf };
+        assert!(!interior.is_leaf() && interior.axis() == 2 && interior.count() == 0);
+        assert_eq!(Aabb::EMPTY.half_area(), 0.0);
+        assert!(Aabb::EMPTY.is_empty() && !Aabb::new(Vec3::ZERO, Vec3::ZERO).is_empty());
+        assert_eq!(Aabb::new(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0)).half_area(), 11.0);
+    }
+}
