@@ -105,3 +105,165 @@ pub fn world_bounds(b: &Aabb, world_from_object: &DMat4) -> Aabb {
         Vec3::new(round_up(max.x), round_up(max.y), round_up(max.z)),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bvh::testing::Rng;
+    use crate::gpu::layout::GpuPrimitive;
+    use crate::shapes::intersect_shape;
+    use bytemuck::Zeroable;
+    use glam::{DQuat, Vec4};
+
+    /// Every bounded shape kind, with parameters that exercise its box.
+    fn bounded_shapes() -> Vec<(&'static str, Shape)> {
+        let ellipsoid = [0.25, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
+        vec![
+            ("sphere", Shape::Sphere),
+            ("box", Shape::Box),
+            ("disk", Shape::Disk),
+            ("cylinder", Shape::Cylinder { open: false }),
+            ("open cylinder", Shape::Cylinder { open: true }),
+            ("pointed cone", Shape::Cone { base_radius: 1.0, cap_radius: 0.0, open: false }),
+            ("open truncated cone", Shape::Cone { base_radius: 0.4, cap_radius: 1.0, open: true }),
+            ("paraboloid", Shape::Paraboloid { open: false }),
+            ("hyperboloid one sheet", Shape::Hyperboloid { k: 1.0, height: 1.0, open: false }),
+            ("hyperboloid two sheets", Shape::Hyperboloid { k: -1.0, height: 2.0, open: false }),
+            ("open hyperboloid", Shape::Hyperboloid { k: 1.0, height: 1.5, open: true }),
+            (
+                "clipped quadric",
+                Shape::Quadric {
+                    coefficients: ellipsoid,
+                    clip: Some((Vec3::new(-1.5, -0.5, -0.5), Vec3::new(1.0, 0.5, 0.8))),
+                },
+            ),
+            ("torus", Shape::Torus { major: 1.0, minor: 0.3 }),
+            ("round superellipsoid", Shape::Superellipsoid { e: 1.0, n: 1.0 }),
+            ("boxy superellipsoid", Shape::Superellipsoid { e: 0.3, n: 0.3 }),
+            (
+                "triangle",
+                Shape::Triangle {
+                    vertices: [Vec3::new(-0.5, 0.2, 0.1), Vec3::new(1.0, -0.7, 0.3), Vec3::new(0.2, 0.9, -0.8)],
+                    normals: None,
+                },
+            ),
+        ]
+    }
+
+    /// A primitive of the shape (only what `intersect_shape` reads) and its
+    /// shape data.
+    fn primitive(shape: &Shape) -> (GpuPrimitive, Vec<Vec4>) {
+        let prim = GpuPrimitive {
+            kind: shape.kind(),
+            flags: shape.flags(),
+            params: shape.params(),
+            data_offset: 0,
+            ..GpuPrimitive::zeroed()
+        };
+        (prim, shape.data())
+    }
+
+    /// A random placement: non-uniform scale, rotation, translation.
+    fn random_placement(rng: &mut Rng) -> DMat4 {
+        let scale = DVec3::new(rng.range(0.3, 3.0) as f64, rng.range(0.3, 3.0) as f64, rng.range(0.3, 3.0) as f64);
+        let axis = rng.direction().as_dvec3();
+        let rotation = DQuat::from_axis_angle(axis, rng.range(0.0, 6.3) as f64);
+        DMat4::from_scale_rotation_translation(scale, rotation, rng.in_cube(20.0).as_dvec3())
+    }
+
+    /// The world-space hit points of `n` rays fired from around `world` at
+    /// points inside it, through the shape placed by `world_from_object`
+    /// (moved into object space in f32, as the renderer does), with the
+    /// distance of each ray's origin from the box's centre.
+    fn hit_points(
+        shape: &Shape,
+        world_from_object: &DMat4,
+        world: &Aabb,
+        rng: &mut Rng,
+        n: usize,
+    ) -> Vec<(DVec3, f64)> {
+        let (prim, data) = primitive(shape);
+        let object_from_world = world_from_object.inverse().as_mat4();
+        let centre = world.centroid().as_dvec3();
+        let size = (world.max - world.min).length().max(1e-3) as f64;
+        let mut points = Vec::new();
+        for _ in 0..n {
+            let o = (centre + rng.direction().as_dvec3() * size * rng.range(1.0, 3.0) as f64).as_vec3();
+            let target = world.min + (world.max - world.min) * Vec3::new(rng.unit(), rng.unit(), rng.unit());
+            let d = (target - o).normalize();
+            let o_obj = (object_from_world * o.extend(1.0)).truncate();
+            let d_obj = (object_from_world * d.extend(0.0)).truncate();
+            let hits = intersect_shape(&prim, &data, o_obj, d_obj);
+            for &t in &hits.t[..hits.count as usize] {
+                points.push((o.as_dvec3() + t as f64 * d.as_dvec3(), (o.as_dvec3() - centre).length()));
+            }
+        }
+        points
+    }
+
+    #[test]
+    fn unbounded_shapes_have_no_box() {
+        assert_eq!(object_bounds(&Shape::Plane), None);
+        assert_eq!(object_bounds(&Shape::Quadric { coefficients: [1.0; 10], clip: None }), None);
+        for (name, shape) in bounded_shapes() {
+            assert!(object_bounds(&shape).is_some(), "{name}");
+        }
+    }
+
+    #[test]
+    fn every_hit_lies_in_the_world_box_under_random_placements() {
+        let mut rng = Rng(31);
+        for (name, shape) in bounded_shapes() {
+            let Some(ob) = object_bounds(&shape) else { unreachable!() };
+            let mut hits = 0;
+            for _ in 0..6 {
+                let m = random_placement(&mut rng);
+                let wb = world_bounds(&ob, &m);
+                assert!(!wb.is_empty(), "{name}");
+                for (p, dist) in hit_points(&shape, &m, &wb, &mut rng, 400) {
+                    // The f32 ray transform and t carry rounding of the origin's distance
+                    let tol = 2e-5 * (dist + (wb.max - wb.min).length() as f64);
+                    let inside = (0..3).all(|a| p[a] >= wb.min[a] as f64 - tol && p[a] <= wb.max[a] as f64 + tol);
+                    assert!(inside, "{name}: hit {p} outside {wb:?} (placement {m})");
+                    hits += 1;
+                }
+            }
+            assert!(hits > 300, "{name}: only {hits} hits");
+        }
+    }
+
+    #[test]
+    fn object_boxes_are_tight() {
+        // Hits come within 5% of the extent to every face of the object box
+        let mut rng = Rng(37);
+        for (name, shape) in bounded_shapes() {
+            let Some(ob) = object_bounds(&shape) else { unreachable!() };
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for (p, _) in hit_points(&shape, &DMat4::IDENTITY, &ob, &mut rng, 30_000) {
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+            let slack = 0.05 * (ob.max - ob.min).max_element() as f64;
+            for a in 0..3 {
+                assert!(lo[a] >= ob.min[a] as f64 - 1e-5 && hi[a] <= ob.max[a] as f64 + 1e-5, "{name}: {lo} {hi}");
+                assert!(lo[a] <= ob.min[a] as f64 + slack, "{name}: axis {a} reaches only {} of {}", lo[a], ob.min[a]);
+                assert!(hi[a] >= ob.max[a] as f64 - slack, "{name}: axis {a} reaches only {} of {}", hi[a], ob.max[a]);
+            }
+        }
+    }
+
+    #[test]
+    fn world_bounds_round_outward() {
+        // A rotation by 45 degrees: corners at irrational coordinates
+        let m = DMat4::from_rotation_y(std::f64::consts::FRAC_PI_4) * DMat4::from_scale(DVec3::splat(3.0));
+        let b = world_bounds(&Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0)), &m);
+        let exact = 3.0 * 2f64.sqrt();
+        assert!((b.max.x as f64) >= exact && (b.min.x as f64) <= -exact);
+        assert!((b.max.x as f64 - exact) < 1e-6);
+        assert_eq!((b.min.y, b.max.y), (-3.0, 3.0));
+        assert!(world_bounds(&Aabb::EMPTY, &m).is_empty());
+        // Radii from square roots round up
+        let hb = object_bounds(&Shape::Hyperboloid { k: 1.0, height: 1.0, open: false }).unwrap_or(Aabb::EMPTY);
+        assert!(hb.max.x as f64 >= 2f64.sqrt() && hb.min.x as f64 <= -(2f64.sqrt()));
+    }
+}
