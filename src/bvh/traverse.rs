@@ -459,4 +459,222 @@ mod tests {
         assert!((BVH_FAR_SCALE as f64 - expected).abs() < f32::EPSILON as f64);
         assert!(BVH_FAR_SCALE > 1.0);
     }
+
+    /// A compute kernel running the documented traversal loop over balls,
+    /// appended to `shaders/bvh.wgsl`: the pattern the generated loops follow.
+    const TRAVERSAL_KERNEL: &str = r#"
+struct TestRay {
+    o: vec3<f32>,
+    t_max: f32,
+    d: vec3<f32>,
+    any: u32,
+}
+
+@group(0) @binding(0) var<storage, read> bvh_nodes: array<BvhNode>;
+@group(0) @binding(1) var<storage, read> balls: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> rays: array<TestRay>;
+@group(0) @binding(3) var<storage, read_write> hits: array<vec2<u32>>;
+
+fn ray_ball(b: vec4<f32>, o: vec3<f32>, d: vec3<f32>) -> f32 {
+    let oc = o - b.xyz;
+    let a = dot(d, d);
+    let half_b = dot(oc, d);
+    let f = length(oc - (half_b / a) * d);
+    let disc = a * ((b.w - f) * (b.w + f));
+    if disc < 0.0 {
+        return -1.0;
+    }
+    let s = sqrt(disc);
+    let t0 = (-half_b - s) / a;
+    if t0 > 0.0 {
+        return t0;
+    }
+    let t1 = (-half_b + s) / a;
+    if t1 > 0.0 {
+        return t1;
+    }
+    return -1.0;
+}
+
+@compute @workgroup_size(64)
+fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= arrayLength(&rays) {
+        return;
+    }
+    let ray = rays[id.x];
+    let q = ray_box_query(ray.o, ray.d);
+    var closest = ray.t_max;
+    var hit_item = 0xffffffffu;
+    var stack: array<u32, BVH_STACK_SIZE>;
+    var stack_len = 0u;
+    var current = 0u;
+    loop {
+        let node = bvh_nodes[current];
+        // Visit the node if the ray enters its box before the closest hit
+        if ray_box(q, node.bounds_min, node.bounds_max, closest) < closest {
+            if bvh_is_leaf(node) {
+                // Test the leaf's items in order; a later one wins only if strictly nearer
+                for (var i = 0u; i < bvh_count(node); i++) {
+                    let item = node.offset + i;
+                    let t = ray_ball(balls[item], ray.o, ray.d);
+                    if t > 0.0 && t < closest {
+                        closest = t;
+                        hit_item = item;
+                        if ray.any != 0u {
+                            hits[id.x] = vec2<u32>(bitcast<u32>(closest), hit_item);
+                            return;
+                        }
+                    }
+                }
+            } else if stack_len < BVH_STACK_SIZE {
+                // Go to the near child, pushing the far one
+                if bvh_dir_is_neg(q, bvh_axis(node)) {
+                    stack[stack_len] = current + 1u;
+                    current = node.offset;
+                } else {
+                    stack[stack_len] = node.offset;
+                    current = current + 1u;
+                }
+                stack_len++;
+                continue;
+            }
+        }
+        // Resume at the most recently pushed far child
+        if stack_len == 0u {
+            break;
+        }
+        stack_len--;
+        current = stack[stack_len];
+    }
+    hits[id.x] = vec2<u32>(bitcast<u32>(closest), hit_item);
+}
+"#;
+
+    #[test]
+    fn wgsl_traversal_kernel_validates() {
+        let src = format!("{}{TRAVERSAL_KERNEL}", include_str!("../../shaders/bvh.wgsl"));
+        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    }
+
+    /// Runs [`TRAVERSAL_KERNEL`] on the device: per ray `(o, t_max, d, any)`,
+    /// the hit's `t` bits and item (`u32::MAX` for none).
+    fn run_kernel(
+        ctx: &crate::gpu::context::GpuContext,
+        nodes: &[GpuBvhNode],
+        balls: &[[f32; 4]],
+        rays: &[[f32; 8]],
+    ) -> Vec<[u32; 2]> {
+        use wgpu::util::DeviceExt;
+        let device = &ctx.device;
+        let src = format!("{}{TRAVERSAL_KERNEL}", include_str!("../../shaders/bvh.wgsl"));
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("bvh test"),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("bvh test"),
+            layout: None,
+            module: &module,
+            entry_point: Some("traverse_balls"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let init = |contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents, usage })
+        };
+        let storage = wgpu::BufferUsages::STORAGE;
+        let node_buf = init(bytemuck::cast_slice(nodes), storage);
+        let ball_buf = init(bytemuck::cast_slice(balls), storage);
+        let ray_buf = init(bytemuck::cast_slice(rays), storage);
+        let size = (rays.len() * 8) as u64;
+        let hit_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size,
+            usage: storage | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: node_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: ball_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: ray_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: hit_buf.as_entire_binding() },
+            ],
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        {
+            let mut pass =
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            pass.dispatch_workgroups((rays.len() as u32).div_ceil(64), 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&hit_buf, 0, &readback, 0, size);
+        ctx.queue.submit([encoder.finish()]);
+        crate::gpu::renderer::map_read(device, &readback).unwrap_or_else(|e| panic!("{e}"));
+        let out =
+            bytemuck::cast_slice::<u8, [u32; 2]>(&readback.slice(..).get_mapped_range().expect("mapped")).to_vec();
+        readback.unmap();
+        out
+    }
+
+    #[test]
+    fn wgsl_traversal_matches_the_reference_on_the_device() {
+        // GPU-test policy of tests/common: skip without an adapter unless GLINT_REQUIRE_GPU=1
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
+        let ctx = match crate::gpu::context::acquire() {
+            Ok(ctx) => ctx,
+            Err(e) => {
+                assert!(
+                    std::env::var("GLINT_REQUIRE_GPU").map_or(true, |v| v != "1"),
+                    "GLINT_REQUIRE_GPU=1 but no GPU: {e}"
+                );
+                eprintln!("SKIPPED: no Vulkan adapter ({e})");
+                return;
+            }
+        };
+        let mut rng = Rng(41);
+        let balls = random_balls(&mut rng, 2000, true);
+        let bvh = build(&balls.iter().map(ball_box).collect::<Vec<_>>());
+        let sorted: Vec<Ball> = bvh.order.iter().map(|&j| balls[j as usize]).collect();
+        let ball_words: Vec<[f32; 4]> = sorted.iter().map(|b| [b.c.x, b.c.y, b.c.z, b.r]).collect();
+        let mut rays = Vec::new();
+        let mut words = Vec::new();
+        for i in 0..20_000 {
+            let (o, mut d) = random_ray(&mut rng);
+            if rng.unit() < 0.5 {
+                let b = sorted[((rng.unit() * sorted.len() as f32) as usize).min(sorted.len() - 1)];
+                d = (b.c + rng.in_cube(b.r) - o).normalize();
+            }
+            let t_max = if rng.unit() < 0.3 { rng.range(0.0, 20.0) } else { T_FAR };
+            let any = i % 4 == 0;
+            rays.push((o, d, t_max, any));
+            words.push([o.x, o.y, o.z, t_max, d.x, d.y, d.z, f32::from_bits(any as u32)]);
+        }
+        let gpu = run_kernel(&ctx, &bvh.nodes, &ball_words, &words);
+        let mut hits = 0;
+        for (&(o, d, t_max, any), g) in rays.iter().zip(&gpu) {
+            let cpu =
+                traverse(&bvh.nodes, &RayBoxQuery::new(o, d), t_max, any, |i, _| ray_ball(&sorted[i as usize], o, d));
+            let expected = cpu.map_or([t_max.to_bits(), u32::MAX], |h| [h.t.to_bits(), h.item]);
+            hits += cpu.is_some() as usize;
+            // The same item at the same t, bit for bit: ties break alike
+            assert_eq!(*g, expected, "o {o} d {d} t_max {t_max} any {any}: GPU vs CPU");
+        }
+        assert!(hits > 5000, "{hits} hits");
+        eprintln!("FIGURE bvh wgsl: {} of {} rays identical on {}", rays.len(), rays.len(), ctx.info.name);
+    }
 }
