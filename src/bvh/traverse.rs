@@ -144,13 +144,7 @@ where
     let mut stack = [0u32; BVH_STACK_SIZE];
     let mut stack_len = 0usize;
     let mut current = 0u32;
-    if nodes.is_empty() {
-        return None;
-    }
-    loop {
-        let Some(node) = nodes.get(current as usize) else {
-            break;
-        };
+    while let Some(node) = nodes.get(current as usize) {
         // Visit the node if the ray enters its box before the closest hit
         if ray_box(q, Vec3::from(node.bounds_min), Vec3::from(node.bounds_max), closest) < closest {
             if node.is_leaf() {
@@ -457,7 +451,6 @@ mod tests {
         let u = 2f64.powi(-24);
         let expected = 1.0 + 2.0 * (3.0 * u / (1.0 - 3.0 * u));
         assert!((BVH_FAR_SCALE as f64 - expected).abs() < f32::EPSILON as f64);
-        assert!(BVH_FAR_SCALE > 1.0);
     }
 
     /// A compute kernel running the documented traversal loop over balls,
