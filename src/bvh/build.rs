@@ -38,8 +38,10 @@
 //!
 //! # Non-finite input
 //! Boxes with NaN coordinates are the caller's bug; they do not panic or
-//! hang the builder: `f32::min`/`max` skip NaN, so such a box lands in some
-//! leaf (every item stays reachable) but may not be covered by its bounds.
+//! hang the builder: the bounds updates never let a NaN win and a NaN
+//! centroid goes to bin 0, so such a box lands in some leaf (every item stays
+//! reachable) but may not be covered by its bounds. Infinite coordinates
+//! leave nothing to bin and fall back to median splits.
 
 use bytemuck::Zeroable;
 use glam::Vec3;
@@ -632,6 +634,7 @@ mod tests {
         assert_eq!(bvh.nodes.len(), 3);
         assert_eq!((bvh.nodes[0].axis(), bvh.nodes[0].offset), (0, 2));
         assert_eq!(bvh.order, vec![0, 1], "the lower box goes left");
+        assert_eq!(build(&[boxes[1], boxes[0]]).permute(&["high", "low"]), vec!["low", "high"]);
         assert!((bvh.sah_cost() - (1.0 + 6.0 / 23.0)).abs() < 1e-5, "sah {}", bvh.sah_cost());
         // Overlapping boxes stay in one leaf: a split would cost 1 + 2 > 2
         let same = [boxes[0], Aabb::new(Vec3::splat(0.001), Vec3::splat(1.0))];

@@ -5,7 +5,7 @@
 //! A [`Bvh`] is built over a slice of [`Aabb`]s: world-space boxes of
 //! primitives (one top-level BVH per shape kind) or object-space boxes of a
 //! mesh's triangles (one bottom-level BVH per mesh). The builder
-//! ([`build`]) never moves the caller's data; it returns the permutation
+//! ([`build()`]) never moves the caller's data; it returns the permutation
 //! [`Bvh::order`], and the caller stores its items in that order, so that a
 //! leaf's items are the contiguous range `offset .. offset + count` and the
 //! traversal indexes them without an indirection.
@@ -17,9 +17,9 @@
 //! item, so several BVHs concatenate into one node buffer and one item
 //! buffer, and the traversal adds a node base and an item base.
 //!
-//! The traversal ([`traverse`]) is iterative with a fixed stack of
+//! The traversal ([`traverse()`]) is iterative with a fixed stack of
 //! [`BVH_STACK_SIZE`] entries; the builder guarantees that no leaf is deeper
-//! than that (see [`build`]). `shaders/bvh.wgsl` holds the WGSL twins of the
+//! than that (see [`build()`]). `shaders/bvh.wgsl` holds the WGSL twins of the
 //! node struct and of the helpers; the loop itself is generated per scene,
 //! following [`traverse::traverse`] step for step.
 //!
@@ -169,9 +169,16 @@ pub struct Bvh {
 }
 
 impl Bvh {
-    /// Builds the BVH of `boxes` with the default options (see [`build`]).
+    /// Builds the BVH of `boxes` with the default options (see [`build()`]).
     pub fn new(boxes: &[Aabb]) -> Self {
         build(boxes)
+    }
+
+    /// The caller's items in leaf order (`items[order[i]]` at `i`), which
+    /// the leaves index directly. `items` must be the list the boxes were
+    /// built from; indices beyond it are skipped.
+    pub fn permute<T: Clone>(&self, items: &[T]) -> Vec<T> {
+        self.order.iter().filter_map(|&j| items.get(j as usize).cloned()).collect()
     }
 
     /// Whether the BVH has no node (it was built over no box).

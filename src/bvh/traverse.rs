@@ -132,7 +132,7 @@ pub struct BvhHit {
 ///    current, then goes to step 2: if `bvh_dir_is_neg(q, axis)`, the near
 ///    child is the right one (`offset`) and the far the left (`node + 1`);
 ///    otherwise the reverse. If the stack is full (never for a tree from
-///    [`super::build`]) both children are skipped;
+///    [`super::build()`]) both children are skipped;
 /// 5. pop the next current node and go to step 2; stop when the stack is
 ///    empty.
 pub fn traverse<F>(nodes: &[GpuBvhNode], q: &RayBoxQuery, t_max: f32, any: bool, mut test_item: F) -> Option<BvhHit>
@@ -283,7 +283,7 @@ mod tests {
             for clustered in [false, true] {
                 let balls = random_balls(&mut rng, n, clustered);
                 let bvh: Bvh = build(&balls.iter().map(ball_box).collect::<Vec<_>>());
-                let sorted: Vec<Ball> = bvh.order.iter().map(|&j| balls[j as usize]).collect();
+                let sorted = bvh.permute(&balls);
                 for _ in 0..1500 {
                     let (o, mut d) = random_ray(&mut rng);
                     if rng.unit() < 0.5 {
@@ -642,7 +642,7 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
         let mut rng = Rng(41);
         let balls = random_balls(&mut rng, 2000, true);
         let bvh = build(&balls.iter().map(ball_box).collect::<Vec<_>>());
-        let sorted: Vec<Ball> = bvh.order.iter().map(|&j| balls[j as usize]).collect();
+        let sorted = bvh.permute(&balls);
         let ball_words: Vec<[f32; 4]> = sorted.iter().map(|b| [b.c.x, b.c.y, b.c.z, b.r]).collect();
         let mut rays = Vec::new();
         let mut words = Vec::new();
