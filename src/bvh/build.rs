@@ -684,6 +684,11 @@ mod tests {
                 let bvh = build_with(boxes, &BvhOptions { bins: 16, all_axes });
                 check_invariants(&bvh, boxes, what);
                 assert!(bvh.depth() <= BVH_STACK_SIZE, "{what}: depth {}", bvh.depth());
+                if what.starts_with("exponential") {
+                    // The SAH peels one box per level here, so the depth budget,
+                    // not the input, is what stops it (a median tree would be 6 to 11 deep)
+                    assert!(bvh.depth() > 20, "{what}: depth {} is no test of the budget", bvh.depth());
+                }
             }
         }
     }
