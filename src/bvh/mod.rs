@@ -26,10 +26,11 @@
 //! # Conservative boxes
 //! Every node box is rounded one ulp outward from the union of its items'
 //! boxes, so geometry lies strictly inside it. This matters for rays with a
-//! zero direction component (see [`traverse::RayBoxQuery`]): such a ray
-//! lying exactly in a face plane of a node box is treated as leaving the
-//! slab there, which is only right because nothing inside the box touches
-//! that plane.
+//! zero direction component (see [`traverse::ray_box_query`]): such a ray
+//! is treated as moving by a tiny amount along that axis, so when it lies
+//! exactly in a face plane of a box it counts as inside the slab on one of
+//! the two faces only, and may be culled on the other. That is only right
+//! because nothing inside the box touches its face planes.
 
 pub mod bounds;
 pub mod build;
