@@ -9,6 +9,8 @@
 //!    the three axes with [`BvhOptions::all_axes`]), and every plane between
 //!    two bins is scored by the SAH with [`SAH_TRAVERSAL_COST`] and
 //!    [`SAH_INTERSECT_COST`]: `C_trav + (A_l N_l + A_r N_r) / A C_isect`.
+//!    A node of at most [`SWEEP_MAX_ITEMS`] items is sorted along the axis
+//!    instead, and the plane between every two neighbours is scored.
 //! 3. The node becomes a leaf when it has at most [`BVH_MAX_LEAF_SIZE`]
 //!    items and testing them all (`N C_isect`) costs no more than the best
 //!    split; otherwise the items are partitioned in place at the best plane,
@@ -52,6 +54,12 @@ use super::{Aabb, Bvh, GpuBvhNode, BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE, SAH_INTERS
 /// Subtrees over more items than this are built with their sibling in
 /// parallel; below it the overhead of a task outweighs the work.
 pub const PARALLEL_MIN_ITEMS: usize = 4096;
+
+/// Nodes of at most this many items are split by a sweep over their sorted
+/// centroids instead of by binning: every plane between two items is scored
+/// (the exact SAH), and no bin arrays are cleared, which dominated the time
+/// spent in the many small nodes near the leaves.
+pub const SWEEP_MAX_ITEMS: usize = 16;
 
 /// The most bins the builder supports per axis.
 pub const MAX_BINS: usize = 32;
@@ -201,16 +209,68 @@ fn longest_axis(b: &Aabb) -> usize {
     }
 }
 
-/// The result of scoring the bin planes: the best split, if any is valid.
+/// Where a split puts its plane.
+#[derive(Clone, Copy, Debug)]
+enum SplitAt {
+    /// Items in bins `< bin` go left (see [`bin_of`]).
+    Bin { bin: usize, scale: f32, bins: usize },
+    /// With the items sorted by centroid on the axis, the first `mid` go left.
+    Sorted { mid: usize },
+}
+
+/// The best split found on one axis, and its SAH cost.
 #[derive(Clone, Copy, Debug)]
 struct Split {
     axis: usize,
-    /// Items in bins `< bin` go left.
-    bin: usize,
+    at: SplitAt,
     cost: f32,
-    scale: f32,
-    /// The number of bins used.
-    bins: usize,
+}
+
+/// The SAH cost of a split into `nl` items under `area_l` and `nr` under
+/// `area_r`, for a node of half area `area`. A node without area (items on
+/// a line) weighs each side by its count alone.
+fn split_cost(area: f32, area_l: f32, nl: usize, area_r: f32, nr: usize) -> f32 {
+    let (nl, nr) = (nl as f32, nr as f32);
+    let weighted = if area > 0.0 { (area_l * nl + area_r * nr) / area } else { nl + nr };
+    SAH_TRAVERSAL_COST + weighted * SAH_INTERSECT_COST
+}
+
+/// Sorts the items by centroid along `axis` (NaN last).
+fn sort_on(items: &mut [Item], axis: usize) {
+    items.sort_unstable_by(|a, b| a.centroid()[axis].total_cmp(&b.centroid()[axis]));
+}
+
+/// Sorts the (at most [`SWEEP_MAX_ITEMS`]) items along `axis` and scores
+/// the plane between every two neighbours; `None` when the centroids do not
+/// spread along it.
+fn best_sweep_on(items: &mut [Item], extent: &Extent, axis: usize) -> Option<Split> {
+    let width = extent.centroids.max[axis] - extent.centroids.min[axis];
+    // (written so that a NaN width, from NaN input, also returns None)
+    let spread = width > 0.0;
+    if !spread || items.len() > SWEEP_MAX_ITEMS {
+        return None;
+    }
+    sort_on(items, axis);
+    let count = items.len();
+    // Sweep from the right for the right-side areas
+    let mut right_area = [0.0f32; SWEEP_MAX_ITEMS];
+    let mut acc = Aabb::EMPTY;
+    for i in (1..count).rev() {
+        acc = acc.union(&Aabb::new(items[i].min, items[i].max));
+        right_area[i] = acc.half_area();
+    }
+    // Sweep from the left and score the plane before each item
+    let area = extent.bounds.half_area();
+    let mut best: Option<Split> = None;
+    let mut acc = Aabb::EMPTY;
+    for mid in 1..count {
+        acc = acc.union(&Aabb::new(items[mid - 1].min, items[mid - 1].max));
+        let cost = split_cost(area, acc.half_area(), mid, right_area[mid], count - mid);
+        if best.is_none_or(|b| cost < b.cost) {
+            best = Some(Split { axis, at: SplitAt::Sorted { mid }, cost });
+        }
+    }
+    best
 }
 
 /// Bins the items along `axis` and returns the best plane, or `None` when
@@ -269,12 +329,9 @@ fn best_split_on(items: &[Item], extent: &Extent, axis: usize, bins: usize) -> O
         if acc.count == 0 || right_count[i] == 0 {
             continue;
         }
-        let (nl, nr) = (acc.count as f32, right_count[i] as f32);
-        // A box without area (items on a line) weighs each side by its count
-        let weighted = if area > 0.0 { (acc.bounds.half_area() * nl + right_area[i] * nr) / area } else { nl + nr };
-        let cost = SAH_TRAVERSAL_COST + weighted * SAH_INTERSECT_COST;
+        let cost = split_cost(area, acc.bounds.half_area(), acc.count as usize, right_area[i], right_count[i] as usize);
         if best.is_none_or(|b| cost < b.cost) {
-            best = Some(Split { axis, bin: i, cost, scale, bins });
+            best = Some(Split { axis, at: SplitAt::Bin { bin: i, scale, bins }, cost });
         }
     }
     best
@@ -321,19 +378,25 @@ fn build_node(
     let longest = longest_axis(&extent.centroids);
     let mut split = None;
     if sah_allowed {
-        // Give small nodes no more bins than items: the per-bin sweeps
-        // dominate there, and few items gain little from finer planes
-        let bins = options.bins.clamp(2, MAX_BINS).min(count);
+        // Sweep every plane of a small node, bin a large one
+        let bins = options.bins.clamp(2, MAX_BINS);
+        let best_on = |items: &mut [Item], axis| {
+            if count <= SWEEP_MAX_ITEMS {
+                best_sweep_on(items, &extent, axis)
+            } else {
+                best_split_on(items, &extent, axis, bins)
+            }
+        };
         if options.all_axes {
             for axis in 0..3 {
-                if let Some(s) = best_split_on(items, &extent, axis, bins) {
+                if let Some(s) = best_on(items, axis) {
                     if split.is_none_or(|b: Split| s.cost < b.cost) {
                         split = Some(s);
                     }
                 }
             }
         } else {
-            split = best_split_on(items, &extent, longest, bins);
+            split = best_on(items, longest);
         }
     }
     // Make a leaf when testing every item costs no more than splitting (or
@@ -347,9 +410,18 @@ fn build_node(
     let mut axis = longest;
     let mut sides = None;
     if let Some(s) = split {
-        let lo = extent.centroids.min[s.axis];
-        let (mid, l, r) = partition(items, |it| bin_of(it.centroid()[s.axis], lo, s.scale, s.bins) < s.bin);
         axis = s.axis;
+        let (mid, l, r) = match s.at {
+            SplitAt::Bin { bin, scale, bins } => {
+                let lo = extent.centroids.min[axis];
+                partition(items, |it| bin_of(it.centroid()[axis], lo, scale, bins) < bin)
+            }
+            SplitAt::Sorted { mid } => {
+                // Sort again: with all axes the last sweep may have been on another
+                sort_on(items, axis);
+                (mid, Extent::of(&items[..mid]), Extent::of(&items[mid..]))
+            }
+        };
         if mid > 0 && mid < count {
             sides = Some((mid, l, r));
         }
