@@ -56,6 +56,8 @@ struct Frame {
     _pad0: u32,
     _pad1: u32,
     kind_start: array<vec4<u32>, 4>,
+    kind_bounded: array<vec4<u32>, 4>,
+    kind_bvh: array<vec4<u32>, 4>,
 }
 
 // The nearest hit of one ray of a batch (see ray_batch.wgsl).
@@ -82,3 +84,9 @@ struct RayCounters {
 @group(0) @binding(4) var<storage, read_write> tile_pixels: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> ray_counters: RayCounters;
 @group(0) @binding(6) var<storage, read> shape_data: array<vec4<f32>>;
+// Every BVH: one per shape kind over its bounded primitives, one per mesh
+@group(0) @binding(9) var<storage, read> bvh_nodes: array<BvhNode>;
+// Mesh vertices, two vec4 each: (position, u) and (normal, v)
+@group(0) @binding(10) var<storage, read> mesh_vertices: array<vec4<f32>>;
+// Mesh triangles: three absolute vertex indices and a material index
+@group(0) @binding(11) var<storage, read> mesh_triangles: array<vec4<u32>>;

@@ -24,14 +24,26 @@ fn triangle_edge_owns(dx: f32, dy: f32) -> bool {
 
 fn intersect_triangle(o: vec3<f32>, d: vec3<f32>, data_offset: u32) -> HitList {
     var hits: HitList;
+    hits.count = 0u;
+    let a = shape_data[data_offset].xyz;
+    let b = shape_data[data_offset + 1u].xyz;
+    let c = shape_data[data_offset + 2u].xyz;
+    hit_list_insert(&hits, triangle_hit(o, d, a, b, c), hit_tag(0u, HIT_OPEN));
+    return hits;
+}
+
+// The t at which the ray crosses the triangle (a, b, c), or NO_HIT (also the
+// meshes' triangle test)
+fn triangle_hit(o: vec3<f32>, d: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
+    let miss = NO_HIT;
     // Translate the vertices to the ray origin
-    let p0t = shape_data[data_offset].xyz - o;
-    let p1t = shape_data[data_offset + 1u].xyz - o;
-    let p2t = shape_data[data_offset + 2u].xyz - o;
+    let p0t = a - o;
+    let p1t = b - o;
+    let p2t = c - o;
     // Permute the axes so that the ray travels mostly along z
     let kz = triangle_max_axis(d);
     if d[kz] == 0.0 {
-        return hits;
+        return miss;
     }
     let kx = (kz + 1u) % 3u;
     let ky = (kx + 1u) % 3u;
@@ -55,36 +67,37 @@ fn intersect_triangle(o: vec3<f32>, d: vec3<f32>, data_offset: u32) -> HitList {
     let e2 = p0.x * p1.y - p0.y * p1.x;
     // Reject when the origin is strictly inside one edge and strictly outside another
     if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
-        return hits;
+        return miss;
     }
     let det = e0 + e1 + e2;
     if det == 0.0 {
-        return hits;
+        return miss;
     }
     // Break ties on edges through the origin by the top-left rule, orientation normalised
     let s = select(-1.0, 1.0, det > 0.0);
     if e0 == 0.0 && !triangle_edge_owns(s * (p2.x - p1.x), s * (p2.y - p1.y)) {
-        return hits;
+        return miss;
     }
     if e1 == 0.0 && !triangle_edge_owns(s * (p0.x - p2.x), s * (p0.y - p2.y)) {
-        return hits;
+        return miss;
     }
     if e2 == 0.0 && !triangle_edge_owns(s * (p1.x - p0.x), s * (p1.y - p0.y)) {
-        return hits;
+        return miss;
     }
     // Interpolate the scaled z distances with the edge functions to find t
     p0.z *= sz;
     p1.z *= sz;
     p2.z *= sz;
     let t_scaled = e0 * p0.z + e1 * p1.z + e2 * p2.z;
-    hit_list_insert(&hits, t_scaled / det, hit_tag(0u, HIT_OPEN));
-    return hits;
+    return t_scaled / det;
 }
 
 fn triangle_surface(p: vec3<f32>, data_offset: u32) -> ShapeSurface {
-    let a = shape_data[data_offset].xyz;
-    let b = shape_data[data_offset + 1u].xyz;
-    let c = shape_data[data_offset + 2u].xyz;
+    return triangle_surface_of(p, shape_data[data_offset].xyz, shape_data[data_offset + 1u].xyz,
+        shape_data[data_offset + 2u].xyz);
+}
+
+fn triangle_surface_of(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> ShapeSurface {
     // Compute the geometric normal; the vertex order sets its side
     let n_g = cross(b - a, c - a);
     let nn = dot(n_g, n_g);
@@ -100,14 +113,19 @@ fn triangle_shading_normal(p: vec3<f32>, data_offset: u32, flags: u32, n_g: vec3
     let a = shape_data[data_offset].xyz;
     let b = shape_data[data_offset + 1u].xyz;
     let c = shape_data[data_offset + 2u].xyz;
+    return triangle_blend_normal(p, a, b, c, shape_data[data_offset + 3u].xyz, shape_data[data_offset + 4u].xyz,
+        shape_data[data_offset + 5u].xyz, n_g);
+}
+
+fn triangle_blend_normal(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, n_a: vec3<f32>, n_b: vec3<f32>,
+    n_c: vec3<f32>, n_g: vec3<f32>) -> vec3<f32> {
     let nn = dot(n_g, n_g);
     // Recover the barycentrics from the areas of the sub-triangles opposite a and b
     let w_a = dot(cross(c - b, p - b), n_g) / nn;
     let w_b = dot(cross(a - c, p - c), n_g) / nn;
     let w_c = 1.0 - w_a - w_b;
     // Interpolate the vertex normals
-    let n_s = w_a * shape_data[data_offset + 3u].xyz + w_b * shape_data[data_offset + 4u].xyz
-        + w_c * shape_data[data_offset + 5u].xyz;
+    let n_s = w_a * n_a + w_b * n_b + w_c * n_c;
     // Turn the shading normal to the geometric side, falling back to n_g where it vanishes
     if dot(n_s, n_s) == 0.0 {
         return n_g;

@@ -9,6 +9,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, UVec4, Vec4};
+use crate::bvh::GpuBvhNode;
 
 /// One primitive: a canonical shape placed by its matrices.
 #[repr(C)]
@@ -125,6 +126,13 @@ pub struct GpuFrame {
     /// ordered by kind): kind k occupies `kind_start[k]..kind_start[k + 1]`
     /// of the 16 entries, read as `[k / 4][k % 4]`.
     pub kind_start: [UVec4; 4],
+    /// End of each kind's primitives that have bounds, which come first in
+    /// its range, in the order of its BVH's leaves; the rest of the range
+    /// (unbounded: planes, unclipped quadrics) is tested in a plain loop.
+    pub kind_bounded: [UVec4; 4],
+    /// Index in the BVH node buffer of each kind's BVH root (read only when
+    /// the kind has bounded primitives).
+    pub kind_bvh: [UVec4; 4],
 }
 
 /// Counters of traced rays, kept as 64-bit values split into two u32 words
@@ -166,7 +174,7 @@ pub const LIGHT_DIRECTIONAL: u32 = 1;
 const _: () = assert!(std::mem::size_of::<GpuPrimitive>() == 208);
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 48);
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 224);
+const _: () = assert!(std::mem::size_of::<GpuFrame>() == 352);
 const _: () = assert!(std::mem::size_of::<GpuRayCounters>() == 24);
 const _: () = assert!(std::mem::size_of::<GpuBatchHit>() == 48);
 
@@ -237,9 +245,12 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 accumulate,
                 _pad0,
                 _pad1,
-                kind_start
+                kind_start,
+                kind_bounded,
+                kind_bvh
             }
         ),
+        layout_of!("BvhNode", GpuBvhNode { bounds_min, offset, bounds_max, count_axis }),
         layout_of!("RayCounters", GpuRayCounters { primary, shadow, secondary }),
         layout_of!("BatchHit", GpuBatchHit { t, prim, tag, _pad, p, n }),
     ]

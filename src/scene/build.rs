@@ -125,6 +125,8 @@ impl SceneData {
             _pad0: 0,
             _pad1: 0,
             kind_start: [UVec4::ZERO; 4],
+            kind_bounded: [UVec4::ZERO; 4],
+            kind_bvh: [UVec4::ZERO; 4],
         };
         set_camera(&mut frame, &scene.camera);
 

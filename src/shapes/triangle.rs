@@ -57,6 +57,7 @@
 use glam::{Vec3, Vec4};
 
 use super::{hit_tag, HitList, ShapeSurface, FLAG_SMOOTH, HIT_OPEN};
+use crate::math::NO_HIT;
 
 /// The index of the largest component of `|v|` (pbrt-v4's
 /// `MaxComponentIndex`).
@@ -86,14 +87,22 @@ fn triangle_edge_owns(dx: f32, dy: f32) -> bool {
 /// `data[0..3]`, if any.
 pub fn intersect_triangle(o: Vec3, d: Vec3, data: &[Vec4]) -> HitList {
     let mut hits = HitList::new();
+    hits.insert(triangle_hit(o, d, data[0].truncate(), data[1].truncate(), data[2].truncate()), hit_tag(0, HIT_OPEN));
+    hits
+}
+
+/// The `t` at which the ray `o + t d` crosses the triangle `(a, b, c)`, or
+/// `NO_HIT` (also the meshes' triangle test).
+pub fn triangle_hit(o: Vec3, d: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    let miss = NO_HIT;
     // Translate the vertices to the ray origin
-    let p0t = data[0].truncate() - o;
-    let p1t = data[1].truncate() - o;
-    let p2t = data[2].truncate() - o;
+    let p0t = a - o;
+    let p1t = b - o;
+    let p2t = c - o;
     // Permute the axes so that the ray travels mostly along z
     let kz = triangle_max_axis(d);
     if d[kz] == 0.0 {
-        return hits;
+        return miss;
     }
     let kx = (kz + 1) % 3;
     let ky = (kx + 1) % 3;
@@ -117,39 +126,40 @@ pub fn intersect_triangle(o: Vec3, d: Vec3, data: &[Vec4]) -> HitList {
     let e2 = p0.x * p1.y - p0.y * p1.x;
     // Reject when the origin is strictly inside one edge and strictly outside another
     if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
-        return hits;
+        return miss;
     }
     let det = e0 + e1 + e2;
     if det == 0.0 {
-        return hits;
+        return miss;
     }
     // Break ties on edges through the origin by the top-left rule, orientation normalised
     let s = if det > 0.0 { 1.0 } else { -1.0 };
     if e0 == 0.0 && !triangle_edge_owns(s * (p2.x - p1.x), s * (p2.y - p1.y)) {
-        return hits;
+        return miss;
     }
     if e1 == 0.0 && !triangle_edge_owns(s * (p0.x - p2.x), s * (p0.y - p2.y)) {
-        return hits;
+        return miss;
     }
     if e2 == 0.0 && !triangle_edge_owns(s * (p1.x - p0.x), s * (p1.y - p0.y)) {
-        return hits;
+        return miss;
     }
     // Interpolate the scaled z distances with the edge functions to find t
     p0.z *= sz;
     p1.z *= sz;
     p2.z *= sz;
     let t_scaled = e0 * p0.z + e1 * p1.z + e2 * p2.z;
-    hits.insert(t_scaled / det, hit_tag(0, HIT_OPEN));
-    hits
+    t_scaled / det
 }
 
 /// The hit point projected onto the triangle's plane, and the normal there:
 /// the geometric `(b - a) x (c - a)`, or with `FLAG_SMOOTH` the interpolated
 /// vertex normal on the geometric normal's side.
 pub fn triangle_surface(p: Vec3, data: &[Vec4]) -> ShapeSurface {
-    let a = data[0].truncate();
-    let b = data[1].truncate();
-    let c = data[2].truncate();
+    triangle_surface_of(p, data[0].truncate(), data[1].truncate(), data[2].truncate())
+}
+
+/// [`triangle_surface`] of the triangle `(a, b, c)`.
+pub fn triangle_surface_of(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> ShapeSurface {
     // Compute the geometric normal; the vertex order sets its side
     let n_g = (b - a).cross(c - a);
     let nn = n_g.dot(n_g);
@@ -166,16 +176,21 @@ pub fn triangle_shading_normal(p: Vec3, data: &[Vec4], flags: u32, n_g: Vec3) ->
     if flags & FLAG_SMOOTH == 0 {
         return n_g;
     }
-    let a = data[0].truncate();
-    let b = data[1].truncate();
-    let c = data[2].truncate();
+    let [a, b, c, n_a, n_b, n_c] = [0, 1, 2, 3, 4, 5].map(|i| data[i].truncate());
+    triangle_blend_normal(p, a, b, c, [n_a, n_b, n_c], n_g)
+}
+
+/// The barycentric blend at `p` of the vertex normals `n` of the triangle
+/// `(a, b, c)`, turned to the side of the geometric normal `n_g` (which it
+/// falls back to where the blend vanishes).
+pub fn triangle_blend_normal(p: Vec3, a: Vec3, b: Vec3, c: Vec3, n: [Vec3; 3], n_g: Vec3) -> Vec3 {
     let nn = n_g.dot(n_g);
     // Recover the barycentrics from the areas of the sub-triangles opposite a and b
     let w_a = (c - b).cross(p - b).dot(n_g) / nn;
     let w_b = (a - c).cross(p - c).dot(n_g) / nn;
     let w_c = 1.0 - w_a - w_b;
     // Interpolate the vertex normals
-    let n_s = w_a * data[3].truncate() + w_b * data[4].truncate() + w_c * data[5].truncate();
+    let n_s = w_a * n[0] + w_b * n[1] + w_c * n[2];
     // Turn the shading normal to the geometric side, falling back to n_g where it vanishes
     if n_s.dot(n_s) == 0.0 {
         return n_g;
