@@ -1,2 +1,289 @@
 //! Triangle meshes: import from OBJ, glTF 2.0 and PLY, and procedural
 //! generators for tests and benchmarks.
+//!
+//! Every importer produces one [`Mesh`]: indexed triangles with optional
+//! per-vertex normals and uvs and a per-triangle material index. [`load`]
+//! picks the importer from the file extension (`.obj`, `.gltf`, `.glb`,
+//! `.ply`, case-insensitive), then runs the shared checks of
+//! [`Mesh::validate`], so every format is held to the same rules.
+//!
+//! # Formats
+//! - **OBJ** ([`obj`]) through `tobj` with triangulation and a single index
+//!   per vertex; polygons are fan-triangulated. Face indices may be negative
+//!   (relative) but must refer to vertices defined on earlier lines.
+//! - **glTF 2.0** ([`gltf`]), `.gltf` with external or embedded (`data:`)
+//!   buffers and binary `.glb`. The default scene's node hierarchy (or the
+//!   roots of every scene when there is no default, or every mesh placed at
+//!   the origin when there are no scenes) is flattened: each node's
+//!   transform is composed (in f64) into the positions, its inverse
+//!   transpose into the normals, and the winding is reversed under
+//!   mirroring transforms so that counter-clockwise stays the front.
+//!   Primitives in triangle, strip and fan mode are imported; points and
+//!   lines are skipped with a warning. Sparse accessors, morph targets'
+//!   weights and skins are not applied (sparse accessors are an error).
+//!   Textures are not decoded: only their reference is kept.
+//! - **PLY** ([`ply`]), `format ascii 1.0`, `binary_little_endian 1.0` and
+//!   `binary_big_endian 1.0`: `element vertex` with `x y z` (any scalar
+//!   type, any order), optional `nx ny nz` and `u v` / `s t` /
+//!   `texture_u texture_v`; `element face` with a list property
+//!   `vertex_indices` (or `vertex_index`), polygons fan-triangulated. Every
+//!   other property and element is skipped by its declared type.
+//!
+//! # Materials
+//! Each format's materials map onto glint's Phong [`Material`]; anything
+//! not listed keeps [`Material::default`] (ambient 0.1, diffuse 0.9).
+//!
+//! | OBJ / MTL            | glint                                              |
+//! |----------------------|----------------------------------------------------|
+//! | `Kd`                 | `color`                                            |
+//! | `Ks`                 | `specular` = largest channel of `Ks`               |
+//! | `Ns`                 | `shininess`                                        |
+//! | `d` (or `Tr`)        | `transparency` = 1 - `d` (or `Tr`)                 |
+//! | `Ni`                 | `ior`                                              |
+//! | `illum` 3, 5, 7      | `reflection` = largest channel of `Ks`             |
+//! | `map_Kd`             | `texture` (the reference as written)               |
+//!
+//! A missing or unreadable MTL file is a one-line warning and every face
+//! gets the default material, as other renderers do.
+//!
+//! | glTF (metallic m, roughness r)         | glint                                   |
+//! |----------------------------------------|-----------------------------------------|
+//! | `baseColorFactor` (linear RGB)         | `color`                                 |
+//! | `baseColorTexture`                     | `texture` (image URI, or `#image<N>`)   |
+//! | m, r                                   | `specular` = (1 - r) (0.25 + 0.75 m)    |
+//! | r                                      | `shininess` = 2 / r^4 - 2, in [1, 1000] |
+//! | m, r                                   | `reflection` = m (1 - r)                |
+//! | m                                      | `diffuse` = 0.9 (1 - m)                 |
+//! | `KHR_materials_transmission`           | `transparency` = `transmissionFactor`   |
+//! | `KHR_materials_ior`                    | `ior` (glTF's default 1.5 without it)   |
+//!
+//! The shininess is the Blinn-Phong exponent whose lobe matches a GGX lobe
+//! of roughness alpha = r^2 (2 / alpha^2 - 2): a common equivalence, not an
+//! exact one. Primitives without a material get the default material.
+//!
+//! # Errors and warnings
+//! Every error is one [`MeshError`] line, `<file>: <what is wrong>`, naming
+//! the OBJ/PLY line, the PLY element and item, or the glTF accessor, mesh
+//! or node where the problem is: unreadable or truncated files, parse
+//! errors, out-of-range indices, NaN or infinite positions, missing glTF
+//! buffers (by URI), unsupported features, and meshes left without
+//! triangles. Degenerate triangles (a repeated index or zero area) are
+//! dropped and counted in [`Mesh::dropped_degenerate`]. Normals that are
+//! missing for some vertices, not finite or zero-length are all dropped
+//! (flat shading) with a one-line warning on stderr; so are such uvs.
+
+pub mod generate;
+pub mod gltf;
+pub mod obj;
+pub mod ply;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec2, Vec3};
+
+use crate::scene::Material;
+
+/// An indexed triangle mesh in the object space of its file.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    /// Vertex positions (glTF: with the node transforms applied).
+    pub positions: Vec<Vec3>,
+    /// Empty, or one unit normal per position.
+    pub normals: Vec<Vec3>,
+    /// Empty, or one texture coordinate per position.
+    pub uvs: Vec<Vec2>,
+    /// Indices into `positions`; counter-clockwise is the front, as in the file.
+    pub triangles: Vec<[u32; 3]>,
+    /// Empty, or one index into `materials` per triangle.
+    pub triangle_materials: Vec<u32>,
+    /// The materials `triangle_materials` refers to.
+    pub materials: Vec<MeshMaterial>,
+    /// How many triangles were dropped for zero area or a repeated index.
+    pub dropped_degenerate: usize,
+}
+
+/// A material imported with a mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshMaterial {
+    /// Its name in the file (empty when it has none).
+    pub name: String,
+    /// The Phong material it maps to (see the module docs).
+    pub material: Material,
+    /// The base-colour texture reference as written in the file, if any.
+    pub texture: Option<String>,
+}
+
+/// A mesh file that cannot be imported.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MeshError {
+    /// The file.
+    pub path: PathBuf,
+    /// What is wrong and where, on one line.
+    pub message: String,
+}
+
+impl MeshError {
+    /// An error about `path`.
+    pub fn new(path: &Path, message: impl Into<String>) -> MeshError {
+        MeshError { path: path.to_path_buf(), message: message.into() }
+    }
+}
+
+impl fmt::Display for MeshError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.message)
+    }
+}
+
+impl std::error::Error for MeshError {}
+
+/// Prints a one-line warning about `path` on stderr.
+pub(crate) fn warn(path: &Path, message: &str) {
+    eprintln!("warning: {}: {message}", path.display());
+}
+
+/// Loads the mesh file at `path`, choosing the importer by extension, and
+/// runs the shared checks of [`Mesh::validate`].
+pub fn load(path: &Path) -> Result<Mesh, MeshError> {
+    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let mut mesh = match extension.as_deref() {
+        Some("obj") => obj::load(path)?,
+        Some("gltf") | Some("glb") => gltf::load(path)?,
+        Some("ply") => ply::load(path)?,
+        _ => {
+            return Err(MeshError::new(
+                path,
+                "unsupported mesh format: the extension must be .obj, .gltf, .glb or .ply",
+            ))
+        }
+    };
+    mesh.validate_with(&mut |message| warn(path, &message)).map_err(|message| MeshError::new(path, message))?;
+    Ok(mesh)
+}
+
+impl Mesh {
+    /// The axis-aligned bounds `(min, max)` of the positions; both zero for
+    /// a mesh without positions.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        if self.positions.is_empty() {
+            return (Vec3::ZERO, Vec3::ZERO);
+        }
+        self.positions
+            .iter()
+            .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+    }
+
+    /// Runs the checks every importer shares, printing warnings on stderr:
+    /// see [`Mesh::validate_with`].
+    pub fn validate(&mut self) -> Result<(), String> {
+        self.validate_with(&mut |message| eprintln!("warning: {message}"))
+    }
+
+    /// Checks the mesh and repairs what can be repaired, reporting each
+    /// repair through `warn` as one line:
+    /// - every position is finite, every index in range and every
+    ///   triangle's material index names a material (errors);
+    /// - normals and uvs are dropped (with a warning) unless there is one
+    ///   finite, usable value per position; normals are renormalised;
+    /// - degenerate triangles are dropped and counted;
+    /// - a mesh left without triangles is an error.
+    pub fn validate_with(&mut self, warn: &mut dyn FnMut(String)) -> Result<(), String> {
+        // Check the positions
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            let p = self.positions[i];
+            return Err(format!("vertex {i} has a position that is not finite ({}, {}, {})", p.x, p.y, p.z));
+        }
+        let vertex_count = self.positions.len();
+        for (t, tri) in self.triangles.iter().enumerate() {
+            if let Some(&index) = tri.iter().find(|&&i| i as usize >= vertex_count) {
+                return Err(format!(
+                    "triangle {t} refers to vertex {index}, but there are only {vertex_count} vertices"
+                ));
+            }
+        }
+        if !self.triangle_materials.is_empty() {
+            if self.triangle_materials.len() != self.triangles.len() {
+                return Err(format!(
+                    "{} triangle material indices for {} triangles",
+                    self.triangle_materials.len(),
+                    self.triangles.len()
+                ));
+            }
+            let material_count = self.materials.len();
+            if let Some(t) = self.triangle_materials.iter().position(|&m| m as usize >= material_count) {
+                return Err(format!(
+                    "triangle {t} uses material {}, but there are only {material_count} materials",
+                    self.triangle_materials[t]
+                ));
+            }
+        }
+
+        // Keep the normals only if every vertex has a usable one
+        if !self.normals.is_empty() {
+            let problem = if self.normals.len() != vertex_count {
+                Some(format!("{} normals for {vertex_count} vertices", self.normals.len()))
+            } else {
+                self.normals
+                    .iter()
+                    .position(|n| !n.is_finite() || n.length_squared() < 1e-20)
+                    .map(|i| format!("normal {i} is zero-length or not finite"))
+            };
+            match problem {
+                Some(problem) => {
+                    warn(format!("{problem}: dropping all normals (flat shading)"));
+                    self.normals.clear();
+                }
+                None => self.normals.iter_mut().for_each(|n| *n = n.normalize()),
+            }
+        }
+        if !self.uvs.is_empty() {
+            let problem = if self.uvs.len() != vertex_count {
+                Some(format!("{} texture coordinates for {vertex_count} vertices", self.uvs.len()))
+            } else {
+                self.uvs.iter().position(|uv| !uv.is_finite()).map(|i| format!("texture coordinate {i} is not finite"))
+            };
+            if let Some(problem) = problem {
+                warn(format!("{problem}: dropping all texture coordinates"));
+                self.uvs.clear();
+            }
+        }
+
+        // Drop degenerate triangles
+        let before = self.triangles.len();
+        let positions = &self.positions;
+        let keep: Vec<bool> = self.triangles.iter().map(|&tri| !is_degenerate(positions, tri)).collect();
+        if keep.iter().any(|&k| !k) {
+            let mut keep_iter = keep.iter();
+            self.triangles.retain(|_| *keep_iter.next().unwrap_or(&true));
+            if !self.triangle_materials.is_empty() {
+                let mut keep_iter = keep.iter();
+                self.triangle_materials.retain(|_| *keep_iter.next().unwrap_or(&true));
+            }
+        }
+        self.dropped_degenerate += before - self.triangles.len();
+
+        if self.triangles.is_empty() {
+            return Err(format!(
+                "the mesh is empty: no triangles left after dropping {} degenerate ones",
+                self.dropped_degenerate
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Whether a triangle repeats an index or has zero area. Zero area is
+/// judged relative to the edge lengths (the sine of the angle between two
+/// edges below 1e-7, computed in f64) so that the test does not depend on
+/// the mesh's scale.
+fn is_degenerate(positions: &[Vec3], [a, b, c]: [u32; 3]) -> bool {
+    if a == b || b == c || a == c {
+        return true;
+    }
+    let p = |i: u32| positions[i as usize].as_dvec3();
+    let (pa, pb, pc): (DVec3, DVec3, DVec3) = (p(a), p(b), p(c));
+    let (e1, e2) = (pb - pa, pc - pa);
+    let cross = e1.cross(e2).length();
+    cross <= 1e-7 * e1.length() * e2.length()
+}

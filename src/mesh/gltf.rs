@@ -1,0 +1,352 @@
+//! glTF 2.0 import (`.gltf` with external or `data:` buffers, and `.glb`).
+//!
+//! The document is parsed and validated by the `gltf` crate, and its
+//! buffers are loaded with `gltf::import_buffers`' per-buffer step
+//! ([`::gltf::buffer::Data::from_source_and_blob`]) rather than
+//! `gltf::import`, for two reasons: a missing buffer can then be named by
+//! its URI, and images are not decoded (glint keeps only the texture
+//! reference, and an absent or unreadable image must not stop the mesh
+//! from loading).
+//!
+//! Accessors are decoded here rather than through the crate's readers,
+//! after checking their type, stride and byte range against the buffers:
+//! the readers rely on debug assertions and unchecked arithmetic for
+//! malformed files, and glint must return an error for any input.
+//!
+//! The node hierarchy is walked with an explicit stack; each mesh node's
+//! `world_from_node` (composed in f64) moves its positions, the inverse
+//! transpose its normals, and a mirroring transform (negative determinant)
+//! reverses the winding so counter-clockwise stays the front.
+
+use std::path::Path;
+
+use ::gltf::accessor::{DataType, Dimensions};
+use ::gltf::mesh::{Mode, Semantic};
+use glam::{DMat3, DMat4, DQuat, DVec3, Vec2, Vec3};
+
+use super::{warn, Mesh, MeshError, MeshMaterial};
+use crate::scene::Material;
+
+/// Extensions a file may require that glint understands.
+const SUPPORTED_EXTENSIONS: [&str; 2] = ["KHR_materials_ior", "KHR_materials_transmission"];
+
+/// Loads the glTF or GLB file at `path` (without the shared checks of [`Mesh::validate`]).
+pub fn load(path: &Path) -> Result<Mesh, MeshError> {
+    let error = |message: String| MeshError::new(path, message);
+    let ::gltf::Gltf { document, blob } =
+        ::gltf::Gltf::open(path).map_err(|e| error(format!("cannot parse glTF: {}", one_line(&e.to_string()))))?;
+    if let Some(extension) = document.extensions_required().find(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
+        return Err(error(format!("unsupported required extension '{extension}'")));
+    }
+
+    // Load the buffers, naming any that cannot be read
+    let base = path.parent().unwrap_or(Path::new(""));
+    let mut blob = blob;
+    let mut buffers = Vec::new();
+    for buffer in document.buffers() {
+        let name = match buffer.source() {
+            ::gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => "an embedded data URI".to_string(),
+            ::gltf::buffer::Source::Uri(uri) => format!("'{uri}'"),
+            ::gltf::buffer::Source::Bin => "the GLB binary chunk".to_string(),
+        };
+        let data = ::gltf::buffer::Data::from_source_and_blob(buffer.source(), Some(base), &mut blob).map_err(|e| {
+            error(format!(
+                "buffer {} from {name} is missing or unreadable: {}",
+                buffer.index(),
+                one_line(&e.to_string())
+            ))
+        })?;
+        if data.len() < buffer.length() {
+            return Err(error(format!(
+                "buffer {} from {name} holds {} bytes, but the file declares {} (truncated?)",
+                buffer.index(),
+                data.len(),
+                buffer.length()
+            )));
+        }
+        buffers.push(data.0);
+    }
+
+    let mut importer = Importer {
+        path,
+        buffers: &buffers,
+        mesh: Mesh { materials: document.materials().map(|m| convert_material(&m)).collect(), ..Mesh::default() },
+        default_material: None,
+    };
+
+    // Walk the node hierarchy of the default scene, or of every scene, or place every mesh at the origin
+    let scenes: Vec<::gltf::Scene> = match document.default_scene() {
+        Some(scene) => vec![scene],
+        None => document.scenes().collect(),
+    };
+    if scenes.is_empty() {
+        for mesh in document.meshes() {
+            importer.add_mesh(&mesh, DMat4::IDENTITY).map_err(error)?;
+        }
+    }
+    for scene in scenes {
+        let mut visited = vec![false; document.nodes().len()];
+        let mut stack: Vec<(::gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+        while let Some((node, parent_from_node_parent)) = stack.pop() {
+            if std::mem::replace(&mut visited[node.index()], true) {
+                return Err(error(format!(
+                    "node {} is reached twice in scene {}: a node hierarchy must be a tree",
+                    node.index(),
+                    scene.index()
+                )));
+            }
+            let world_from_node = parent_from_node_parent * local_transform(&node);
+            if !world_from_node.is_finite() {
+                return Err(error(format!("node {} has a transform that is not finite", node.index())));
+            }
+            if let Some(mesh) = node.mesh() {
+                importer.add_mesh(&mesh, world_from_node).map_err(|e| error(format!("node {}: {e}", node.index())))?;
+            }
+            stack.extend(node.children().map(|child| (child, world_from_node)));
+        }
+    }
+
+    let mut mesh = importer.mesh;
+    if mesh.triangle_materials.is_empty() {
+        mesh.materials.clear();
+    }
+    Ok(mesh)
+}
+
+/// The error text of the crates, which may span lines, on one line.
+fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// A node's `parent_from_node`, composed in f64 from its matrix or its
+/// translation, rotation and scale.
+fn local_transform(node: &::gltf::Node) -> DMat4 {
+    match node.transform() {
+        ::gltf::scene::Transform::Matrix { matrix } => {
+            DMat4::from_cols_array_2d(&matrix.map(|column| column.map(|v| v as f64)))
+        }
+        ::gltf::scene::Transform::Decomposed { translation, rotation, scale } => {
+            let [x, y, z, w] = rotation.map(|v| v as f64);
+            DMat4::from_scale_rotation_translation(
+                DVec3::from(scale.map(|v| v as f64)),
+                DQuat::from_xyzw(x, y, z, w).normalize(),
+                DVec3::from(translation.map(|v| v as f64)),
+            )
+        }
+    }
+}
+
+/// Accumulates the primitives of every placed mesh into one [`Mesh`].
+struct Importer<'a> {
+    /// The file, for warnings.
+    path: &'a Path,
+    buffers: &'a [Vec<u8>],
+    mesh: Mesh,
+    /// Index of the material given to primitives without one, once needed.
+    default_material: Option<u32>,
+}
+
+impl Importer<'_> {
+    /// Appends every primitive of `mesh`, placed by `world_from_object`.
+    fn add_mesh(&mut self, mesh: &::gltf::Mesh, world_from_object: DMat4) -> Result<(), String> {
+        let normal_from_object = DMat3::from_mat4(world_from_object).inverse().transpose();
+        let mirrored = world_from_object.determinant() < 0.0;
+        for primitive in mesh.primitives() {
+            let at = format!("mesh {} primitive {}", mesh.index(), primitive.index());
+
+            // Read the attributes
+            if matches!(primitive.mode(), Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+                warn(self.path, &format!("{at}: mode {:?} is not a triangle mode; skipped", primitive.mode()));
+                continue;
+            }
+            let positions = primitive.get(&Semantic::Positions).ok_or(format!("{at} has no POSITION attribute"))?;
+            let positions = self.read_floats::<3>(&positions).map_err(|e| format!("{at}: {e}"))?;
+            let normals = match primitive.get(&Semantic::Normals) {
+                Some(accessor) => Some(self.read_floats::<3>(&accessor).map_err(|e| format!("{at}: {e}"))?),
+                None => None,
+            };
+            let uvs = match primitive.get(&Semantic::TexCoords(0)) {
+                Some(accessor) => Some(self.read_floats::<2>(&accessor).map_err(|e| format!("{at}: {e}"))?),
+                None => None,
+            };
+            let vertex_count = positions.len();
+            let indices = match primitive.indices() {
+                Some(accessor) => self.read_indices(&accessor).map_err(|e| format!("{at}: {e}"))?,
+                None => (0..vertex_count as u32).collect(),
+            };
+            if let Some(&bad) = indices.iter().find(|&&i| i as usize >= vertex_count) {
+                return Err(format!("{at}: index {bad} is out of range for its {vertex_count} vertices"));
+            }
+
+            // Assemble triangles from the primitive's mode
+            let mut triangles: Vec<[u32; 3]> = match primitive.mode() {
+                Mode::TriangleStrip => (2..indices.len())
+                    .map(|i| {
+                        // Every other strip triangle is flipped to keep the winding
+                        let (a, b, c) = (indices[i - 2], indices[i - 1], indices[i]);
+                        if i % 2 == 0 {
+                            [a, b, c]
+                        } else {
+                            [b, a, c]
+                        }
+                    })
+                    .collect(),
+                Mode::TriangleFan => (2..indices.len()).map(|i| [indices[0], indices[i - 1], indices[i]]).collect(),
+                _ => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+            };
+            if mirrored {
+                triangles.iter_mut().for_each(|t| t.swap(1, 2));
+            }
+
+            // Append, transformed to the mesh's space
+            let base = self.mesh.positions.len() as u32;
+            if self.mesh.normals.len() == base as usize {
+                if let Some(normals) = normals {
+                    self.mesh.normals.extend(normals.iter().map(|&n| {
+                        (normal_from_object * DVec3::from(n.map(|v| v as f64))).normalize_or_zero().as_vec3()
+                    }));
+                }
+            }
+            if self.mesh.uvs.len() == base as usize {
+                if let Some(uvs) = uvs {
+                    self.mesh.uvs.extend(uvs.iter().map(|&uv| Vec2::from(uv)));
+                }
+            }
+            self.mesh.positions.extend(
+                positions
+                    .iter()
+                    .map(|&p| world_from_object.transform_point3(DVec3::from(p.map(|v| v as f64))).as_vec3()),
+            );
+            self.mesh.triangles.extend(triangles.iter().map(|t| t.map(|i| base + i)));
+            let material = match primitive.material().index() {
+                Some(index) => index as u32,
+                None => *self.default_material.get_or_insert_with(|| {
+                    self.mesh.materials.push(MeshMaterial {
+                        name: "default".to_string(),
+                        material: Material::default(),
+                        texture: None,
+                    });
+                    (self.mesh.materials.len() - 1) as u32
+                }),
+            };
+            self.mesh.triangle_materials.resize(self.mesh.triangles.len(), material);
+        }
+        Ok(())
+    }
+
+    /// The bytes of `accessor`'s elements: the slice from its first byte,
+    /// and the stride, after checking that every element lies in its buffer.
+    fn accessor_bytes(&self, accessor: &::gltf::Accessor, element_size: usize) -> Result<(&[u8], usize), String> {
+        let index = accessor.index();
+        if accessor.sparse().is_some() {
+            return Err(format!("accessor {index} is sparse, which glint does not support"));
+        }
+        let view =
+            accessor.view().ok_or(format!("accessor {index} has no buffer view, which glint does not support"))?;
+        let buffer = &self.buffers[view.buffer().index()];
+        let stride = view.stride().unwrap_or(element_size);
+        if stride < element_size {
+            return Err(format!("accessor {index}: stride {stride} is smaller than its {element_size}-byte elements"));
+        }
+        let view_bytes = view
+            .offset()
+            .checked_add(view.length())
+            .and_then(|end| buffer.get(view.offset()..end))
+            .ok_or(format!("buffer view {} lies outside its buffer", view.index()))?;
+        let count = accessor.count();
+        let end = (count.max(1) - 1)
+            .checked_mul(stride)
+            .and_then(|b| b.checked_add(element_size))
+            .and_then(|b| b.checked_add(accessor.offset()));
+        match end {
+            Some(end) if end <= view_bytes.len() => Ok((&view_bytes[accessor.offset()..], stride)),
+            _ => {
+                Err(format!("accessor {index}: its {count} elements run past the end of buffer view {}", view.index()))
+            }
+        }
+    }
+
+    /// Reads an accessor of N-component floats (f32, or normalised u8/u16 for uvs).
+    fn read_floats<const N: usize>(&self, accessor: &::gltf::Accessor) -> Result<Vec<[f32; N]>, String> {
+        let index = accessor.index();
+        let expected = if N == 3 { Dimensions::Vec3 } else { Dimensions::Vec2 };
+        if accessor.dimensions() != expected {
+            return Err(format!("accessor {index} has type {:?}, expected {expected:?}", accessor.dimensions()));
+        }
+        let (component_size, decode): (usize, fn(&[u8]) -> f32) = match (accessor.data_type(), accessor.normalized()) {
+            (DataType::F32, _) => (4, |b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            (DataType::U8, true) if N == 2 => (1, |b| b[0] as f32 / 255.0),
+            (DataType::U16, true) if N == 2 => (2, |b| u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0),
+            (data_type, _) => {
+                return Err(format!("accessor {index} has components of type {data_type:?}, which glint does not read"))
+            }
+        };
+        if accessor.count() == 0 {
+            return Ok(Vec::new());
+        }
+        let (bytes, stride) = self.accessor_bytes(accessor, component_size * N)?;
+        Ok((0..accessor.count())
+            .map(|i| {
+                let element = &bytes[i * stride..];
+                std::array::from_fn(|c| decode(&element[c * component_size..]))
+            })
+            .collect())
+    }
+
+    /// Reads an index accessor (unsigned 8, 16 or 32-bit scalars).
+    fn read_indices(&self, accessor: &::gltf::Accessor) -> Result<Vec<u32>, String> {
+        let index = accessor.index();
+        if accessor.dimensions() != Dimensions::Scalar {
+            return Err(format!("index accessor {index} has type {:?}, expected Scalar", accessor.dimensions()));
+        }
+        let size = match accessor.data_type() {
+            DataType::U8 => 1,
+            DataType::U16 => 2,
+            DataType::U32 => 4,
+            data_type => return Err(format!("index accessor {index} has components of type {data_type:?}")),
+        };
+        if accessor.count() == 0 {
+            return Ok(Vec::new());
+        }
+        let (bytes, stride) = self.accessor_bytes(accessor, size)?;
+        Ok((0..accessor.count())
+            .map(|i| {
+                let b = &bytes[i * stride..];
+                match size {
+                    1 => b[0] as u32,
+                    2 => u16::from_le_bytes([b[0], b[1]]) as u32,
+                    _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+                }
+            })
+            .collect())
+    }
+}
+
+/// Maps a glTF metallic-roughness material onto glint's Phong material
+/// (see the module docs of [`super`]).
+fn convert_material(m: &::gltf::Material) -> MeshMaterial {
+    let pbr = m.pbr_metallic_roughness();
+    let [r, g, b, _alpha] = pbr.base_color_factor();
+    let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
+    let roughness = pbr.roughness_factor().clamp(0.0, 1.0);
+    // Blinn-Phong exponent matching GGX of alpha = roughness^2
+    let alpha = (roughness * roughness).max(1e-3);
+    let material = Material {
+        color: Vec3::new(r, g, b),
+        diffuse: 0.9 * (1.0 - metallic),
+        specular: (1.0 - roughness) * (0.25 + 0.75 * metallic),
+        shininess: (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 1000.0),
+        reflection: metallic * (1.0 - roughness),
+        transparency: m.transmission().map_or(0.0, |t| t.transmission_factor().clamp(0.0, 1.0)),
+        ior: m.ior().unwrap_or(1.5),
+        ..Material::default()
+    };
+    let texture = pbr.base_color_texture().map(|info| {
+        let image = info.texture().source();
+        match image.source() {
+            ::gltf::image::Source::Uri { uri, .. } => uri.to_string(),
+            ::gltf::image::Source::View { .. } => format!("#image{}", image.index()),
+        }
+    });
+    MeshMaterial { name: m.name().unwrap_or("").to_string(), material, texture }
+}
