@@ -19,10 +19,18 @@ fn temp_dir(test: &str) -> PathBuf {
     dir
 }
 
+/// Writes a file as a new one: overwriting in place (truncation) makes ext4
+/// flush the old blocks, about 3 ms a file, which would dominate the
+/// mutation test.
+fn rewrite(path: &Path, contents: &[u8]) {
+    let _ = std::fs::remove_file(path);
+    std::fs::write(path, contents).unwrap();
+}
+
 /// Writes `contents` to `name` in a temporary directory and loads it.
 fn load_bytes(test: &str, name: &str, contents: &[u8]) -> Result<Mesh, mesh::MeshError> {
     let path = temp_dir(test).join(name);
-    std::fs::write(&path, contents).unwrap();
+    rewrite(&path, contents);
     mesh::load(&path)
 }
 
@@ -300,23 +308,23 @@ fn mutate(rng: &mut Rng, bytes: &[u8]) -> (Vec<u8>, String) {
 fn mutated_files_never_panic() {
     let dir = temp_dir("fuzz");
     // Companion files travel along so the mutated file still finds them
-    for companion in ["cube.mtl", "hierarchy.bin"] {
-        std::fs::copy(data(companion), dir.join(companion)).unwrap();
+    for name in ["cube.obj", "cube.mtl", "hierarchy.gltf", "hierarchy.bin"] {
+        rewrite(&dir.join(name), &std::fs::read(data(name)).unwrap());
     }
     let targets = [
-        ("cube.obj", "cube.obj"),
-        ("cube.mtl", "cube.mtl"),
-        ("pentagon.obj", "pentagon.obj"),
-        ("cube_ascii.ply", "cube_ascii.ply"),
-        ("cube_le.ply", "cube_le.ply"),
-        ("cube_be.ply", "cube_be.ply"),
-        ("hierarchy.gltf", "hierarchy.gltf"),
-        ("hierarchy.bin", "hierarchy.bin"),
-        ("hierarchy.glb", "hierarchy.glb"),
+        "cube.obj",
+        "cube.mtl",
+        "pentagon.obj",
+        "cube_ascii.ply",
+        "cube_le.ply",
+        "cube_be.ply",
+        "hierarchy.gltf",
+        "hierarchy.bin",
+        "hierarchy.glb",
     ];
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     let (mut ok, mut err) = (0, 0);
-    for (file, _) in targets {
+    for file in targets {
         let original = std::fs::read(data(file)).unwrap();
         // A mutated companion is loaded through the file that names it
         let loaded = match file {
@@ -324,12 +332,9 @@ fn mutated_files_never_panic() {
             "hierarchy.bin" => "hierarchy.gltf",
             other => other,
         };
-        for round in 0..250 {
+        for round in 0..400 {
             let (bytes, change) = mutate(&mut rng, &original);
-            std::fs::write(dir.join(file), &bytes).unwrap();
-            if loaded != file {
-                std::fs::copy(data(loaded), dir.join(loaded)).unwrap();
-            }
+            rewrite(&dir.join(file), &bytes);
             let path = dir.join(loaded);
             match std::panic::catch_unwind(|| mesh::load(&path)) {
                 Ok(Ok(_)) => ok += 1,
@@ -340,7 +345,7 @@ fn mutated_files_never_panic() {
                 Err(_) => panic!("loading {loaded} panicked with {file} mutated (round {round}: {change})"),
             }
         }
-        std::fs::write(dir.join(file), &original).unwrap();
+        rewrite(&dir.join(file), &original);
     }
     // Both outcomes occur: the mutations neither all break nor all miss the parsers
     assert!(ok > 0 && err > 0, "{ok} loaded, {err} refused");

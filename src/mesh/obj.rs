@@ -6,18 +6,22 @@
 //! material change) is appended to one [`Mesh`], its material index kept
 //! per triangle.
 //!
-//! Before `tobj` sees the file, one fast pass checks every face index
-//! against the vertices, uvs and normals defined on earlier lines. That pass
-//! is what gives out-of-range indices a line number (`tobj` finds them only
-//! when an object ends), and it keeps indices that would overflow `tobj`'s
-//! arithmetic (0, or relative indices reaching before the first vertex) from
-//! reaching it. MTL lines `Ka`/`Kd`/`Ks`/`Ke`/`Tf` with one value are
-//! widened to three for the same reason. Parse errors `tobj` reports carry
-//! the line it was reading, counted by [`LineCounter`].
+//! A fast pass checks every face index against the vertices, uvs and
+//! normals defined on earlier lines. That pass is what gives out-of-range
+//! indices a line number (`tobj` finds them only when an object ends), and
+//! it keeps indices that would overflow `tobj`'s arithmetic (0, or relative
+//! indices reaching before the first vertex) from reaching it. It runs on a
+//! second thread ahead of `tobj`, which reads through a [`GatedReader`]
+//! that hands it only checked lines: the check costs no wall time on two
+//! cores, and `tobj` never sees an unchecked line. MTL lines
+//! `Ka`/`Kd`/`Ks`/`Ke`/`Tf` with one value are widened to three for the
+//! same reason (`tobj` would panic). Parse errors `tobj` reports carry the
+//! line it was reading.
 
 use std::cell::RefCell;
 use std::io::{BufRead, Read};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use glam::{Vec2, Vec3};
 
@@ -28,32 +32,46 @@ use crate::scene::Material;
 /// shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
     let text = std::fs::read(path).map_err(|e| MeshError::new(path, format!("cannot read OBJ file: {e}")))?;
-    check_face_indices(&text).map_err(|message| MeshError::new(path, message))?;
-
-    // Parse with tobj, reading MTL files through a loader that records why one fails
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let mtl_problems = RefCell::new(Vec::new());
-    let mut reader = LineCounter { data: &text, pos: 0, lines: 0 };
     let directory = path.parent().unwrap_or(Path::new(""));
-    let result = tobj::load_obj_buf(&mut reader, &options, |mtl_name| {
-        let mtl_path = directory.join(mtl_name);
-        let record = |problem: String| {
-            mtl_problems.borrow_mut().push(format!("MTL file {}: {problem}", mtl_path.display()));
-        };
-        match read_mtl(&mtl_path) {
-            Ok(text) => tobj::load_mtl_buf(&mut text.as_bytes()).inspect_err(|e| record(e.to_string())),
-            Err(problem) => {
-                record(problem);
-                Err(tobj::LoadError::MaterialParseError)
+    let gate = Gate { checked: AtomicUsize::new(0), done: AtomicBool::new(false) };
+    let mut reader = GatedReader { data: &text, pos: 0, gate: &gate };
+
+    // Check the face indices on one thread while tobj parses what is already checked on this one
+    let (result, checked) = std::thread::scope(|scope| {
+        let checker = scope.spawn(|| {
+            let result = check_face_indices(&text, &gate.checked);
+            gate.done.store(true, Ordering::Release);
+            result
+        });
+        let result = tobj::load_obj_buf(&mut reader, &options, |mtl_name| {
+            // Read MTL files through a loader that records why one fails
+            let mtl_path = directory.join(mtl_name);
+            let record = |problem: String| {
+                mtl_problems.borrow_mut().push(format!("MTL file {}: {problem}", mtl_path.display()));
+            };
+            match read_mtl(&mtl_path) {
+                Ok(text) => tobj::load_mtl_buf(&mut text.as_bytes()).inspect_err(|e| record(e.to_string())),
+                Err(problem) => {
+                    record(problem);
+                    Err(tobj::LoadError::MaterialParseError)
+                }
             }
-        }
+        });
+        // tobj stopping early lets the checker run on: it must finish before the scope ends anyway
+        let checked = checker.join().unwrap_or_else(|_| Err("the face index check failed unexpectedly".to_string()));
+        (result, checked)
     });
+    // A tobj error comes from a line before any the checker refused
+    if result.is_ok() {
+        checked.map_err(|message| MeshError::new(path, message))?;
+    }
     let (models, materials) = result.map_err(|e| MeshError::new(path, format!("line {}: {e}", reader.line())))?;
     for problem in mtl_problems.into_inner() {
         warn(path, &format!("{problem}; its materials get the default material"));
@@ -159,67 +177,126 @@ fn read_mtl(path: &Path) -> Result<String, String> {
 }
 
 /// Checks every `f` line's indices against the positions, uvs and normals
-/// defined before it.
-fn check_face_indices(text: &[u8]) -> Result<(), String> {
-    let (mut positions, mut uvs, mut normals) = (0i64, 0i64, 0i64);
-    for (number, line) in text.split(|&b| b == b'\n').enumerate() {
-        let line_number = number + 1;
-        let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
-        match words.next() {
-            Some(b"v") => positions += 1,
-            Some(b"vt") => uvs += 1,
-            Some(b"vn") => normals += 1,
-            Some(b"f") => {
-                for word in words {
-                    for (slot, part) in word.split(|&b| b == b'/').enumerate() {
-                        if part.is_empty() {
-                            continue;
-                        }
-                        let (kind, defined) = match slot {
-                            0 => ("vertex", positions),
-                            1 => ("texture coordinate", uvs),
-                            2 => ("normal", normals),
-                            _ => return Err(format!("line {line_number}: face corner has more than 3 indices")),
-                        };
-                        let text = String::from_utf8_lossy(part);
-                        let index: i64 = text
-                            .parse()
-                            .map_err(|_| format!("line {line_number}: face index '{text}' is not a whole number"))?;
-                        if index == 0 || index > defined || index < -defined {
-                            return Err(format!(
-                                "line {line_number}: face refers to {kind} {index}, but {defined} are defined \
-                                 before it (indices start at 1; negative ones count back)"
-                            ));
-                        }
+/// defined before it, publishing in `checked` the offset up to which every
+/// line is checked. A hand-written scanner on purpose: this pass sees every
+/// byte of files with millions of faces.
+fn check_face_indices(text: &[u8], checked: &AtomicUsize) -> Result<(), String> {
+    let mut defined = [0i64; 3]; // positions, uvs, normals
+    const KINDS: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    let mut line_start = 0;
+    let mut line_number = 0;
+    while line_start < text.len() {
+        let line_end = text[line_start..].iter().position(|&b| b == b'\n').map_or(text.len(), |n| line_start + n);
+        let line = text[line_start..line_end].trim_ascii_start();
+        let next_line = line_end + 1;
+        line_number += 1;
+        match line {
+            [b'v', b' ' | b'\t', ..] => defined[0] += 1,
+            [b'v', b't', b' ' | b'\t', ..] => defined[1] += 1,
+            [b'v', b'n', b' ' | b'\t', ..] => defined[2] += 1,
+            [b'f', b' ' | b'\t', rest @ ..] => {
+                // Walk the corners: numbers separated by '/' within a corner, whitespace between corners
+                let mut slot = 0;
+                let mut at = 0;
+                while at < rest.len() {
+                    let b = rest[at];
+                    if b.is_ascii_whitespace() {
+                        slot = 0;
+                        at += 1;
+                        continue;
+                    }
+                    if b == b'/' {
+                        slot += 1;
+                        at += 1;
+                        continue;
+                    }
+                    let start = at;
+                    while at < rest.len() && !rest[at].is_ascii_whitespace() && rest[at] != b'/' {
+                        at += 1;
+                    }
+                    let part = &rest[start..at];
+                    if slot > 2 {
+                        return Err(format!("line {line_number}: face corner has more than 3 indices"));
+                    }
+                    let index = parse_index(part).ok_or_else(|| {
+                        format!(
+                            "line {line_number}: face index '{}' is not a whole number",
+                            String::from_utf8_lossy(part)
+                        )
+                    })?;
+                    let count = defined[slot];
+                    if index == 0 || index > count || index < -count {
+                        return Err(format!(
+                            "line {line_number}: face refers to {} {index}, but {count} are defined before it \
+                             (indices start at 1; negative ones count back)",
+                            KINDS[slot]
+                        ));
                     }
                 }
             }
             _ => {}
         }
+        line_start = next_line;
+        checked.store(line_start.min(text.len()), Ordering::Release);
     }
+    checked.store(text.len(), Ordering::Release);
     Ok(())
 }
 
-/// A `BufRead` over the file's bytes that counts the lines consumed, so
-/// that a `tobj` error can name the line it stopped on.
-struct LineCounter<'a> {
-    data: &'a [u8],
-    pos: usize,
-    lines: usize,
+/// Parses an optionally negative decimal integer, refusing anything
+/// outside +-2^40 (far beyond any index a file can hold).
+fn parse_index(bytes: &[u8]) -> Option<i64> {
+    let (negative, digits) = match bytes {
+        [b'-', rest @ ..] => (true, rest),
+        [b'+', rest @ ..] => (false, rest),
+        _ => (false, bytes),
+    };
+    if digits.is_empty() || digits.len() > 12 {
+        return None;
+    }
+    let mut value = 0i64;
+    for &d in digits {
+        if !d.is_ascii_digit() {
+            return None;
+        }
+        value = value * 10 + (d - b'0') as i64;
+    }
+    Some(if negative { -value } else { value })
 }
 
-impl LineCounter<'_> {
-    /// The 1-based number of the last line read.
+/// How far the face index check has got, shared with the reader tobj parses through.
+struct Gate {
+    /// Every line before this byte offset has been checked.
+    checked: AtomicUsize,
+    /// The check has ended: `checked` is final (the whole file, or the
+    /// start of the line it refused).
+    done: AtomicBool,
+}
+
+/// A `BufRead` over the file's bytes that hands tobj only lines the face
+/// index check has passed, and remembers how far tobj read so that an
+/// error can name the line it stopped on.
+struct GatedReader<'a> {
+    data: &'a [u8],
+    pos: usize,
+    gate: &'a Gate,
+}
+
+impl GatedReader<'_> {
+    /// The 1-based number of the last line read, counted only when asked
+    /// (an error) so that loading pays nothing for it.
     fn line(&self) -> usize {
-        if self.pos > 0 && self.data[self.pos - 1] != b'\n' {
-            self.lines + 1
+        let read = &self.data[..self.pos];
+        let newlines = read.iter().filter(|&&b| b == b'\n').count();
+        if read.last().is_some_and(|&b| b != b'\n') {
+            newlines + 1
         } else {
-            self.lines.max(1)
+            newlines.max(1)
         }
     }
 }
 
-impl Read for LineCounter<'_> {
+impl Read for GatedReader<'_> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         let available = self.fill_buf()?;
         let n = available.len().min(buf.len());
@@ -229,14 +306,21 @@ impl Read for LineCounter<'_> {
     }
 }
 
-impl BufRead for LineCounter<'_> {
+impl BufRead for GatedReader<'_> {
     fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
-        Ok(&self.data[self.pos..])
+        // Wait for the check to pass more lines; once it is done, what it
+        // has not passed reads as the end of the file
+        loop {
+            let done = self.gate.done.load(Ordering::Acquire);
+            let checked = self.gate.checked.load(Ordering::Acquire).min(self.data.len());
+            if checked > self.pos || done {
+                return Ok(&self.data[self.pos..checked.max(self.pos)]);
+            }
+            std::thread::yield_now();
+        }
     }
 
     fn consume(&mut self, amount: usize) {
-        let end = (self.pos + amount).min(self.data.len());
-        self.lines += self.data[self.pos..end].iter().filter(|&&b| b == b'\n').count();
-        self.pos = end;
+        self.pos = (self.pos + amount).min(self.data.len());
     }
 }
