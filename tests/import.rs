@@ -184,6 +184,98 @@ fn gltf_missing_buffer_names_uri() {
     assert!(!text.contains('\n'));
 }
 
+/// hierarchy.gltf with `edit` applied to its text, written with its buffer
+/// (`bin_edit` applied) into a temporary directory, then loaded.
+fn load_edited_gltf(
+    test: &str,
+    edit: impl Fn(String) -> String,
+    bin_edit: impl Fn(&mut Vec<u8>),
+) -> Result<Mesh, mesh::MeshError> {
+    let dir = temp_dir(test);
+    let mut bin = std::fs::read(data("hierarchy.bin")).unwrap();
+    bin_edit(&mut bin);
+    rewrite(&dir.join("hierarchy.bin"), &bin);
+    let text = edit(std::fs::read_to_string(data("hierarchy.gltf")).unwrap());
+    rewrite(&dir.join("edited.gltf"), text.as_bytes());
+    mesh::load(&dir.join("edited.gltf"))
+}
+
+#[test]
+fn gltf_modes_and_errors() {
+    // A strip's odd triangles swap their first two corners: with indices
+    // 0 1 2 0 the second triangle is the first one reversed
+    let strip = load_edited_gltf(
+        "gltf-strip",
+        |t| {
+            t.replace("\"indices\": 3,", "\"indices\": 3, \"mode\": 5,")
+                .replace("\"byteLength\": 6", "\"byteLength\": 8")
+                .replace("\"componentType\": 5123,\n   \"count\": 3", "\"componentType\": 5123,\n   \"count\": 4")
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(strip.triangles.len(), 4, "two triangles at each of two nodes");
+    let [a, b, c] = strip.triangles[0];
+    assert!(
+        strip.triangles.contains(&[b, a, c])
+            || strip.triangles.contains(&[a, c, b])
+            || strip.triangles.contains(&[c, b, a])
+    );
+
+    // Points are skipped, leaving nothing
+    let points =
+        load_edited_gltf("gltf-points", |t| t.replace("\"indices\": 3,", "\"indices\": 3, \"mode\": 0,"), |_| {});
+    assert_contains(&points.unwrap_err().to_string(), &["empty"]);
+
+    // An index past the vertices names the mesh, the primitive and the index
+    let range = load_edited_gltf("gltf-range", |t| t, |bin| bin[98] = 7);
+    assert_contains(&range.unwrap_err().to_string(), &["mesh 0 primitive 0", "index 7", "3 vertices"]);
+
+    // A POSITION accessor that does not exist (the gltf crate's own validation would panic)
+    let missing = load_edited_gltf("gltf-accessor", |t| t.replace("\"POSITION\": 0", "\"POSITION\": 9"), |_| {});
+    assert_contains(&missing.unwrap_err().to_string(), &["mesh 0 primitive 0", "accessor 9"]);
+
+    // A NaN position names the vertex
+    let nan = load_edited_gltf("gltf-nan", |t| t, |bin| bin[4..8].copy_from_slice(&f32::NAN.to_le_bytes()));
+    assert_contains(&nan.unwrap_err().to_string(), &["not finite"]);
+
+    // A short buffer, and a truncated document
+    let short = load_edited_gltf("gltf-short", |t| t, |bin| bin.truncate(52));
+    assert_contains(&short.unwrap_err().to_string(), &["buffer 0", "52 bytes", "104"]);
+    let cut = load_edited_gltf("gltf-cut", |t| t[..t.len() / 2].to_string(), |_| {});
+    assert_contains(&cut.unwrap_err().to_string(), &["cannot parse glTF"]);
+    let glb = std::fs::read(data("hierarchy.glb")).unwrap();
+    let text = load_err("glb-cut", "cut.GLB", &glb[..glb.len() - 20]);
+    assert!(text.contains("glTF") || text.contains("buffer"), "{text}");
+
+    // An extension glint does not know, required by the file
+    let required = load_edited_gltf(
+        "gltf-required",
+        |t| {
+            t.replace(
+                "\"extensionsUsed\"",
+                "\"extensionsRequired\": [\"KHR_draco_mesh_compression\"], \"extensionsUsed\"",
+            )
+        },
+        |_| {},
+    );
+    let text = required.unwrap_err().to_string();
+    assert!(text.contains("KHR_draco_mesh_compression"), "{text}");
+}
+
+#[test]
+fn ply_stanford_bunny_header() {
+    // The header of bun_zipper.ply, with a tetrahedron for its body
+    let text = "ply\nformat ascii 1.0\ncomment zipper output\nelement vertex 4\nproperty float x\nproperty float y\n\
+                property float z\nproperty float confidence\nproperty float intensity\nelement face 4\n\
+                property list uchar int vertex_indices\nend_header\n\
+                0 0 0 1 0.5\n1 0 0 1 0.5\n0 1 0 1 0.5\n0 0 1 1 0.5\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+    let m = load_bytes("bunny", "bun_zipper.PLY", text.as_bytes()).unwrap();
+    assert_eq!((m.positions.len(), m.triangles.len()), (4, 4));
+    assert!(m.normals.is_empty() && m.uvs.is_empty());
+    assert_closed(&m);
+}
+
 #[test]
 fn ply_formats_agree() {
     let ascii = mesh::load(&data("cube_ascii.ply")).unwrap();
@@ -288,6 +380,14 @@ impl Rng {
 /// likely to trip on, describing the change.
 fn mutate(rng: &mut Rng, bytes: &[u8]) -> (Vec<u8>, String) {
     let mut out = bytes.to_vec();
+    let digits: Vec<usize> = (0..out.len()).filter(|&i| out[i].is_ascii_digit()).collect();
+    if !digits.is_empty() && rng.below(3) == 0 {
+        // Numbers in text formats: indices, counts and lengths that no longer agree
+        let at = digits[rng.below(digits.len())];
+        out[at] = b'0' + rng.below(10) as u8;
+        let change = format!("digit at byte {at} = {}", out[at] as char);
+        return (out, change);
+    }
     if rng.below(4) == 0 {
         let cut = rng.below(bytes.len());
         out.truncate(cut);
@@ -332,7 +432,7 @@ fn mutated_files_never_panic() {
             "hierarchy.bin" => "hierarchy.gltf",
             other => other,
         };
-        for round in 0..400 {
+        for round in 0..1000 {
             let (bytes, change) = mutate(&mut rng, &original);
             rewrite(&dir.join(file), &bytes);
             let path = dir.join(loaded);

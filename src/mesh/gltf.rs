@@ -1,6 +1,7 @@
 //! glTF 2.0 import (`.gltf` with external or `data:` buffers, and `.glb`).
 //!
-//! The document is parsed and validated by the `gltf` crate, and its
+//! The document is parsed and validated by the `gltf` crate (after a check
+//! its validation needs, see [`check_position_accessors`]), and its
 //! buffers are loaded with `gltf::import_buffers`' per-buffer step
 //! ([`::gltf::buffer::Data::from_source_and_blob`]) rather than
 //! `gltf::import`, for two reasons: a missing buffer can then be named by
@@ -33,8 +34,12 @@ const SUPPORTED_EXTENSIONS: [&str; 2] = ["KHR_materials_ior", "KHR_materials_tra
 /// Loads the glTF or GLB file at `path` (without the shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
     let error = |message: String| MeshError::new(path, message);
-    let ::gltf::Gltf { document, blob } =
-        ::gltf::Gltf::open(path).map_err(|e| error(format!("cannot parse glTF: {}", one_line(&e.to_string()))))?;
+    let bytes = std::fs::read(path).map_err(|e| error(format!("cannot read glTF file: {e}")))?;
+    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice_without_validation(&bytes)
+        .map_err(|e| error(format!("cannot parse glTF: {}", one_line(&e.to_string()))))?;
+    check_position_accessors(document.as_json()).map_err(error)?;
+    let document = ::gltf::Document::from_json(document.into_json())
+        .map_err(|e| error(format!("invalid glTF: {}", one_line(&e.to_string()))))?;
     if let Some(extension) = document.extensions_required().find(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
         return Err(error(format!("unsupported required extension '{extension}'")));
     }
@@ -111,6 +116,23 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
         mesh.materials.clear();
     }
     Ok(mesh)
+}
+
+/// Checks that every primitive's POSITION accessor exists: the `gltf`
+/// crate's validation indexes it unchecked and would panic.
+fn check_position_accessors(root: &::gltf::json::Root) -> Result<(), String> {
+    let accessor_count = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let positions = primitive.attributes.get(&::gltf::json::validation::Checked::Valid(Semantic::Positions));
+            if let Some(index) = positions.map(|i| i.value()).filter(|&i| i >= accessor_count) {
+                return Err(format!(
+                    "mesh {m} primitive {p}: POSITION refers to accessor {index}, but there are only {accessor_count}"
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The error text of the crates, which may span lines, on one line.

@@ -32,12 +32,7 @@ use crate::scene::Material;
 /// shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
     let text = std::fs::read(path).map_err(|e| MeshError::new(path, format!("cannot read OBJ file: {e}")))?;
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let mtl_problems = RefCell::new(Vec::new());
     let directory = path.parent().unwrap_or(Path::new(""));
     let gate = Gate { checked: AtomicUsize::new(0), done: AtomicBool::new(false) };
