@@ -554,6 +554,16 @@ fn written_obj_loads_back() {
     }
 }
 
+/// CPU time of this process (user + system) from /proc, in seconds; NaN
+/// where /proc is not there. Wall time alone misleads on a shared machine.
+fn process_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else { return f64::NAN };
+    // Fields after the parenthesised command name; utime and stime are the 12th and 13th
+    let fields: Vec<&str> = stat.rsplit(')').next().unwrap_or("").split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
 /// Generation and OBJ load times; run with
 /// `cargo test --test import -- --ignored --nocapture`.
 #[test]
@@ -568,14 +578,15 @@ fn bench_generate_and_load() {
             let path = temp_dir("bench").join("sphere.obj");
             generate::write_obj(&m, &path).unwrap();
             let size = std::fs::metadata(&path).unwrap().len();
-            let start = std::time::Instant::now();
+            let (start, cpu_start) = (std::time::Instant::now(), process_cpu_seconds());
             let loaded = mesh::load(&path).unwrap();
             let load = start.elapsed();
             println!(
-                "load OBJ ({:.0} MB, {} triangles): {:.0} ms",
+                "load OBJ ({:.0} MB, {} triangles): {:.0} ms wall, {:.0} ms CPU (all threads)",
                 size as f64 / 1e6,
                 loaded.triangles.len(),
-                load.as_secs_f64() * 1e3
+                load.as_secs_f64() * 1e3,
+                (process_cpu_seconds() - cpu_start) * 1e3
             );
             assert_eq!(loaded.triangles.len(), m.triangles.len());
         }

@@ -1,7 +1,7 @@
 //! glTF 2.0 import (`.gltf` with external or `data:` buffers, and `.glb`).
 //!
 //! The document is parsed and validated by the `gltf` crate (after a check
-//! its validation needs, see [`check_position_accessors`]), and its
+//! its validation needs, see `check_position_accessors`), and its
 //! buffers are loaded with `gltf::import_buffers`' per-buffer step
 //! ([`::gltf::buffer::Data::from_source_and_blob`]) rather than
 //! `gltf::import`, for two reasons: a missing buffer can then be named by

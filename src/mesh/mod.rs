@@ -29,6 +29,9 @@
 //!   `vertex_indices` (or `vertex_index`), polygons fan-triangulated. Every
 //!   other property and element is skipped by its declared type.
 //!
+//! Texture coordinates are kept as stored: glTF's v axis runs down the
+//! image, OBJ's and PLY's up, so texture lookups must flip one of them.
+//!
 //! # Materials
 //! Each format's materials map onto glint's Phong [`Material`]; anything
 //! not listed keeps [`Material::default`] (ambient 0.1, diffuse 0.9).

@@ -11,10 +11,10 @@
 //! indices a line number (`tobj` finds them only when an object ends), and
 //! it keeps indices that would overflow `tobj`'s arithmetic (0, or relative
 //! indices reaching before the first vertex) from reaching it. It runs on a
-//! second thread ahead of `tobj`, which reads through a [`GatedReader`]
+//! second thread ahead of `tobj`, which reads through a `GatedReader`
 //! that hands it only checked lines: the check costs no wall time on two
 //! cores, and `tobj` never sees an unchecked line. MTL lines
-//! `Ka`/`Kd`/`Ks`/`Ke`/`Tf` with one value are widened to three for the
+//! `Ka`/`Kd`/`Ks`/`Ke` with one value are widened to three for the
 //! same reason (`tobj` would panic). Parse errors `tobj` reports carry the
 //! line it was reading.
 
@@ -156,7 +156,7 @@ fn read_mtl(path: &Path) -> Result<String, String> {
     for (number, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
         let keyword = words.next().unwrap_or("");
-        if matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke" | "Tf") {
+        if matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke") {
             let values: Vec<&str> = words.collect();
             match values.len() {
                 1 => fixed.push_str(&format!("{keyword} {0} {0} {0}", values[0])),
@@ -305,13 +305,21 @@ impl BufRead for GatedReader<'_> {
     fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
         // Wait for the check to pass more lines; once it is done, what it
         // has not passed reads as the end of the file
+        let mut attempts = 0u32;
         loop {
             let done = self.gate.done.load(Ordering::Acquire);
             let checked = self.gate.checked.load(Ordering::Acquire).min(self.data.len());
             if checked > self.pos || done {
                 return Ok(&self.data[self.pos..checked.max(self.pos)]);
             }
-            std::thread::yield_now();
+            // Yield first (the checker is usually a moment away); sleep if it
+            // is not running, rather than spin on a busy machine
+            if attempts < 64 {
+                attempts += 1;
+                std::thread::yield_now();
+            } else {
+                std::thread::sleep(std::time::Duration::from_micros(100));
+            }
         }
     }
 

@@ -3,7 +3,7 @@
 //! The header is read line by line into a list of elements, each with its
 //! count and its properties (scalars, or lists with a count type and an
 //! item type). The body is then read element by element, in header order,
-//! through one [`ValueReader`] per format: whitespace-separated tokens for
+//! through one `ValueReader` per format: whitespace-separated tokens for
 //! `ascii 1.0` (which keep their line numbers for errors) and fixed-size
 //! values for `binary_little_endian 1.0` / `binary_big_endian 1.0`. Every
 //! property the mesh does not use, and every element other than `vertex`
