@@ -589,6 +589,36 @@ fn bench_generate_and_load() {
                 (process_cpu_seconds() - cpu_start) * 1e3
             );
             assert_eq!(loaded.triangles.len(), m.triangles.len());
+
+            // The same mesh as binary PLY, the layout pbrt-v4 writes
+            let mut ply = format!(
+                "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+                 property float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty float u\n\
+                 property float v\nelement face {}\nproperty list uint8 int vertex_indices\nend_header\n",
+                m.positions.len(),
+                m.triangles.len()
+            )
+            .into_bytes();
+            for ((p, n), uv) in m.positions.iter().zip(&m.normals).zip(&m.uvs) {
+                for value in [p.x, p.y, p.z, n.x, n.y, n.z, uv.x, uv.y] {
+                    ply.extend_from_slice(&value.to_le_bytes());
+                }
+            }
+            for t in &m.triangles {
+                ply.push(3);
+                t.iter().for_each(|&i| ply.extend_from_slice(&(i as i32).to_le_bytes()));
+            }
+            let path = temp_dir("bench").join("sphere.ply");
+            rewrite(&path, &ply);
+            let (start, cpu_start) = (std::time::Instant::now(), process_cpu_seconds());
+            let loaded = mesh::load(&path).unwrap();
+            println!(
+                "load binary PLY ({:.0} MB): {:.0} ms wall, {:.0} ms CPU",
+                ply.len() as f64 / 1e6,
+                start.elapsed().as_secs_f64() * 1e3,
+                (process_cpu_seconds() - cpu_start) * 1e3
+            );
+            assert_eq!(loaded.triangles, m.triangles);
         }
     }
 }
