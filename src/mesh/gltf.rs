@@ -92,7 +92,7 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
     for scene in scenes {
         let mut visited = vec![false; document.nodes().len()];
         let mut stack: Vec<(::gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
-        while let Some((node, parent_from_node_parent)) = stack.pop() {
+        while let Some((node, world_from_parent)) = stack.pop() {
             if std::mem::replace(&mut visited[node.index()], true) {
                 return Err(error(format!(
                     "node {} is reached twice in scene {}: a node hierarchy must be a tree",
@@ -100,7 +100,7 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
                     scene.index()
                 )));
             }
-            let world_from_node = parent_from_node_parent * local_transform(&node);
+            let world_from_node = world_from_parent * local_transform(&node);
             if !world_from_node.is_finite() {
                 return Err(error(format!("node {} has a transform that is not finite", node.index())));
             }
