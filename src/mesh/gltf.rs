@@ -75,7 +75,10 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
     let mut importer = Importer {
         path,
         buffers: &buffers,
-        mesh: Mesh { materials: document.materials().map(|m| convert_material(&m)).collect(), ..Mesh::default() },
+        mesh: Mesh {
+            materials: document.materials().map(|m| convert_material(&m, document.as_json())).collect(),
+            ..Mesh::default()
+        },
         default_material: None,
     };
 
@@ -346,7 +349,7 @@ impl Importer<'_> {
 
 /// Maps a glTF metallic-roughness material onto glint's Phong material
 /// (see the module docs of [`super`]).
-fn convert_material(m: &::gltf::Material) -> MeshMaterial {
+fn convert_material(m: &::gltf::Material, root: &::gltf::json::Root) -> MeshMaterial {
     let pbr = m.pbr_metallic_roughness();
     let [r, g, b, _alpha] = pbr.base_color_factor();
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
@@ -363,11 +366,13 @@ fn convert_material(m: &::gltf::Material) -> MeshMaterial {
         ior: m.ior().unwrap_or(1.5),
         ..Material::default()
     };
+    // The image's JSON is read directly: `Image::source` unwraps fields
+    // that validation does not require (a missing uri or mimeType)
     let texture = pbr.base_color_texture().map(|info| {
-        let image = info.texture().source();
-        match image.source() {
-            ::gltf::image::Source::Uri { uri, .. } => uri.to_string(),
-            ::gltf::image::Source::View { .. } => format!("#image{}", image.index()),
+        let index = info.texture().source().index();
+        match root.images.get(index).and_then(|image| image.uri.as_deref()) {
+            Some(uri) if !uri.starts_with("data:") => uri.to_string(),
+            _ => format!("#image{index}"),
         }
     });
     MeshMaterial { name: m.name().unwrap_or("").to_string(), material, texture }

@@ -52,7 +52,7 @@
 //! | glTF (metallic m, roughness r)         | glint                                   |
 //! |----------------------------------------|-----------------------------------------|
 //! | `baseColorFactor` (linear RGB)         | `color`                                 |
-//! | `baseColorTexture`                     | `texture` (image URI, or `#image<N>`)   |
+//! | `baseColorTexture`                     | `texture`: image URI, or `#image<N>` for embedded images |
 //! | m, r                                   | `specular` = (1 - r) (0.25 + 0.75 m)    |
 //! | r                                      | `shininess` = 2 / r^4 - 2, in [1, 1000] |
 //! | m, r                                   | `reflection` = m (1 - r)                |
