@@ -36,7 +36,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             continue;
         }
         let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
-        let mat = materials[primitives[hit.prim].material];
+        let mat = materials[hit_material(hit.prim, hit.tag)];
 
         // Face the normals against the ray; entering when the geometric one
         // already does. The geometric normal decides sides and offsets, the

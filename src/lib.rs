@@ -9,6 +9,7 @@
 //! radiance that [`image`] encodes to sRGB PNG and [`compare`] measures.
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod bvh;
 pub mod compare;
 pub mod cpu;

@@ -4,7 +4,7 @@
 use glam::Vec3;
 
 use super::camera::camera_ray;
-use super::intersect::{closest_hit, surface_at, NO_PRIMITIVE};
+use super::intersect::{closest_hit, hit_material, surface_at, NO_PRIMITIVE};
 use super::shade::shade_local;
 use super::RayCounts;
 use crate::math::{max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
@@ -50,7 +50,7 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
         }
         let prim = &data.primitives[hit.prim as usize];
         let surf = surface_at(data, prim, &ray, hit.t, hit.tag);
-        let mat = &data.materials[prim.material as usize];
+        let mat = &data.materials[hit_material(data, prim, hit.tag) as usize];
 
         // Face the normals against the ray; entering when the geometric one
         // already does. The geometric normal decides sides and offsets, the

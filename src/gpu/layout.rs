@@ -7,9 +7,9 @@
 //! offset and struct size with naga's layout of the WGSL declarations.
 //! Storage structs use `vec4` rather than `vec3` members.
 
+use crate::bvh::GpuBvhNode;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, UVec4, Vec4};
-use crate::bvh::GpuBvhNode;
 
 /// One primitive: a canonical shape placed by its matrices.
 #[repr(C)]

@@ -43,6 +43,9 @@ impl RayBatch {
                 entry(6, storage(true)),
                 entry(7, storage(true)),
                 entry(8, storage(false)),
+                entry(9, storage(true)),
+                entry(10, storage(true)),
+                entry(11, storage(true)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -85,6 +88,9 @@ impl RayBatch {
         let frame = init("frame", bytemuck::bytes_of::<GpuFrame>(&data.frame), wgpu::BufferUsages::UNIFORM);
         let primitives = init("primitives", bytemuck::cast_slice(&data.primitives), wgpu::BufferUsages::STORAGE);
         let shape_data = init("shape data", bytemuck::cast_slice(&data.shape_data), wgpu::BufferUsages::STORAGE);
+        let bvh_nodes = init("BVH nodes", bytemuck::cast_slice(&data.bvh_nodes), wgpu::BufferUsages::STORAGE);
+        let vertices = init("mesh vertices", bytemuck::cast_slice(&data.mesh_vertices), wgpu::BufferUsages::STORAGE);
+        let triangles = init("mesh triangles", bytemuck::cast_slice(&data.mesh_triangles), wgpu::BufferUsages::STORAGE);
         let ray_words: Vec<[f32; 4]> =
             rays.iter().flat_map(|r| [r.origin.extend(1.0).to_array(), r.direction.extend(0.0).to_array()]).collect();
         let ray_buffer = init("batch rays", bytemuck::cast_slice(&ray_words), wgpu::BufferUsages::STORAGE);
@@ -110,6 +116,9 @@ impl RayBatch {
                 wgpu::BindGroupEntry { binding: 6, resource: shape_data.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 7, resource: ray_buffer.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 8, resource: hits.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 9, resource: bvh_nodes.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 10, resource: vertices.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 11, resource: triangles.as_entire_binding() },
             ],
         });
 

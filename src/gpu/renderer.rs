@@ -116,6 +116,9 @@ impl GpuRenderer {
                 storage_entry(4, false),
                 storage_entry(5, false),
                 storage_entry(6, true),
+                storage_entry(9, true),
+                storage_entry(10, true),
+                storage_entry(11, true),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -142,6 +145,9 @@ impl GpuRenderer {
             materials: Vec::new(),
             lights: Vec::new(),
             shape_data: Vec::new(),
+            bvh_nodes: Vec::new(),
+            mesh_vertices: Vec::new(),
+            mesh_triangles: Vec::new(),
             frame: GpuFrame::zeroed(),
         };
         let buffers = renderer.upload(device, &empty, 16)?;
@@ -159,6 +165,9 @@ impl GpuRenderer {
             ("material", std::mem::size_of_val(data.materials.as_slice()) as u64),
             ("light", std::mem::size_of_val(data.lights.as_slice()) as u64),
             ("shape data", std::mem::size_of_val(data.shape_data.as_slice()) as u64),
+            ("BVH node", std::mem::size_of_val(data.bvh_nodes.as_slice()) as u64),
+            ("mesh vertex", std::mem::size_of_val(data.mesh_vertices.as_slice()) as u64),
+            ("mesh triangle", std::mem::size_of_val(data.mesh_triangles.as_slice()) as u64),
             ("tile", tile_bytes),
         ];
         for (what, size) in sizes {
@@ -187,6 +196,9 @@ impl GpuRenderer {
         let materials = storage("materials", bytemuck::cast_slice(&data.materials), std::mem::size_of::<GpuMaterial>());
         let lights = storage("lights", bytemuck::cast_slice(&data.lights), std::mem::size_of::<GpuLight>());
         let shape_data = storage("shape data", bytemuck::cast_slice(&data.shape_data), 16);
+        let bvh_nodes = storage("BVH nodes", bytemuck::cast_slice(&data.bvh_nodes), 32);
+        let mesh_vertices = storage("mesh vertices", bytemuck::cast_slice(&data.mesh_vertices), 16);
+        let mesh_triangles = storage("mesh triangles", bytemuck::cast_slice(&data.mesh_triangles), 16);
         let frame = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame"),
             size: std::mem::size_of::<GpuFrame>() as u64,
@@ -230,6 +242,9 @@ impl GpuRenderer {
                 wgpu::BindGroupEntry { binding: 4, resource: tile_pixels.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 5, resource: counters.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 6, resource: shape_data.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 9, resource: bvh_nodes.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 10, resource: mesh_vertices.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 11, resource: mesh_triangles.as_entire_binding() },
             ],
         });
         Ok(SceneBuffers { frame, tile_pixels, tile_readback, counters, counters_readback, bind_group })

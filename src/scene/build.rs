@@ -7,9 +7,11 @@ use glam::{Mat4, UVec4, Vec4};
 
 use super::transform::normal_from_object;
 use super::{Camera, CsgNode, Light, Object, Scene};
-use crate::csg::{program, CSG_LEAF};
+use crate::bvh::bounds::{object_bounds, world_bounds};
+use crate::bvh::{Aabb, Bvh, GpuBvhNode};
+use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::gpu::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT};
-use crate::shapes::SHAPE_CSG;
+use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 
 /// Per-render settings that override the scene file (command-line flags).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -39,6 +41,27 @@ fn primitive(o: &Object, shape_data: &mut Vec<Vec4>) -> GpuPrimitive {
         flags: o.shape.flags(),
         data_offset,
         params: o.shape.params(),
+    }
+}
+
+/// The world bounds of a CSG tree, or `None` when it is unbounded: a union
+/// covers its children, an intersection lies in each bounded child, a
+/// difference in its first child.
+fn csg_bounds(node: &CsgNode) -> Option<Aabb> {
+    match node {
+        CsgNode::Leaf(o) => object_bounds(&o.shape).map(|b| world_bounds(&b, &o.world_from_object)),
+        CsgNode::Node { op, children } => {
+            let mut bounds = children.iter().map(csg_bounds);
+            match op {
+                CsgOp::Union | CsgOp::Merge => bounds.try_fold(Aabb::EMPTY, |acc, b| b.map(|b| acc.union(&b))),
+                CsgOp::Difference => bounds.next().flatten(),
+                CsgOp::Intersection => bounds.flatten().reduce(|a, b| {
+                    let min = a.min.max(b.min);
+                    // An empty overlap keeps a point box: the tree is empty
+                    Aabb::new(min, a.max.min(b.max).max(min))
+                }),
+            }
+        }
     }
 }
 
@@ -89,6 +112,13 @@ pub struct SceneData {
     /// Shape parameters that do not fit in a primitive record (quadric
     /// coefficients, triangle vertices), indexed by `data_offset`.
     pub shape_data: Vec<Vec4>,
+    /// Every BVH: one per shape kind over its bounded primitives (roots at
+    /// `frame.kind_bvh`), one per mesh.
+    pub bvh_nodes: Vec<GpuBvhNode>,
+    /// Mesh vertices, two vec4 each: (position, u), (normal, v).
+    pub mesh_vertices: Vec<Vec4>,
+    /// Mesh triangles: three absolute vertex indices and a material index.
+    pub mesh_triangles: Vec<UVec4>,
     /// Camera and settings; the tile fields cover the whole image.
     pub frame: GpuFrame,
 }
@@ -130,34 +160,26 @@ impl SceneData {
         };
         set_camera(&mut frame, &scene.camera);
 
-        // Order the primitives by kind (stably, so scene order stays within
-        // a kind): the GPU tests each kind in a loop of its own. The CSG
-        // roots follow (kind SHAPE_CSG), then the CSG leaves, which no loop
-        // visits directly
-        let mut objects: Vec<_> = scene.objects.iter().collect();
-        objects.sort_by_key(|o| o.shape.kind());
-        let top_level = (objects.len() + scene.csg.len()) as u32;
-        let mut kind_start = [0u32; 16];
-        for (k, start) in kind_start.iter_mut().enumerate() {
-            let below = objects.iter().filter(|o| o.shape.kind() < k as u32).count();
-            let csg = if SHAPE_CSG < k as u32 { scene.csg.len() } else { 0 };
-            *start = (below + csg) as u32;
-        }
-        frame.kind_start = [0, 4, 8, 12].map(|i| UVec4::from_slice(&kind_start[i..i + 4]));
-        frame.num_primitives = top_level;
-
-        // Invert each placement in f64, then store the matrices in f32
+        // Make every top-level record with its world bounds (None:
+        // unbounded), grouped by kind: the GPU tests each kind in code of
+        // its own. The CSG roots are kind SHAPE_CSG, the mesh instances
+        // SHAPE_MESH; the CSG leaves follow all of them, visited only
+        // through their trees
         let mut shape_data = Vec::new();
-        let mut primitives: Vec<GpuPrimitive> = objects.iter().map(|o| primitive(o, &mut shape_data)).collect();
-
-        // Each CSG root's program, with its leaves numbered after the roots
+        let mut by_kind: Vec<Vec<(GpuPrimitive, Option<Aabb>)>> = vec![Vec::new(); 16];
+        for o in &scene.objects {
+            let bounds = object_bounds(&o.shape).map(|b| world_bounds(&b, &o.world_from_object));
+            by_kind[o.shape.kind() as usize].push((primitive(o, &mut shape_data), bounds));
+        }
+        let top_level = (scene.objects.len() + scene.csg.len() + scene.instances.len()) as u32;
         let mut leaves: Vec<&Object> = Vec::new();
         for tree in &scene.csg {
+            // Each CSG root's program, with its leaves numbered after the roots
             let mut ops = Vec::new();
             csg_postfix(&tree.root, top_level, &mut leaves, &mut ops);
             let data_offset = shape_data.len() as u32;
             program::encode(&ops, &mut shape_data);
-            primitives.push(GpuPrimitive {
+            let root = GpuPrimitive {
                 object_from_world: Mat4::IDENTITY,
                 world_from_object: Mat4::IDENTITY,
                 normal_from_object: [Vec4::X, Vec4::Y, Vec4::Z],
@@ -166,8 +188,84 @@ impl SceneData {
                 flags: 0,
                 data_offset,
                 params: Vec4::ZERO,
-            });
+            };
+            by_kind[SHAPE_CSG as usize].push((root, csg_bounds(&tree.root)));
         }
+
+        // Each mesh once: its BVH in its object space, its triangles in
+        // that BVH's leaf order, then its instances
+        let mut bvh_nodes: Vec<GpuBvhNode> = Vec::new();
+        let mut mesh_vertices: Vec<Vec4> = Vec::new();
+        let mut mesh_triangles: Vec<UVec4> = Vec::new();
+        let mut mesh_records = Vec::with_capacity(scene.meshes.len());
+        for m in &scene.meshes {
+            let mesh = &m.mesh;
+            let boxes: Vec<Aabb> =
+                mesh.triangles.iter().map(|t| Aabb::from_points(&t.map(|i| mesh.positions[i as usize]))).collect();
+            let bvh = Bvh::new(&boxes);
+            let node_base = bvh_nodes.len() as u32;
+            let tri_base = mesh_triangles.len() as u32;
+            let vertex_base = (mesh_vertices.len() / 2) as u32;
+            bvh_nodes.extend_from_slice(&bvh.nodes);
+            for (i, p) in mesh.positions.iter().enumerate() {
+                let uv = mesh.uvs.get(i).copied().unwrap_or_default();
+                let n = mesh.normals.get(i).copied().unwrap_or_default();
+                mesh_vertices.push(p.extend(uv.x));
+                mesh_vertices.push(n.extend(uv.y));
+            }
+            for &t in &bvh.order {
+                let [a, b, c] = mesh.triangles[t as usize].map(|i| vertex_base + i);
+                let material = mesh.triangle_materials.get(t as usize).map_or(0, |&k| m.material_base + k);
+                mesh_triangles.push(UVec4::new(a, b, c, material));
+            }
+            let bounds = Aabb::from_points(&mesh.positions);
+            mesh_records.push((node_base, tri_base, !mesh.normals.is_empty(), bounds));
+        }
+        for inst in &scene.instances {
+            let (node_base, tri_base, smooth, bounds) = mesh_records[inst.mesh as usize];
+            let object_from_world = inst.world_from_object.inverse();
+            let n = normal_from_object(&object_from_world).as_mat3();
+            let mut flags = if smooth { FLAG_SMOOTH } else { 0 };
+            if inst.material.is_none() {
+                flags |= FLAG_MESH_MATERIALS;
+            }
+            let record = GpuPrimitive {
+                object_from_world: object_from_world.as_mat4(),
+                world_from_object: inst.world_from_object.as_mat4(),
+                normal_from_object: [n.x_axis.extend(0.0), n.y_axis.extend(0.0), n.z_axis.extend(0.0)],
+                kind: SHAPE_MESH,
+                material: inst.material.unwrap_or(0),
+                flags,
+                data_offset: tri_base,
+                // Exact in f32: the node buffer holds far fewer than 2^24 nodes
+                params: Vec4::new(node_base as f32, 0.0, 0.0, 0.0),
+            };
+            by_kind[SHAPE_MESH as usize].push((record, Some(world_bounds(&bounds, &inst.world_from_object))));
+        }
+
+        // Each kind's range: the bounded records in the order of the
+        // leaves of the kind's BVH, then the unbounded ones
+        let mut primitives = Vec::with_capacity(top_level as usize + leaves.len());
+        let mut kind_start = [0u32; 16];
+        let mut kind_bounded = [0u32; 16];
+        let mut kind_bvh = [0u32; 16];
+        for (k, records) in by_kind.iter().enumerate() {
+            kind_start[k] = primitives.len() as u32;
+            let (bounded, unbounded): (Vec<&(GpuPrimitive, Option<Aabb>)>, Vec<_>) =
+                records.iter().partition(|r| r.1.is_some());
+            let boxes: Vec<Aabb> = bounded.iter().filter_map(|r| r.1).collect();
+            let bvh = Bvh::new(&boxes);
+            kind_bvh[k] = bvh_nodes.len() as u32;
+            bvh_nodes.extend_from_slice(&bvh.nodes);
+            primitives.extend(bvh.order.iter().map(|&i| bounded[i as usize].0));
+            kind_bounded[k] = primitives.len() as u32;
+            primitives.extend(unbounded.iter().map(|r| r.0));
+        }
+        let quads = |a: &[u32; 16]| [0, 4, 8, 12].map(|i| UVec4::from_slice(&a[i..i + 4]));
+        frame.kind_start = quads(&kind_start);
+        frame.kind_bounded = quads(&kind_bounded);
+        frame.kind_bvh = quads(&kind_bvh);
+        frame.num_primitives = top_level;
         for leaf in leaves {
             primitives.push(primitive(leaf, &mut shape_data));
         }
@@ -207,7 +305,7 @@ impl SceneData {
             })
             .collect();
 
-        SceneData { primitives, materials, lights, shape_data, frame }
+        SceneData { primitives, materials, lights, shape_data, bvh_nodes, mesh_vertices, mesh_triangles, frame }
     }
 
     /// The shape kind tags present (top-level or CSG leaves), sorted, each

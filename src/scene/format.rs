@@ -160,6 +160,15 @@ pub struct ObjectDesc {
     pub vertices: Option<Spanned<[[f64; 3]; 3]>>,
     /// Triangle: per-vertex shading normals.
     pub normals: Option<Spanned<[[f64; 3]; 3]>>,
+    /// Mesh: the mesh file (OBJ, glTF 2.0, PLY), relative to the scene file.
+    pub file: Option<Spanned<String>>,
+    /// Mesh: a procedural mesh instead of a file: `"sphere"` (bumpy),
+    /// `"torus"` or `"height_field"`.
+    pub generate: Option<Spanned<String>>,
+    /// Mesh with `generate`: about how many triangles.
+    pub triangles: Option<Spanned<i64>>,
+    /// Mesh with `generate = "sphere"`: the bump amplitude.
+    pub bump: Option<Spanned<f64>>,
     /// CSG nodes (`union`, `intersection`, `difference`, `merge`): the
     /// operands, primitives or nodes, in order.
     pub children: Option<Spanned<Vec<Spanned<ObjectDesc>>>>,

@@ -17,6 +17,7 @@ use glam::{DMat4, DVec3, Vec3};
 
 use crate::csg::CsgOp;
 use crate::error::SceneError;
+use crate::mesh::Mesh;
 use crate::shapes::Shape;
 
 /// The deepest ray tree the renderers support: the size of the GPU's
@@ -42,6 +43,34 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// The CSG trees.
     pub csg: Vec<CsgObject>,
+    /// The meshes, each loaded once however many instances use it.
+    pub meshes: Vec<SceneMesh>,
+    /// The placed meshes.
+    pub instances: Vec<MeshInstance>,
+}
+
+/// A loaded mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneMesh {
+    /// The file, or the generator and its parameters.
+    pub source: String,
+    /// The triangles.
+    pub mesh: std::sync::Arc<Mesh>,
+    /// Index in [`Scene::materials`] of the mesh's first material (its
+    /// materials are appended there in order).
+    pub material_base: u32,
+}
+
+/// A mesh placed in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshInstance {
+    /// Index into [`Scene::meshes`].
+    pub mesh: u32,
+    /// Placement of the mesh's object space.
+    pub world_from_object: DMat4,
+    /// The material of every triangle; `None`: the mesh's own materials
+    /// (the default material where the file gives none).
+    pub material: Option<u32>,
 }
 
 /// A pinhole camera.

@@ -9,7 +9,10 @@ use toml::Spanned;
 
 use super::format::{Color, LightDesc, MaterialDesc, MaterialRef, ObjectDesc, SceneFile};
 use super::transform::{check_placement, op_matrix, TransformProblem};
-use super::{Camera, CsgNode, CsgObject, Light, Material, Object, RenderSettings, Scene, MAX_TRACE_DEPTH};
+use super::{
+    Camera, CsgNode, CsgObject, Light, Material, MeshInstance, Object, RenderSettings, Scene, SceneMesh,
+    MAX_TRACE_DEPTH,
+};
 use crate::csg::{leaf_interval_bound, CsgOp, TreeBound, CSG_MAX_INTERVALS, CSG_MAX_STACK};
 use crate::error::SceneError;
 use crate::shapes::Shape;
@@ -73,7 +76,13 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
         materials.push(m);
     }
 
-    let mut placed = Placed { objects: Vec::with_capacity(file.object.len()), csg: Vec::new() };
+    let mut placed = Placed {
+        objects: Vec::with_capacity(file.object.len()),
+        csg: Vec::new(),
+        meshes: Vec::new(),
+        instances: Vec::new(),
+        mesh_index: HashMap::new(),
+    };
     let mut mats = Materials { list: materials, by_name };
     for (index, obj) in file.object.iter().enumerate() {
         let label = object_label(obj.get_ref(), &format!("object {}", index + 1));
@@ -88,6 +97,8 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
         materials: mats.list,
         objects: placed.objects,
         csg: placed.csg,
+        meshes: placed.meshes,
+        instances: placed.instances,
     })
 }
 
@@ -101,6 +112,11 @@ struct Materials {
 struct Placed {
     objects: Vec<Object>,
     csg: Vec<CsgObject>,
+    meshes: Vec<SceneMesh>,
+    instances: Vec<MeshInstance>,
+    /// Each mesh source already loaded, by its key (canonical path or
+    /// generator parameters): instances share it.
+    mesh_index: HashMap<String, u32>,
 }
 
 /// What a CSG node hands down to its children.
@@ -139,6 +155,11 @@ fn validate_top(
     placed: &mut Placed,
 ) -> Result<(), SceneError> {
     let o = obj.get_ref();
+    if o.kind.get_ref() == "mesh" {
+        let instance = validate_mesh(ctx, label, obj, inherited, mats, placed)?;
+        placed.instances.push(instance);
+        return Ok(());
+    }
     match CsgOp::from_name(o.kind.get_ref()) {
         None => {
             let mut object = validate_object(ctx, label, obj, mats, inherited.material)?;
@@ -179,6 +200,148 @@ fn validate_top(
         }
     }
     Ok(())
+}
+
+/// The keys of a mesh beyond the common ones.
+const MESH_KEYS: &[&str] = &["file", "generate", "triangles", "bump"];
+
+/// The largest `triangles` a generated mesh may ask for.
+pub const MAX_GENERATED_TRIANGLES: i64 = 50_000_000;
+
+/// Validates a `mesh` object: loads its file (or generates it) once per
+/// source, and places an instance of it.
+fn validate_mesh(
+    ctx: &Ctx,
+    label: &str,
+    obj: &Spanned<ObjectDesc>,
+    inherited: &Inherited,
+    mats: &mut Materials,
+    placed: &mut Placed,
+) -> Result<MeshInstance, SceneError> {
+    let o = obj.get_ref();
+    for (key, span) in shape_keys(o) {
+        if let (Some(span), false) = (span, MESH_KEYS.contains(&key)) {
+            return ctx.err(span, format!("{label}: `{key}` is not a key of a mesh"));
+        }
+    }
+    if let Some(c) = &o.children {
+        return ctx.err(c.span(), format!("{label}: `children` belongs to CSG nodes, not a mesh"));
+    }
+    // Find the source: a file, or a generator with its parameters
+    let (key, source) = match (&o.file, &o.generate) {
+        (Some(f), None) => {
+            for (k, v) in
+                [("triangles", o.triangles.as_ref().map(|v| v.span())), ("bump", o.bump.as_ref().map(|v| v.span()))]
+            {
+                if let Some(span) = v {
+                    return ctx.err(span, format!("{label}: `{k}` goes with `generate`, not with `file`"));
+                }
+            }
+            let path = ctx.path.parent().unwrap_or(Path::new("")).join(f.get_ref());
+            let key = std::fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
+            (key.display().to_string(), MeshSource::File(path, f.span()))
+        }
+        (None, Some(g)) => {
+            let triangles = match &o.triangles {
+                Some(t) if (1..=MAX_GENERATED_TRIANGLES).contains(t.get_ref()) => *t.get_ref() as usize,
+                Some(t) => {
+                    return ctx.err(
+                        t.span(),
+                        format!(
+                            "{label}: triangles must be between 1 and {MAX_GENERATED_TRIANGLES}, not {}",
+                            t.get_ref()
+                        ),
+                    )
+                }
+                None => 10_000,
+            };
+            let bump = ctx.number(&o.bump, "bump", 0.0, 0.0, 0.5)? as f32;
+            if o.bump.is_some() && g.get_ref() != "sphere" {
+                return ctx.err(
+                    o.bump.as_ref().map(|b| b.span()).unwrap_or(g.span()),
+                    format!("{label}: `bump` is only for `generate = \"sphere\"`"),
+                );
+            }
+            let kind = match g.get_ref().as_str() {
+                "sphere" => Generator::Sphere,
+                "torus" => Generator::Torus,
+                "height_field" => Generator::HeightField,
+                other => {
+                    return ctx.err(
+                        g.span(),
+                        format!("{label}: unknown generator `{other}` (expected `sphere`, `torus` or `height_field`)"),
+                    )
+                }
+            };
+            (format!("{}:{triangles}:{bump}", g.get_ref()), MeshSource::Generated(kind, triangles, bump))
+        }
+        (Some(f), Some(_)) => {
+            return ctx.err(f.span(), format!("{label}: a mesh has either `file` or `generate`, not both"))
+        }
+        (None, None) => return ctx.err(obj.span(), format!("{label}: a mesh needs `file` (or `generate`)")),
+    };
+
+    // Load it once; later instances share it
+    let mesh = match placed.mesh_index.get(&key) {
+        Some(&i) => i,
+        None => {
+            let mesh = match source {
+                MeshSource::File(path, span) => match crate::mesh::load(&path) {
+                    Ok(m) => m,
+                    Err(e) => return ctx.err(span, format!("{label}: {e}")),
+                },
+                MeshSource::Generated(kind, n, bump) => generated_mesh(kind, n, bump),
+            };
+            if mesh.dropped_degenerate > 0 {
+                eprintln!("{label}: dropped {} degenerate triangles of {key}", mesh.dropped_degenerate);
+            }
+            let material_base = mats.list.len() as u32;
+            mats.list.extend(mesh.materials.iter().map(|m| m.material));
+            placed.meshes.push(SceneMesh { source: key.clone(), mesh: std::sync::Arc::new(mesh), material_base });
+            let i = (placed.meshes.len() - 1) as u32;
+            placed.mesh_index.insert(key, i);
+            i
+        }
+    };
+    let world_from_object = inherited.world_from_node * transform_matrix(ctx, label, obj, DMat4::IDENTITY)?;
+    if let Err(problem) = check_placement(&world_from_object) {
+        return ctx.err(obj.span(), format!("{label}: {}", describe(problem)));
+    }
+    let material = object_material(ctx, label, o, mats)?.or(inherited.forced);
+    Ok(MeshInstance { mesh, world_from_object, material })
+}
+
+/// Where a mesh comes from.
+enum MeshSource {
+    File(std::path::PathBuf, std::ops::Range<usize>),
+    Generated(Generator, usize, f32),
+}
+
+/// The procedural meshes.
+#[derive(Clone, Copy)]
+enum Generator {
+    Sphere,
+    Torus,
+    HeightField,
+}
+
+/// A procedural mesh of about `n` triangles.
+fn generated_mesh(kind: Generator, n: usize, bump: f32) -> crate::mesh::Mesh {
+    use crate::mesh::generate;
+    match kind {
+        Generator::Sphere => generate::uv_sphere_with_triangles(n, bump),
+        Generator::Torus => {
+            // 2 * major * minor triangles with major = 3 minor
+            let minor = ((n as f64 / 6.0).sqrt().round() as u32).max(3);
+            generate::torus(3 * minor, minor, 1.0, 0.35)
+        }
+        Generator::HeightField => {
+            // 2 (k - 1)^2 triangles on a k x k grid
+            // 2 k^2 triangles on k x k cells
+            let k = ((n as f64 / 2.0).sqrt().round() as u32).max(1);
+            generate::height_field(k, 1)
+        }
+    }
 }
 
 /// Checks a CSG node's own keys and children count; returns its children,
@@ -236,6 +399,9 @@ fn validate_csg(
     mats: &mut Materials,
 ) -> Result<(CsgNode, TreeBound), SceneError> {
     let o = obj.get_ref();
+    if o.kind.get_ref() == "mesh" {
+        return ctx.err(o.kind.span(), format!("{label}: a mesh cannot be a CSG operand (use closed solids)"));
+    }
     let Some(op) = CsgOp::from_name(o.kind.get_ref()) else {
         // A leaf: a closed primitive
         let mut object = validate_object(ctx, label, obj, mats, inherited.material)?;
@@ -482,6 +648,10 @@ fn shape_keys(o: &ObjectDesc) -> Vec<(&'static str, Option<std::ops::Range<usize
         ("exponents", sp(&o.exponents)),
         ("vertices", sp(&o.vertices)),
         ("normals", sp(&o.normals)),
+        ("file", sp(&o.file)),
+        ("generate", sp(&o.generate)),
+        ("triangles", sp(&o.triangles)),
+        ("bump", sp(&o.bump)),
     ]
 }
 
@@ -514,7 +684,7 @@ fn validate_object(
     let type_name = o.kind.get_ref().as_str();
     let Some(&(_, allowed)) = SHAPE_TYPES.iter().find(|(name, _)| *name == type_name) else {
         let mut names: Vec<_> = SHAPE_TYPES.iter().map(|(n, _)| format!("`{n}`")).collect();
-        names.extend(["union", "intersection", "difference", "merge"].map(|n| format!("`{n}`")));
+        names.extend(["union", "intersection", "difference", "merge", "mesh"].map(|n| format!("`{n}`")));
         return ctx.err(
             o.kind.span(),
             format!("{label}: unknown object type `{type_name}` (expected one of {})", names.join(", ")),

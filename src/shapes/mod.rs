@@ -22,6 +22,7 @@ pub mod cone;
 pub mod cylinder;
 pub mod disk;
 pub mod hyperboloid;
+pub mod mesh;
 pub mod paraboloid;
 pub mod plane;
 pub mod quadric;
@@ -62,6 +63,9 @@ pub const SHAPE_TRIANGLE: u32 = 11;
 /// Kind tag of a CSG tree's root record (not a shape: its leaves are
 /// primitives stored after the top-level ones; see `crate::csg`).
 pub const SHAPE_CSG: u32 = 12;
+/// Kind tag of a mesh instance (not a shape: its triangles and BVH live in
+/// the mesh buffers; see `mesh`).
+pub const SHAPE_MESH: u32 = 13;
 
 /// Primitive flag: the surface has no caps (cylinder, cone, paraboloid,
 /// hyperboloid), so it is open and its hits have no inside/outside.
@@ -69,8 +73,12 @@ pub const FLAG_OPEN: u32 = 1;
 /// Primitive flag: the quadric is clipped to the box stored after its
 /// coefficients.
 pub const FLAG_CLIPPED: u32 = 2;
-/// Primitive flag: the triangle has per-vertex normals after its vertices.
+/// Primitive flag: the triangle (or the mesh instance) has per-vertex
+/// normals to interpolate.
 pub const FLAG_SMOOTH: u32 = 4;
+/// Mesh-instance flag: each triangle shows its own material (from the mesh
+/// file) rather than the instance's.
+pub const FLAG_MESH_MATERIALS: u32 = 8;
 
 /// The most crossings one primitive reports along a ray. The torus has up to
 /// four; every quadric (clipped or capped) at most four; the box, sphere and
