@@ -16,6 +16,7 @@ use glint::image::{save_rgba8_png, Image};
 use glint::scene::build::{RenderOptions, SceneData};
 use glint::scene::validate::MAX_IMAGE_SIDE;
 use glint::scene::{Scene, MAX_TRACE_DEPTH};
+use glint::viewer::{self, ViewOptions};
 
 /// Largest samples-per-pixel count accepted.
 pub const MAX_SPP: u32 = 65536;
@@ -38,6 +39,8 @@ pub enum Command {
     Compare(CompareArgs),
     /// List the adapters wgpu sees and say which one glint uses.
     Info,
+    /// Open a window that refines the scene progressively; reloads it when the file changes.
+    View(ViewArgs),
 }
 
 /// Image size overrides shared by the subcommands.
@@ -95,6 +98,35 @@ pub struct CompareArgs {
     pub json: bool,
 }
 
+/// `glint view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Window inner width in pixels (default: the scene's camera.width).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Window inner height in pixels (default: the scene's camera.height).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Stop refining after this many samples per pixel.
+    #[arg(long = "spp-limit", default_value_t = 1024)]
+    pub spp_limit: u32,
+    /// Trace N passes (N samples per pixel, those of `render --spp N`) with the camera fixed, then exit;
+    /// the count restarts when the scene is reloaded.
+    #[arg(long)]
+    pub frames: Option<u32>,
+    /// Save the image here once the --frames are done.
+    #[arg(long, requires = "frames")]
+    pub screenshot: Option<PathBuf>,
+    /// Start counting --frames only after the scene has been reloaded this many times.
+    #[arg(long = "after-reloads", default_value_t = 0, requires = "frames")]
+    pub after_reloads: u32,
+    /// Orbit the camera for N frames, print the mean frame time, exit (a measurement).
+    #[arg(long = "simulate-motion", hide = true, conflicts_with = "frames")]
+    pub simulate_motion: Option<u32>,
+}
+
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();
@@ -113,6 +145,7 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
         Command::Render(args) => render(&args),
         Command::Compare(args) => compare_paths(&args),
         Command::Info => info(),
+        Command::View(args) => view(args),
     }
 }
 
@@ -336,6 +369,31 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
         );
     }
     Ok(if pass { 0 } else { 1 })
+}
+
+fn view(args: ViewArgs) -> Result<i32, Error> {
+    let check = |v: Option<u32>, flag: &str, max: u32| match v {
+        Some(x) if x < 1 || x > max => Err(Error::Usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
+        _ => Ok(v),
+    };
+    check(args.width, "width", MAX_IMAGE_SIDE)?;
+    check(args.height, "height", MAX_IMAGE_SIDE)?;
+    check(Some(args.spp_limit), "spp-limit", MAX_SPP)?;
+    check(args.frames, "frames", MAX_SPP)?;
+    check(args.simulate_motion, "simulate-motion", MAX_SPP)?;
+    if let Some(p) = &args.screenshot {
+        check_png_path(p)?;
+    }
+    viewer::run(ViewOptions {
+        scene: args.scene,
+        width: args.width,
+        height: args.height,
+        spp_limit: args.spp_limit,
+        frames: args.frames,
+        screenshot: args.screenshot,
+        after_reloads: args.after_reloads,
+        simulate_motion: args.simulate_motion,
+    })
 }
 
 fn info() -> Result<i32, Error> {

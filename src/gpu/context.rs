@@ -97,3 +97,46 @@ pub fn describe(info: &wgpu::AdapterInfo) -> String {
     };
     format!("{} ({:?}, {:?}, {})", info.name, info.backend, info.device_type, driver)
 }
+
+/// A device that can present to a window, with the surface it presents to.
+pub struct WindowContext {
+    /// The device, its queue and the adapter's description.
+    pub gpu: GpuContext,
+    /// The window's surface, created on the same instance as the device.
+    pub surface: wgpu::Surface<'static>,
+    /// The adapter, for the surface's capabilities.
+    pub adapter: wgpu::Adapter,
+}
+
+/// Acquires a device for a window: an instance that knows the window
+/// system's display (wgpu 29+ needs it for presentation), the window's
+/// surface, and the adapter chosen as [`acquire`] chooses among those that
+/// can present to that surface, with the adapter's own limits.
+pub fn acquire_for_window(
+    display: Box<dyn wgpu::wgt::WgpuHasDisplayHandle>,
+    window: impl Into<wgpu::SurfaceTarget<'static>>,
+) -> Result<WindowContext, Error> {
+    let mut desc = wgpu::InstanceDescriptor::new_with_display_handle_from_env(display);
+    desc.backends = backends();
+    let instance = wgpu::Instance::new(desc);
+    let surface =
+        instance.create_surface(window).map_err(|e| Error::Gpu(format!("cannot create the window's surface: {e}")))?;
+    let adapters: Vec<_> = pollster::block_on(instance.enumerate_adapters(backends()))
+        .into_iter()
+        .filter(|a| a.is_surface_supported(&surface))
+        .collect();
+    let infos: Vec<_> = adapters.iter().map(|a| a.get_info()).collect();
+    let index = choose(&infos)?;
+    let adapter = adapters[index].clone();
+    let desc = wgpu::DeviceDescriptor {
+        label: Some("glint view"),
+        required_features: wgpu::Features::empty(),
+        required_limits: adapter.limits(),
+        experimental_features: wgpu::ExperimentalFeatures::disabled(),
+        memory_hints: wgpu::MemoryHints::Performance,
+        trace: wgpu::Trace::Off,
+    };
+    let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+        .map_err(|e| Error::Gpu(format!("cannot open device on {}: {e}", infos[index].name)))?;
+    Ok(WindowContext { gpu: GpuContext { device, queue, info: infos[index].clone() }, surface, adapter })
+}
