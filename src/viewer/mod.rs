@@ -124,9 +124,12 @@ fn no_display(e: &winit::error::EventLoopError) -> Error {
 /// Returns the exit code.
 pub fn run(options: ViewOptions) -> Result<i32, Error> {
     let started = Instant::now();
+    // Stamp the files before reading them: an edit made while loading is
+    // then seen by the first poll
+    let watcher = Watcher::new(vec![options.scene.clone()]);
     let scene = Scene::load(&options.scene)?;
     let event_loop = EventLoop::new().map_err(|e| no_display(&e))?;
-    let mut app = App { options, scene: Some(scene), viewer: None, outcome: Ok(0), started };
+    let mut app = App { options, scene: Some((scene, watcher)), viewer: None, outcome: Ok(0), started };
     event_loop.run_app(&mut app).map_err(|e| Error::Gpu(format!("the window's event loop failed: {e}")))?;
     app.outcome
 }
@@ -148,8 +151,9 @@ pub fn screenshot_path(scene: &Path, dir: &Path) -> PathBuf {
 
 struct App {
     options: ViewOptions,
-    /// The scene until the window exists; then the viewer owns it.
-    scene: Option<Scene>,
+    /// The scene and its watcher until the window exists; then the viewer
+    /// owns them.
+    scene: Option<(Scene, Watcher)>,
     viewer: Option<Viewer>,
     outcome: Result<i32, Error>,
     started: Instant,
@@ -164,8 +168,8 @@ impl App {
 
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
-        let Some(scene) = self.scene.take() else { return };
-        match Viewer::new(event_loop, &self.options, scene, self.started) {
+        let Some((scene, watcher)) = self.scene.take() else { return };
+        match Viewer::new(event_loop, &self.options, scene, watcher, self.started) {
             Ok(v) => {
                 v.window.request_redraw();
                 self.viewer = Some(v);
@@ -282,7 +286,13 @@ struct Viewer {
 }
 
 impl Viewer {
-    fn new(event_loop: &ActiveEventLoop, options: &ViewOptions, scene: Scene, started: Instant) -> Result<Self, Error> {
+    fn new(
+        event_loop: &ActiveEventLoop,
+        options: &ViewOptions,
+        scene: Scene,
+        watcher: Watcher,
+        started: Instant,
+    ) -> Result<Self, Error> {
         let width = options.width.unwrap_or(scene.camera.width);
         let height = options.height.unwrap_or(scene.camera.height);
         let attributes = Window::default_attributes()
@@ -341,7 +351,7 @@ impl Viewer {
             kinds,
             controller: Controller::new(scene.camera),
             scene_path: options.scene.clone(),
-            watcher: Watcher::new(vec![options.scene.clone()]),
+            watcher,
             scene,
             data,
             buffers,
