@@ -250,7 +250,7 @@ struct Viewer {
     /// Image size: the window's inner size.
     size: (u32, u32),
     preview_size: (u32, u32),
-    preview_secs_per_pixel: Option<f64>,
+    preview_divisor: u32,
     order: SampleOrder,
     /// Complete passes in `sums`.
     passes: u32,
@@ -279,6 +279,7 @@ struct Viewer {
     frames_drawn: u64,
     motion_secs: Vec<f64>,
     first_trace: Option<Instant>,
+    trace_secs: f64,
     last_title: Instant,
     rays_seen: u64,
     rays_at: Instant,
@@ -360,7 +361,7 @@ impl Viewer {
             bind_group,
             size,
             preview_size: (1, 1),
-            preview_secs_per_pixel: None,
+            preview_divisor: 4,
             order,
             passes: 0,
             row: 0,
@@ -384,6 +385,7 @@ impl Viewer {
             frames_drawn: 0,
             motion_secs: Vec::new(),
             first_trace: None,
+            trace_secs: 0.0,
             last_title: now,
             rays_seen: 0,
             rays_at: now,
@@ -633,8 +635,7 @@ impl Viewer {
     /// Traces one sample of the reduced-size preview.
     fn trace_preview(&mut self) -> Result<(), Error> {
         let (w, h) = self.size;
-        let per_pixel = self.preview_secs_per_pixel.or(self.planner.secs_per_row().map(|r| r / w as f64));
-        let d = progressive::preview_divisor(w, h, per_pixel, FRAME_BUDGET_SECS);
+        let d = self.preview_divisor;
         let (pw, ph) = (w.div_ceil(d).max(1), h.div_ceil(d).max(1));
         let mut frame = self.data.frame;
         frame.width = pw;
@@ -654,11 +655,7 @@ impl Viewer {
         self.queue().submit([encoder.finish()]);
         self.wait()?;
         let secs = t.elapsed().as_secs_f64();
-        let sample = secs / (pw as f64 * ph as f64);
-        self.preview_secs_per_pixel = Some(match self.preview_secs_per_pixel {
-            None => sample,
-            Some(old) => 0.5 * old + 0.5 * sample,
-        });
+        self.preview_divisor = progressive::next_divisor(d, secs, FRAME_BUDGET_SECS, w, h);
         self.preview_size = (pw, ph);
         self.preview_stale = false;
         Ok(())
@@ -681,6 +678,7 @@ impl Viewer {
             let secs = t.elapsed().as_secs_f64();
             self.planner.record(rows, secs);
             spent += secs;
+            self.trace_secs += secs;
             self.row += rows;
             if self.row >= h {
                 self.row = 0;
@@ -820,12 +818,14 @@ impl Viewer {
         }
         let first = self.first_trace.unwrap_or(end);
         println!(
-            "view: {} samples per pixel at {}x{}: start-up {:.3} s, tracing {:.3} s",
+            "view: {} samples per pixel at {}x{}: start-up {:.3} s, then {:.3} s in {} frames ({:.3} s tracing)",
             self.passes,
             self.size.0,
             self.size.1,
             first.duration_since(self.started).as_secs_f64(),
-            end.duration_since(first).as_secs_f64()
+            end.duration_since(first).as_secs_f64(),
+            self.frames_drawn,
+            self.trace_secs
         );
         Ok(Flow::Exit(0))
     }

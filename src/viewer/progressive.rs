@@ -119,15 +119,26 @@ impl BandPlanner {
     }
 }
 
-/// The side divisor of the preview drawn while the camera moves: the
-/// smallest `d` such that a `width / d` by `height / d` image of one sample
-/// fits `budget_secs`, given `secs_per_pixel` measured at full size.
-pub fn preview_divisor(width: u32, height: u32, secs_per_pixel: Option<f64>, budget_secs: f64) -> u32 {
-    let Some(p) = secs_per_pixel else { return 4 };
-    let pixels = width as f64 * height as f64;
-    let affordable = (budget_secs / p.max(1e-12)).max(1.0);
-    let d = (pixels / affordable).sqrt().ceil().max(1.0) as u32;
-    d.min(width.max(height)).max(1)
+/// The side divisor of the next preview drawn while the camera moves,
+/// from the current divisor `d` and the `secs` its last preview took: the
+/// pixel count scales with the budget over the measured time (so `d` with
+/// its square root), at most doubling or halving per frame so one slow
+/// frame (another process, a lazy driver compile) does not collapse the
+/// preview. It stays between 1 and a divisor that keeps the preview's long
+/// side at 32 pixels or more.
+pub fn next_divisor(d: u32, secs: f64, budget_secs: f64, width: u32, height: u32) -> u32 {
+    let most = (width.max(height) / 32).max(1);
+    let ratio = (secs / budget_secs.max(1e-9)).sqrt().clamp(0.5, 2.0);
+    let wanted = d as f64 * ratio;
+    // Hysteresis: keep d while the preview is within about 20% of the budget
+    let next = if ratio > 1.1 {
+        wanted.ceil()
+    } else if ratio < 0.9 {
+        wanted.floor()
+    } else {
+        d as f64
+    };
+    (next as u32).clamp(1, most)
 }
 
 #[cfg(test)]
@@ -182,12 +193,24 @@ mod tests {
     }
 
     #[test]
-    fn the_preview_shrinks_to_fit_the_budget() {
-        // 1 us per pixel, 30 ms: 30000 pixels of 230400
-        let d = preview_divisor(640, 360, Some(1e-6), 0.03);
-        assert_eq!(d, 3);
-        assert!((640 / d) * (360 / d) <= 30000);
-        assert_eq!(preview_divisor(640, 360, Some(1e-9), 0.03), 1);
-        assert!(preview_divisor(64, 36, Some(10.0), 0.03) <= 64);
+    fn the_preview_follows_the_budget() {
+        // Too slow: the divisor grows, at most doubling per frame
+        assert_eq!(next_divisor(2, 0.12, 0.03, 640, 360), 4);
+        assert_eq!(next_divisor(2, 100.0, 0.03, 640, 360), 4);
+        // Too fast: it shrinks, at most halving, never below 1
+        assert_eq!(next_divisor(4, 0.0075, 0.03, 640, 360), 2);
+        assert_eq!(next_divisor(1, 0.0001, 0.03, 640, 360), 1);
+        // About right: it stays
+        assert_eq!(next_divisor(3, 0.031, 0.03, 640, 360), 3);
+        // The preview keeps 32 pixels on its long side
+        assert_eq!(next_divisor(20, 10.0, 0.03, 640, 360), 20);
+        // Converges from a bad start to a frame within the budget, with
+        // time proportional to pixels plus a fixed cost
+        let cost = |d: u32| 0.002 + 1e-6 * (640 / d) as f64 * (360 / d) as f64;
+        let mut d = 20;
+        for _ in 0..20 {
+            d = next_divisor(d, cost(d), 0.03, 640, 360);
+        }
+        assert!(cost(d) <= 0.03 * 1.25 && cost(d.saturating_sub(1).max(1)) > 0.03 * 0.8, "{d}");
     }
 }
