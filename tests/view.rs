@@ -40,6 +40,8 @@ fn scratch(name: &str) -> PathBuf {
 struct Display {
     name: String,
     server: Option<Child>,
+    /// Where the Xvfb it started keeps its screen as an XWD file.
+    fbdir: Option<PathBuf>,
 }
 
 impl Drop for Display {
@@ -48,7 +50,29 @@ impl Drop for Display {
             let _ = server.kill();
             let _ = server.wait();
         }
+        if let Some(dir) = &self.fbdir {
+            let _ = std::fs::remove_dir_all(dir);
+        }
     }
+}
+
+/// The top-left `width` by `height` pixels of the X screen, RGB8, read from
+/// the XWD file Xvfb keeps with `-fbdir` (32-bit TrueColor, 0xRRGGBB).
+fn screen_rgb(fbdir: &Path, width: u32, height: u32) -> Vec<u8> {
+    let d = std::fs::read(fbdir.join("Xvfb_screen0")).unwrap();
+    let word = |i: usize| u32::from_be_bytes(d[4 * i..4 * i + 4].try_into().unwrap()) as usize;
+    let (header, little, bpp, bpl, ncolors) = (word(0), word(7) == 0, word(11), word(12), word(19));
+    assert_eq!(bpp, 32, "Xvfb screen depth");
+    let pixels = &d[header + ncolors * 12..];
+    let mut out = Vec::new();
+    for y in 0..height as usize {
+        for x in 0..width as usize {
+            let b: [u8; 4] = pixels[y * bpl + 4 * x..y * bpl + 4 * x + 4].try_into().unwrap();
+            let v = if little { u32::from_le_bytes(b) } else { u32::from_be_bytes(b) };
+            out.extend([(v >> 16) as u8, (v >> 8) as u8, v as u8]);
+        }
+    }
+    out
 }
 
 fn skip_or_fail(reason: &str) -> Option<Display> {
@@ -62,10 +86,12 @@ fn skip_or_fail(reason: &str) -> Option<Display> {
 fn display() -> Option<Display> {
     common::gpu()?;
     if let Some(d) = std::env::var("DISPLAY").ok().filter(|d| !d.is_empty()) {
-        return Some(Display { name: d, server: None });
+        return Some(Display { name: d, server: None, fbdir: None });
     }
+    let fbdir = scratch(&format!("fb-{:?}", std::thread::current().id()).replace(['(', ')'], ""));
     let spawned = Command::new("Xvfb")
-        .args(["-displayfd", "1", "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+        .args(["-displayfd", "1", "-screen", "0", "1024x768x24", "-nolisten", "tcp", "-fbdir"])
+        .arg(&fbdir)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn();
@@ -81,7 +107,7 @@ fn display() -> Option<Display> {
         let _ = BufReader::new(stdout).read_line(&mut line);
         let _ = tx.send(line);
     });
-    let mut display = Display { name: String::new(), server: Some(server) };
+    let mut display = Display { name: String::new(), server: Some(server), fbdir: Some(fbdir) };
     match rx.recv_timeout(Duration::from_secs(20)) {
         Ok(line) if !line.trim().is_empty() => {
             display.name = format!(":{}", line.trim());
@@ -257,6 +283,42 @@ fn an_edited_scene_is_reloaded_and_a_broken_one_keeps_the_window() {
     let before = render(&dir.join("original.toml"), &dir.join("original.png"), 96, 54, 4);
     let d = compare::compare_srgb8(&shot.2, &before.2);
     assert!(d.max_abs_diff > 0.3, "the edit (red to green) must show: {d:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_window_shows_the_image_the_png_stores() {
+    let Some(display) = display() else { return };
+    let Some(fbdir) = display.fbdir.clone() else {
+        eprintln!("SKIPPED: DISPLAY is set, so the screen cannot be read back (unset it to test the window)");
+        return;
+    };
+    let dir = scratch("window");
+    let scene = common::scenes_dir().join("showcase.toml");
+    // Waiting for a reload that never comes keeps the finished image up
+    let mut child = glint()
+        .env("DISPLAY", &display.name)
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["view", "--width", "160", "--height", "90", "--frames", "16", "--after-reloads", "1"])
+        .arg(&scene)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let out = lines(child.stdout.take().unwrap());
+    let mut seen = Vec::new();
+    expect_line(&out, "view: converged at 16", &mut seen);
+    // The frame that completed the pass is presented right after
+    std::thread::sleep(Duration::from_millis(500));
+    let screen = screen_rgb(&fbdir, 160, 90);
+    let _ = child.kill();
+    let _ = child.wait();
+
+    let reference = render(&scene, &dir.join("render.png"), 160, 90, 16);
+    let rgb: Vec<u8> = reference.2.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let worst = screen.iter().zip(&rgb).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    assert!(worst <= 1, "the window differs from the PNG by up to {worst}/255");
+    assert!(distinct(&reference.2) > 50);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -683,6 +683,9 @@ impl Viewer {
             if self.row >= h {
                 self.row = 0;
                 self.passes += 1;
+                if self.passes == self.order.len() {
+                    println!("view: converged at {} samples per pixel", self.passes);
+                }
             }
         }
         Ok(())
