@@ -34,6 +34,10 @@ pub const MIN_DISTANCE_FRACTION: f64 = 1e-3;
 pub const FLY_DISTANCES_PER_SECOND: f64 = 0.5;
 /// Time constant of the fly velocity's ease, in seconds.
 pub const FLY_EASE_SECONDS: f64 = 0.08;
+/// Longest time step of the fly motion, in seconds: the first frame after
+/// the viewer idled (converged, waiting for input) comes long after the one
+/// before, and must not fly for the whole idle time.
+pub const MAX_STEP_SECONDS: f64 = 0.1;
 /// Closest the orbit comes to the up axis (radians), so the basis stays
 /// defined and the view never flips over the pole.
 const POLE_MARGIN: f64 = 0.01;
@@ -175,9 +179,10 @@ impl Controller {
         self.keys != FlyKeys::default() || self.velocity.length() > 1e-6 * distance(&self.home).max(1e-9)
     }
 
-    /// Advances the fly motion by `dt` seconds; returns whether the camera
-    /// moved.
+    /// Advances the fly motion by `dt` seconds (at most
+    /// [`MAX_STEP_SECONDS`]); returns whether the camera moved.
     pub fn update(&mut self, dt: f64) -> bool {
+        let dt = dt.clamp(0.0, MAX_STEP_SECONDS);
         if !self.flying() {
             self.velocity = DVec3::ZERO;
             return false;
@@ -294,6 +299,18 @@ mod tests {
         assert!(moved > 0.5 * FLY_DISTANCES_PER_SECOND * distance(&cam()), "{moved}");
         // Flying moves the target with the eye
         assert!(close(a.position - cam().position, a.look_at - cam().look_at));
+    }
+
+    #[test]
+    fn a_long_gap_between_frames_is_one_short_step() {
+        let step = |dt: f64| {
+            let mut k = Controller::new(cam());
+            k.keys.forward = 1;
+            k.update(dt);
+            (k.camera.position - cam().position).length()
+        };
+        assert!(step(0.05) < step(0.1));
+        assert_eq!(step(3.0), step(MAX_STEP_SECONDS));
     }
 
     #[test]

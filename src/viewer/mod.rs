@@ -70,6 +70,8 @@ pub const FRAME_BUDGET_SECS: f64 = 0.03;
 /// The camera counts as moving until it has been still this long: a pass
 /// does not start between two mouse events of one drag.
 const SETTLE: Duration = Duration::from_millis(120);
+/// A gap between frames longer than this is idling, not frame time.
+const IDLE_GAP: f64 = 1.0;
 /// How often the title bar's figures are refreshed.
 const TITLE_INTERVAL: Duration = Duration::from_millis(500);
 
@@ -585,7 +587,8 @@ impl Viewer {
         let now = Instant::now();
         let dt = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
-        if self.frames_drawn > 0 {
+        // A gap longer than IDLE_GAP was the viewer idling, not a frame
+        if self.frames_drawn > 0 && dt < IDLE_GAP {
             self.frame_secs = if self.frame_secs == 0.0 { dt } else { 0.8 * self.frame_secs + 0.2 * dt };
         }
         self.frames_drawn += 1;
