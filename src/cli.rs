@@ -41,6 +41,28 @@ pub enum Command {
     Info,
     /// Open a window that refines the scene progressively; reloads it when the file changes.
     View(ViewArgs),
+    /// Measure mesh loading, BVH building and rendering for bumpy spheres of growing size.
+    Bench(BenchArgs),
+}
+
+/// `glint bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Triangle counts to measure (comma-separated).
+    #[arg(long, value_delimiter = ',', default_values_t = [1_000usize, 10_000, 100_000, 1_000_000])]
+    pub triangles: Vec<usize>,
+    /// Frame width in pixels.
+    #[arg(long, default_value_t = 640)]
+    pub width: u32,
+    /// Frame height in pixels.
+    #[arg(long, default_value_t = 480)]
+    pub height: u32,
+    /// Measure the CPU path only.
+    #[arg(long)]
+    pub cpu: bool,
+    /// Print the rows as JSON lines.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Image size overrides shared by the subcommands.
@@ -146,7 +168,63 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
         Command::Compare(args) => compare_paths(&args),
         Command::Info => info(),
         Command::View(args) => view(args),
+        Command::Bench(args) => bench(&args),
     }
+}
+
+fn bench(args: &BenchArgs) -> Result<i32, Error> {
+    for &n in &args.triangles {
+        if !(1..=10_000_000).contains(&n) {
+            return Err(Error::Usage(format!("--triangles must be between 1 and 10000000, not {n}")));
+        }
+    }
+    let options =
+        render_options(&SizeArgs { width: Some(args.width), height: Some(args.height), spp: None, max_depth: None })?;
+    let (width, height) = (options.width.unwrap_or(640), options.height.unwrap_or(480));
+    let ctx = if args.cpu { None } else { Some(context::acquire()?) };
+    match &ctx {
+        Some(ctx) => eprintln!("GPU: {}", context::describe(&ctx.info)),
+        None => eprintln!("GPU: not measured (--cpu)"),
+    }
+    eprintln!("CPU: {} threads; frames {width}x{height}, 1 spp, one light", rayon::current_num_threads());
+    if !args.json {
+        println!(
+            "{:>10} {:>9} {:>9} {:>10} {:>6} {:>11} {:>10} {:>9} {:>10} {:>9}",
+            "triangles", "load s", "BVH s", "Mtri/s", "SAH", "GPU B/tri", "GPU s", "GPU Mr/s", "CPU s", "CPU Mr/s"
+        );
+    }
+    let json = args.json;
+    let mut report = |r: &glint::bench::BenchRow| {
+        let mrays = |(secs, rays): (f64, u64)| rays as f64 / secs / 1e6;
+        let per_tri = (r.gpu_bytes - r.bvh_bytes) as f64 / r.triangles as f64;
+        let bvh_per_tri = r.bvh_bytes as f64 / r.triangles as f64;
+        if json {
+            let gpu =
+                r.gpu.map_or("null".to_owned(), |g| format!("{{\"secs\": {}, \"mrays_per_s\": {}}}", g.0, mrays(g)));
+            println!(
+                "{{\"triangles\": {}, \"load_secs\": {}, \"bvh_secs\": {}, \"sah_cost\": {}, \"gpu_bytes_per_triangle\": {per_tri}, \"bvh_bytes_per_triangle\": {bvh_per_tri}, \"gpu\": {gpu}, \"cpu\": {{\"secs\": {}, \"mrays_per_s\": {}}}}}",
+                r.triangles, r.load_secs, r.bvh_secs, r.sah_cost, r.cpu.0, mrays(r.cpu)
+            );
+        } else {
+            let (gs, gm) =
+                r.gpu.map_or(("-".to_owned(), "-".to_owned()), |g| (format!("{:.3}", g.0), format!("{:.2}", mrays(g))));
+            println!(
+                "{:>10} {:>9.3} {:>9.3} {:>10.2} {:>6.1} {:>11} {:>10} {:>9} {:>10.3} {:>9.2}",
+                r.triangles,
+                r.load_secs,
+                r.bvh_secs,
+                r.triangles as f64 / r.bvh_secs / 1e6,
+                r.sah_cost,
+                format!("{per_tri:.0}+{bvh_per_tri:.0}"),
+                gs,
+                gm,
+                r.cpu.0,
+                mrays(r.cpu)
+            );
+        }
+    };
+    glint::bench::run(&args.triangles, width, height, ctx.as_ref(), &std::env::temp_dir(), &mut report)?;
+    Ok(0)
 }
 
 /// Checks the flags and turns them into render options.

@@ -622,3 +622,32 @@ fn bench_generate_and_load() {
         }
     }
 }
+
+/// A scene whose mesh is missing or broken is refused with one located
+/// line and exit code 2, naming the mesh file.
+#[test]
+fn scenes_with_bad_meshes_are_refused_at_their_file_key() {
+    let dir = std::env::temp_dir().join(format!("glint-import-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("broken.obj"), "v 0 0 0\nv 1 0 0\nf 1 2 7\n").unwrap();
+    for (file, words) in [("nothing.obj", "nothing.obj"), ("broken.obj", "refers to vertex 7")] {
+        let scene = dir.join("s.toml");
+        std::fs::write(
+            &scene,
+            format!("[camera]\nposition = [0, 0, 5]\n[[object]]\ntype = \"mesh\"\nfile = \"{file}\"\n"),
+        )
+        .unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
+            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+            .args(["render", "--cpu", "-o"])
+            .arg(dir.join("out.png"))
+            .arg(&scene)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains("s.toml:5:8:") && err.contains(words), "{err}");
+        assert!(!dir.join("out.png").exists());
+    }
+}

@@ -1,0 +1,156 @@
+//! The BVHs against brute force: seeded random rays through seeded random
+//! scenes (every bounded kind, unbounded planes and quadrics, CSG trees,
+//! instanced meshes) find the same nearest hit with the per-kind BVHs as by
+//! testing every primitive, on the CPU and, ray by ray, on the GPU.
+
+mod common;
+
+use glam::Vec3;
+use glint::cpu::intersect::{any_hit, closest_hit, hit_primitive, Hit, NO_PRIMITIVE};
+use glint::gpu::ray_batch::RayBatch;
+use glint::math::{Ray, T_FAR};
+use glint::sampling::{hash_to_unit, pcg_hash};
+use glint::scene::build::{RenderOptions, SceneData};
+
+/// A seeded stream of numbers in [0, 1).
+struct Rng(u32);
+
+impl Rng {
+    fn unit(&mut self) -> f32 {
+        self.0 = pcg_hash(self.0);
+        hash_to_unit(self.0)
+    }
+    fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.unit()
+    }
+    fn point(&mut self, s: f32) -> [f32; 3] {
+        [self.range(-s, s), self.range(-s, s), self.range(-s, s)]
+    }
+}
+
+/// A random scene of `n` objects of many kinds in a cube of side 20.
+fn random_scene(seed: u32, n: usize) -> String {
+    let mut r = Rng(seed);
+    let mut s = String::from("[camera]\nposition = [0, 0, 30]\n");
+    let place = |r: &mut Rng| {
+        let [x, y, z] = r.point(10.0);
+        format!(
+            "transform = [{{ scale = [{}, {}, {}] }}, {{ rotate_x = {} }}, {{ rotate_y = {} }}, {{ translate = [{x}, {y}, {z}] }}]\n",
+            r.range(0.2, 1.2),
+            r.range(0.2, 1.2),
+            r.range(0.2, 1.2),
+            r.range(0.0, 360.0),
+            r.range(0.0, 360.0)
+        )
+    };
+    for i in 0..n {
+        s.push_str("[[object]]\n");
+        match i % 9 {
+            0 => s.push_str("type = \"sphere\"\n"),
+            1 => s.push_str("type = \"box\"\n"),
+            2 => s.push_str("type = \"torus\"\nminor_radius = 0.3\n"),
+            3 => s.push_str("type = \"cylinder\"\n"),
+            4 => {
+                let [a, b, c] = [r.point(10.0), r.point(10.0), r.point(10.0)];
+                s.push_str(&format!("type = \"triangle\"\nvertices = [{a:?}, {b:?}, {c:?}]\n"));
+                continue;
+            }
+            5 => s.push_str("type = \"superellipsoid\"\nexponents = [0.5, 1.5]\n"),
+            6 => s.push_str(
+                "type = \"difference\"\n[[object.children]]\ntype = \"box\"\n[[object.children]]\ntype = \"sphere\"\nradius = 1.2\n",
+            ),
+            7 => s.push_str("type = \"mesh\"\ngenerate = \"sphere\"\ntriangles = 2000\nbump = 0.1\n"),
+            _ => s.push_str("type = \"cone\"\nbase_radius = 1\ncap_radius = 0.3\n"),
+        }
+        s.push_str(&place(&mut r));
+    }
+    // Unbounded ones, tested outside the BVHs: a tilted plane far below, an
+    // unclipped hyperboloid quadric around the scene
+    s.push_str("[[object]]\ntype = \"plane\"\nnormal = [0.1, 1, 0.2]\ndistance = -14\n");
+    s.push_str("[[object]]\ntype = \"quadric\"\ncoefficients = [1, 0, 1, 0, 0, 0, 0, 0, 0, -900]\n");
+    s
+}
+
+/// The nearest hit by testing every top-level primitive in order.
+fn brute_force(data: &SceneData, ray: &Ray) -> Hit {
+    let mut best = Hit { t: T_FAR, prim: NO_PRIMITIVE, tag: 0 };
+    for i in 0..data.frame.num_primitives {
+        let h = hit_primitive(data, i, ray, best.t);
+        if h.t > 0.0 && h.t < best.t {
+            best = h;
+        }
+    }
+    best
+}
+
+/// Seeded rays from around and inside the scene.
+fn random_rays(seed: u32, n: usize) -> Vec<Ray> {
+    let mut r = Rng(seed);
+    (0..n)
+        .map(|_| {
+            let o = Vec3::from(r.point(16.0));
+            let target = Vec3::from(r.point(10.0));
+            Ray::new(o, (target - o).normalize())
+        })
+        .collect()
+}
+
+#[test]
+fn bvh_traversal_finds_what_brute_force_finds() {
+    let mut hits = 0;
+    for seed in 1..=4u32 {
+        let scene = common::parse(&random_scene(seed, 60 + 40 * seed as usize));
+        let data = SceneData::build(&scene, &RenderOptions::default());
+        assert!(data.bvh_nodes.len() > 100, "the scene must have BVHs to test");
+        for (k, ray) in random_rays(seed * 7919, 3000).iter().enumerate() {
+            let b = brute_force(&data, ray);
+            let h = closest_hit(&data, ray, T_FAR);
+            // The same t, bit for bit, and the same primitive (or one at that very t)
+            assert_eq!(h.t.to_bits(), b.t.to_bits(), "seed {seed} ray {k}: BVH {h:?}, brute force {b:?}");
+            if h.prim != b.prim {
+                assert_eq!(hit_primitive(&data, h.prim, ray, T_FAR).t, b.t, "seed {seed} ray {k}: {h:?} vs {b:?}");
+            }
+            // Shadow rays: anything closer than the hit (or beyond it)
+            if b.prim != NO_PRIMITIVE {
+                hits += 1;
+                assert!(any_hit(&data, ray, b.t * 1.0001), "seed {seed} ray {k}: any_hit missed {b:?}");
+                assert!(!any_hit(&data, ray, b.t * 0.9999), "seed {seed} ray {k}: any_hit before {b:?}");
+            } else {
+                assert!(!any_hit(&data, ray, T_FAR), "seed {seed} ray {k}: any_hit on a miss");
+            }
+        }
+    }
+    assert!(hits > 4000, "only {hits} rays hit: the test rays miss the scenes");
+}
+
+#[test]
+fn gpu_bvh_traversal_matches_the_cpu_ray_by_ray() {
+    let Some(gpu) = common::gpu() else { return };
+    let scene = common::parse(&random_scene(11, 150));
+    let data = SceneData::build(&scene, &RenderOptions::default());
+    let rays = random_rays(4242, 20_000);
+    let batch = RayBatch::new(&gpu.ctx.device).expect("ray-batch pipeline");
+    let g = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &data, &rays).expect("GPU ray batch");
+    let (mut hits, mut disagree) = (0, 0);
+    for (k, (g, ray)) in g.iter().zip(&rays).enumerate() {
+        // The same traversal order on both paths: the same primitive wins
+        // even between hits at the same t
+        let b = closest_hit(&data, ray, T_FAR);
+        assert_eq!(b.t.to_bits(), brute_force(&data, ray).t.to_bits(), "ray {k}");
+        if g.prim != b.prim {
+            disagree += 1;
+            assert!(disagree <= 5, "ray {k}: GPU hit {} at {}, CPU {b:?}", g.prim, g.t);
+            continue;
+        }
+        if b.prim != NO_PRIMITIVE {
+            hits += 1;
+            // Rounding scales with the coordinates, not with t alone
+            let scale = b.t + ray.origin.abs().max_element();
+            assert!((g.t - b.t).abs() <= 1e-5 * scale, "ray {k}: GPU t {} vs {}", g.t, b.t);
+        }
+    }
+    eprintln!("FIGURE bvh ray batch: rays={} hits={hits} disagreements={disagree}", rays.len());
+    assert!(hits > 5000, "only {hits} hits");
+    // Grazing rays may flip between hit and miss in f32
+    assert!(disagree as f64 <= 2e-4 * rays.len() as f64, "{disagree} rays disagree");
+}
