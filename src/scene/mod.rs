@@ -54,6 +54,8 @@ pub struct Scene {
 pub struct SceneMesh {
     /// The file, or the generator and its parameters.
     pub source: String,
+    /// The file it was read from (`None` for a generated mesh).
+    pub file: Option<PathBuf>,
     /// The triangles.
     pub mesh: std::sync::Arc<Mesh>,
     /// Index in [`Scene::materials`] of the mesh's first material (its
@@ -195,6 +197,14 @@ pub enum CsgNode {
 }
 
 impl Scene {
+    /// The files the scene was read from: the scene file, then each mesh
+    /// file (what a viewer watches for changes).
+    pub fn files(&self) -> Vec<PathBuf> {
+        let mut files = vec![self.path.clone()];
+        files.extend(self.meshes.iter().filter_map(|m| m.file.clone()));
+        files
+    }
+
     /// Reads, parses and validates the scene file at `path`.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let source = std::fs::read_to_string(path).map_err(|e| SceneError {

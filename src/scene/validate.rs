@@ -285,19 +285,19 @@ fn validate_mesh(
     let mesh = match placed.mesh_index.get(&key) {
         Some(&i) => i,
         None => {
-            let mesh = match source {
+            let (mesh, file) = match source {
                 MeshSource::File(path, span) => match crate::mesh::load(&path) {
-                    Ok(m) => m,
+                    Ok(m) => (m, Some(path)),
                     Err(e) => return ctx.err(span, format!("{label}: {e}")),
                 },
-                MeshSource::Generated(kind, n, bump) => generated_mesh(kind, n, bump),
+                MeshSource::Generated(kind, n, bump) => (generated_mesh(kind, n, bump), None),
             };
             if mesh.dropped_degenerate > 0 {
                 eprintln!("{label}: dropped {} degenerate triangles of {key}", mesh.dropped_degenerate);
             }
             let material_base = mats.list.len() as u32;
             mats.list.extend(mesh.materials.iter().map(|m| m.material));
-            placed.meshes.push(SceneMesh { source: key.clone(), mesh: std::sync::Arc::new(mesh), material_base });
+            placed.meshes.push(SceneMesh { source: key.clone(), file, mesh: std::sync::Arc::new(mesh), material_base });
             let i = (placed.meshes.len() - 1) as u32;
             placed.mesh_index.insert(key, i);
             i

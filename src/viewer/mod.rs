@@ -22,7 +22,7 @@
 //!   moves, each frame instead traces one sample of a reduced-size preview
 //!   sized to the same budget; rows the current first pass has not reached
 //!   show the preview.
-//! - **Reload.** The watch list (the scene file; later its meshes) is polled
+//! - **Reload.** The watch list (the scene file and its mesh files) is polled
 //!   every 250 ms. A change reloads the scene, keeps the user's camera
 //!   (unless the user never left the scene's camera: then the new one is
 //!   taken), and rebuilds the pipeline when the shape kinds change. A scene
@@ -128,8 +128,12 @@ pub fn run(options: ViewOptions) -> Result<i32, Error> {
     let started = Instant::now();
     // Stamp the files before reading them: an edit made while loading is
     // then seen by the first poll
-    let watcher = Watcher::new(vec![options.scene.clone()]);
+    let mut watcher = Watcher::new(vec![options.scene.clone()]);
     let scene = Scene::load(&options.scene)?;
+    // Watch the meshes it references too
+    if scene.meshes.iter().any(|m| m.file.is_some()) {
+        watcher = Watcher::new(scene.files());
+    }
     let event_loop = EventLoop::new().map_err(|e| no_display(&e))?;
     let mut app = App { options, scene: Some((scene, watcher)), viewer: None, outcome: Ok(0), started };
     event_loop.run_app(&mut app).map_err(|e| Error::Gpu(format!("the window's event loop failed: {e}")))?;
@@ -454,6 +458,11 @@ impl Viewer {
             return self.show_error(e);
         }
         self.controller.set_home(scene.camera);
+        // The meshes may have changed with the scene: watch the new list
+        let files = scene.files();
+        if !files.iter().eq(self.watcher.paths()) {
+            self.watcher = Watcher::new(files);
+        }
         self.scene = scene;
         self.camera_dirty = true;
         self.error = None;
