@@ -7,7 +7,6 @@ mod common;
 
 use glam::Vec3;
 use glint::cpu::intersect::{any_hit, closest_hit, hit_primitive, Hit, NO_PRIMITIVE};
-use glint::gpu::ray_batch::RayBatch;
 use glint::math::{Ray, T_FAR};
 use glint::sampling::{hash_to_unit, pcg_hash};
 use glint::scene::build::{RenderOptions, SceneData};
@@ -129,7 +128,7 @@ fn gpu_bvh_traversal_matches_the_cpu_ray_by_ray() {
     let scene = common::parse(&random_scene(11, 150));
     let data = SceneData::build(&scene, &RenderOptions::default());
     let rays = random_rays(4242, 20_000);
-    let batch = RayBatch::new(&gpu.ctx.device).expect("ray-batch pipeline");
+    let batch = common::ray_batch_for(gpu, &data);
     let g = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &data, &rays).expect("GPU ray batch");
     let (mut hits, mut disagree) = (0, 0);
     for (k, (g, ray)) in g.iter().zip(&rays).enumerate() {

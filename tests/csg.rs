@@ -9,7 +9,6 @@ use std::process::Command;
 
 use glam::{DVec3, Vec3};
 use glint::cpu::intersect::{any_hit, closest_hit, surface_at, NO_PRIMITIVE};
-use glint::gpu::ray_batch::RayBatch;
 use glint::math::{refract_dir, Ray, T_FAR};
 use glint::scene::build::{RenderOptions, SceneData};
 use glint::scene::CsgNode;
@@ -81,7 +80,7 @@ fn expect(data: &SceneData, ray: Ray, want: Option<(f64, DVec3)>) -> (Ray, Optio
 /// The same rays through the GPU ray batch, against the same expectations.
 fn check_gpu(data: &SceneData, cases: &[(Ray, Option<(f64, DVec3)>)]) {
     let Some(gpu) = common::gpu() else { return };
-    let batch = RayBatch::new(&gpu.ctx.device).expect("ray-batch pipeline");
+    let batch = common::ray_batch_for(gpu, &data);
     let rays: Vec<Ray> = cases.iter().map(|c| c.0).collect();
     let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, data, &rays).expect("GPU ray batch");
     for ((ray, want), h) in cases.iter().zip(&hits) {
@@ -210,7 +209,7 @@ radius = 0.3
     }
     // The same rays on the GPU: the nearest hit beyond the light means lit
     let Some(gpu) = common::gpu() else { return };
-    let batch = RayBatch::new(&gpu.ctx.device).expect("ray-batch pipeline");
+    let batch = common::ray_batch_for(gpu, &data);
     let xs = [0.0f32, 0.2, 0.5, 0.95, 1.2];
     let rays: Vec<Ray> = xs.iter().map(|&x| Ray::new(Vec3::new(x, -2.0, 0.0), up)).collect();
     let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &data, &rays).expect("GPU ray batch");

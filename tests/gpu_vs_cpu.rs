@@ -71,7 +71,7 @@ fn ray_counts_agree_between_paths() {
     let Some(gpu) = gpu() else { return };
     let scene = Scene::load(&common::scenes_dir().join("refraction.toml")).unwrap();
     let data = build(&scene, 120, 90, 2);
-    let g = gpu.renderer.render(&gpu.ctx.device, &gpu.ctx.queue, &data, &|_, _| {}).unwrap();
+    let g = common::renderer_for(gpu, &data).render(&gpu.ctx.device, &gpu.ctx.queue, &data, &|_, _| {}).unwrap();
     let (_, c) = glint::cpu::render(&data, &|_, _| {});
     assert_eq!(g.counts.primary, 120 * 90 * 2);
     assert_eq!(c.primary, g.counts.primary);

@@ -6,7 +6,6 @@ mod common;
 
 use glam::Vec3;
 use glint::cpu::intersect::NO_PRIMITIVE;
-use glint::gpu::ray_batch::RayBatch;
 use glint::math::Ray;
 use glint::sampling::{hash_to_unit, pcg_hash};
 
@@ -94,7 +93,7 @@ fn gpu_and_cpu_agree_ray_by_ray() {
             Ray::new(origin, (target - origin).normalize())
         })
         .collect();
-    let batch = RayBatch::new(&gpu.ctx.device).expect("ray-batch pipeline");
+    let batch = common::ray_batch_for(gpu, &data);
     let g = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &data, &rays).expect("GPU ray batch");
     let c = glint::cpu::ray_batch::intersect_rays(&data, &rays);
     let (mut hits, mut disagree, mut max_t, mut max_n) = (0usize, 0usize, 0f32, 0f32);

@@ -25,7 +25,6 @@ mod common;
 
 use glam::{DVec3, Vec3, Vec4};
 use glint::cpu::intersect::NO_PRIMITIVE;
-use glint::gpu::ray_batch::RayBatch;
 use glint::math::Ray;
 use glint::shapes::torus::intersect_torus;
 use rayon::prelude::*;
@@ -233,7 +232,7 @@ fn gpu_nearest(rays: &[(Vec3, Vec3)], big_r: f64, r: f64) -> Option<Vec<Option<O
     let scene =
         common::parse(&format!("[camera]\n[[object]]\ntype = \"torus\"\nmajor_radius = {big_r}\nminor_radius = {r}\n"));
     let data = common::build(&scene, 16, 16, 1);
-    let batch = RayBatch::new(&gpu.ctx.device).expect("ray-batch pipeline");
+    let batch = common::ray_batch_for(gpu, &data);
     let subset: Vec<Ray> =
         rays.iter().enumerate().filter(|&(i, _)| traced(i)).map(|(_, &(o, d))| Ray::new(o, d)).collect();
     let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &data, &subset).expect("GPU ray batch");

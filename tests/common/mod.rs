@@ -4,18 +4,20 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use glint::gpu::context::{self, GpuContext};
+use glint::gpu::ray_batch::RayBatch;
 use glint::gpu::renderer::GpuRenderer;
 use glint::image::Image;
 use glint::scene::build::{RenderOptions, SceneData};
 use glint::scene::Scene;
 
-/// A device and its pipeline.
+/// A device (pipelines are built per set of shape kinds: see
+/// [`renderer_for`] and [`ray_batch_for`]; the program for every kind takes
+/// minutes to compile on lavapipe with a cold shader cache).
 pub struct Gpu {
     pub ctx: GpuContext,
-    pub renderer: GpuRenderer,
 }
 
 fn require_gpu() -> bool {
@@ -33,9 +35,8 @@ pub fn gpu() -> Option<&'static Gpu> {
         }
         match context::acquire() {
             Ok(ctx) => {
-                let renderer = GpuRenderer::new(&ctx.device, &ctx.queue).expect("the render pipeline must build");
                 eprintln!("GPU tests run on {}", context::describe(&ctx.info));
-                Some(Gpu { ctx, renderer })
+                Some(Gpu { ctx })
             }
             Err(e) => {
                 assert!(!require_gpu(), "GLINT_REQUIRE_GPU=1 but no GPU: {e}");
@@ -49,27 +50,39 @@ pub fn gpu() -> Option<&'static Gpu> {
     gpu.as_ref()
 }
 
-/// Renders `data` on the GPU, with a pipeline specialised to its shape
-/// kinds as the CLI builds it (pipelines are kept per set of kinds).
-pub fn render_gpu(gpu: &Gpu, data: &SceneData) -> Image {
-    static PIPELINES: std::sync::Mutex<Vec<(Vec<u32>, std::sync::Arc<GpuRenderer>)>> =
-        std::sync::Mutex::new(Vec::new());
+/// The render pipeline specialised to the shape kinds of `data`, as the
+/// CLI builds it (kept per set of kinds).
+pub fn renderer_for(gpu: &Gpu, data: &SceneData) -> Arc<GpuRenderer> {
+    static PIPELINES: Mutex<Vec<(Vec<u32>, Arc<GpuRenderer>)>> = Mutex::new(Vec::new());
     let kinds = data.kinds();
-    let renderer = {
-        let mut cache = PIPELINES.lock().unwrap();
-        match cache.iter().find(|(k, _)| *k == kinds) {
-            Some((_, r)) => r.clone(),
-            None => {
-                let r = std::sync::Arc::new(
-                    GpuRenderer::for_kinds(&gpu.ctx.device, &gpu.ctx.queue, &kinds)
-                        .expect("the render pipeline must build"),
-                );
-                cache.push((kinds, r.clone()));
-                r
-            }
-        }
-    };
-    renderer.render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {}).expect("GPU render").image
+    let mut cache = PIPELINES.lock().unwrap();
+    if let Some((_, r)) = cache.iter().find(|(k, _)| *k == kinds) {
+        return r.clone();
+    }
+    let r = Arc::new(
+        GpuRenderer::for_kinds(&gpu.ctx.device, &gpu.ctx.queue, &kinds).expect("the render pipeline must build"),
+    );
+    cache.push((kinds, r.clone()));
+    r
+}
+
+/// The ray-batch pipeline specialised to the shape kinds of `data` (kept
+/// per set of kinds).
+pub fn ray_batch_for(gpu: &Gpu, data: &SceneData) -> Arc<RayBatch> {
+    static PIPELINES: Mutex<Vec<(Vec<u32>, Arc<RayBatch>)>> = Mutex::new(Vec::new());
+    let kinds = data.kinds();
+    let mut cache = PIPELINES.lock().unwrap();
+    if let Some((_, r)) = cache.iter().find(|(k, _)| *k == kinds) {
+        return r.clone();
+    }
+    let r = Arc::new(RayBatch::for_kinds(&gpu.ctx.device, &kinds).expect("the ray-batch pipeline must build"));
+    cache.push((kinds, r.clone()));
+    r
+}
+
+/// Renders `data` on the GPU with [`renderer_for`].
+pub fn render_gpu(gpu: &Gpu, data: &SceneData) -> Image {
+    renderer_for(gpu, data).render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {}).expect("GPU render").image
 }
 
 /// Renders `data` on the CPU.
