@@ -33,6 +33,9 @@ fn every_shader_file_is_joined() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
     let mut files = Vec::new();
     walk(&root, &root, &mut files);
+    // The viewer's display and accumulation passes are programs of their own
+    // (validated by the viewer's tests)
+    files.retain(|f| !f.starts_with("viewer/"));
     files.sort();
     let mut joined: Vec<String> = shader::SHADER_FILES.iter().map(|(n, _)| n.to_string()).collect();
     joined.sort();
