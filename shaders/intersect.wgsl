@@ -31,50 +31,8 @@ fn object_ray(prim: u32, ray: Ray) -> ObjectRay {
 // unbounded primitives, so each test runs only its own shape's code
 // (lavapipe runs every branch of a dispatch under a mask).
 
-fn intersect_mesh(inst: u32, ray: Ray, t_max: f32) -> Hit {
-    let od = object_ray(inst, ray);
-    let q = ray_box_query(od.o, od.d);
-    let root = u32(primitives[inst].params.x);
-    let tri_base = primitives[inst].data_offset;
-    var best = Hit(t_max, NO_PRIMITIVE, 0u);
-    var stack: array<u32, BVH_STACK_SIZE>;
-    var stack_len = 0u;
-    var current = 0u;
-    loop {
-        let node = bvh_nodes[root + current];
-        // Visit the node if the ray enters its box before the closest hit
-        if ray_box(q, node.bounds_min, node.bounds_max, best.t) < best.t {
-            if bvh_is_leaf(node) {
-                // Test the leaf's items in order; a later one wins only if strictly nearer
-                for (var j = 0u; j < bvh_count(node); j++) {
-                    let tri = node.offset + j;
-                    let t = mesh_triangle_hit(od.o, od.d, tri_base + tri);
-                    if t > 0.0 && t < best.t {
-                        best = Hit(t, inst, hit_tag(tri, HIT_OPEN));
-                    }
-                }
-            } else if stack_len < BVH_STACK_SIZE {
-                // Go to the near child, pushing the far one
-                if bvh_dir_is_neg(q, bvh_axis(node)) {
-                    stack[stack_len] = current + 1u;
-                    current = node.offset;
-                } else {
-                    stack[stack_len] = node.offset;
-                    current = current + 1u;
-                }
-                stack_len++;
-                continue;
-            }
-        }
-        // Resume at the most recently pushed far child
-        if stack_len == 0u {
-            break;
-        }
-        stack_len--;
-        current = stack[stack_len];
-    }
-    return best;
-}
+// intersect_mesh, the walk of a mesh instance's BVH, is generated with the
+// same walk as the per-kind ones (src/gpu/shader.rs, bvh_walk).
 
 fn hit_material(prim: u32, tag: u32) -> u32 {
     if primitives[prim].kind == SHAPE_MESH && (primitives[prim].flags & FLAG_MESH_MATERIALS) != 0u {

@@ -80,7 +80,7 @@ fn expect(data: &SceneData, ray: Ray, want: Option<(f64, DVec3)>) -> (Ray, Optio
 /// The same rays through the GPU ray batch, against the same expectations.
 fn check_gpu(data: &SceneData, cases: &[(Ray, Option<(f64, DVec3)>)]) {
     let Some(gpu) = common::gpu() else { return };
-    let batch = common::ray_batch_for(gpu, &data);
+    let batch = common::ray_batch_for(gpu, data);
     let rays: Vec<Ray> = cases.iter().map(|c| c.0).collect();
     let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, data, &rays).expect("GPU ray batch");
     for ((ray, want), h) in cases.iter().zip(&hits) {
@@ -364,7 +364,7 @@ fn bad_trees_are_refused_with_located_errors() {
     assert_eq!(code, 2);
     assert!(err.contains(":4:8:") && err.contains("nests too deep"), "{err}");
     // Too many intervals: a union of nine spheres inside an intersection
-    let spheres = vec!["{ type = \"sphere\" }"; 9].join(", ");
+    let spheres = ["{ type = \"sphere\" }"; 9].join(", ");
     let (code, err) = render_error(&format!(
         "[[object]]\ntype = \"intersection\"\nchildren = [{{ type = \"box\" }}, {{ type = \"union\", children = [{spheres}] }}]\n"
     ));

@@ -453,9 +453,16 @@ mod tests {
         assert!((BVH_FAR_SCALE as f64 - expected).abs() < f32::EPSILON as f64);
     }
 
-    /// A compute kernel running the documented traversal loop over balls,
-    /// appended to `shaders/bvh.wgsl`: the pattern the generated loops follow.
-    const TRAVERSAL_KERNEL: &str = r#"
+    /// A compute kernel running the renderers' generated walk
+    /// (`gpu::shader::bvh_walk`) over balls, appended to `shaders/bvh.wgsl`.
+    fn traversal_kernel() -> String {
+        let leaf = "let t = ray_ball(balls[item], ray.o, ray.d);\nif t > 0.0 && t < closest {\n    closest = t;\n    hit_item = item;\n    if ray.any != 0u {\n        hits[id.x] = vec2<u32>(bitcast<u32>(closest), hit_item);\n        return;\n    }\n}\n";
+        let walk = crate::gpu::shader::bvh_walk(4, "0u", "closest", None, leaf);
+        format!("{}{walk}{}", TRAVERSAL_KERNEL_HEAD, TRAVERSAL_KERNEL_TAIL)
+    }
+
+    /// [`traversal_kernel`] up to its walk.
+    const TRAVERSAL_KERNEL_HEAD: &str = r#"
 struct TestRay {
     o: vec3<f32>,
     t_max: f32,
@@ -501,58 +508,24 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
     var stack: array<u32, BVH_STACK_SIZE>;
     var stack_len = 0u;
     var current = 0u;
-    loop {
-        let node = bvh_nodes[current];
-        // Visit the node if the ray enters its box before the closest hit
-        if ray_box(q, node.bounds_min, node.bounds_max, closest) < closest {
-            if bvh_is_leaf(node) {
-                // Test the leaf's items in order; a later one wins only if strictly nearer
-                for (var i = 0u; i < bvh_count(node); i++) {
-                    let item = node.offset + i;
-                    let t = ray_ball(balls[item], ray.o, ray.d);
-                    if t > 0.0 && t < closest {
-                        closest = t;
-                        hit_item = item;
-                        if ray.any != 0u {
-                            hits[id.x] = vec2<u32>(bitcast<u32>(closest), hit_item);
-                            return;
-                        }
-                    }
-                }
-            } else if stack_len < BVH_STACK_SIZE {
-                // Go to the near child, pushing the far one
-                if bvh_dir_is_neg(q, bvh_axis(node)) {
-                    stack[stack_len] = current + 1u;
-                    current = node.offset;
-                } else {
-                    stack[stack_len] = node.offset;
-                    current = current + 1u;
-                }
-                stack_len++;
-                continue;
-            }
-        }
-        // Resume at the most recently pushed far child
-        if stack_len == 0u {
-            break;
-        }
-        stack_len--;
-        current = stack[stack_len];
-    }
+"#;
+
+    /// [`traversal_kernel`] after its walk.
+    const TRAVERSAL_KERNEL_TAIL: &str = r#"
     hits[id.x] = vec2<u32>(bitcast<u32>(closest), hit_item);
 }
 "#;
 
     #[test]
     fn wgsl_traversal_kernel_validates() {
-        let src = format!("{}{TRAVERSAL_KERNEL}", include_str!("../../shaders/bvh.wgsl"));
+        let src = format!("{}{}", include_str!("../../shaders/bvh.wgsl"), traversal_kernel());
         let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
         naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
             .validate(&module)
             .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
     }
 
-    /// Runs [`TRAVERSAL_KERNEL`] on the device: per ray `(o, t_max, d, any)`,
+    /// Runs [`traversal_kernel`] on the device: per ray `(o, t_max, d, any)`,
     /// the hit's `t` bits and item (`u32::MAX` for none).
     fn run_kernel(
         ctx: &crate::gpu::context::GpuContext,
@@ -562,7 +535,7 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
     ) -> Vec<[u32; 2]> {
         use wgpu::util::DeviceExt;
         let device = &ctx.device;
-        let src = format!("{}{TRAVERSAL_KERNEL}", include_str!("../../shaders/bvh.wgsl"));
+        let src = format!("{}{}", include_str!("../../shaders/bvh.wgsl"), traversal_kernel());
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("bvh test"),
             source: wgpu::ShaderSource::Wgsl(src.into()),

@@ -29,21 +29,22 @@ fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntr
 impl RayBatch {
     /// Builds the pipeline for every shape kind.
     pub fn new(device: &wgpu::Device) -> Result<Self, Error> {
-        Self::for_kinds(device, &shader::all_kinds())
+        Self::for_kinds(device, &shader::all_kinds(), &shader::all_kinds())
     }
 
     /// Builds the pipeline for the shape kinds `data` holds (much faster to
     /// compile on lavapipe than the program for every kind).
     pub fn for_scene(device: &wgpu::Device, data: &SceneData) -> Result<Self, Error> {
-        Self::for_kinds(device, &data.kinds())
+        Self::for_kinds(device, &data.kinds(), &data.walked_kinds())
     }
 
-    /// Builds the pipeline for the shape kinds `kinds`.
-    pub fn for_kinds(device: &wgpu::Device, kinds: &[u32]) -> Result<Self, Error> {
+    /// Builds the pipeline for the shape kinds `kinds`, those in `walked`
+    /// with a BVH.
+    pub fn for_kinds(device: &wgpu::Device, kinds: &[u32], walked: &[u32]) -> Result<Self, Error> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("glint ray batch"),
-            source: wgpu::ShaderSource::Wgsl(shader::source_for(kinds).into()),
+            source: wgpu::ShaderSource::Wgsl(shader::source_for(kinds, walked).into()),
         });
         let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

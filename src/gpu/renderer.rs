@@ -80,22 +80,24 @@ impl GpuRenderer {
     /// Shader or pipeline validation errors come back as [`Error::Gpu`].
     /// The pipeline handles every shape kind; see [`GpuRenderer::for_scene`].
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, Error> {
-        Self::for_kinds(device, queue, &shader::all_kinds())
+        Self::for_kinds(device, queue, &shader::all_kinds(), &shader::all_kinds())
     }
 
     /// A pipeline specialised to the shape kinds `data` holds: much faster
     /// on drivers that run every branch under a mask (lavapipe), and a
     /// smaller program everywhere.
     pub fn for_scene(device: &wgpu::Device, queue: &wgpu::Queue, data: &SceneData) -> Result<Self, Error> {
-        Self::for_kinds(device, queue, &data.kinds())
+        Self::for_kinds(device, queue, &data.kinds(), &data.walked_kinds())
     }
 
-    /// A pipeline for the shape kinds `kinds` (tags).
-    pub fn for_kinds(device: &wgpu::Device, queue: &wgpu::Queue, kinds: &[u32]) -> Result<Self, Error> {
+    /// A pipeline for the shape kinds `kinds` (tags), those in `walked`
+    /// with a BVH (see `SceneData::walked_kinds`; a scene with a BVH for a
+    /// kind not in `walked` would miss that kind's bounded primitives).
+    pub fn for_kinds(device: &wgpu::Device, queue: &wgpu::Queue, kinds: &[u32], walked: &[u32]) -> Result<Self, Error> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("glint render"),
-            source: wgpu::ShaderSource::Wgsl(shader::source_for(kinds).into()),
+            source: wgpu::ShaderSource::Wgsl(shader::source_for(kinds, walked).into()),
         });
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glint render"),

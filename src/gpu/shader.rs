@@ -165,14 +165,16 @@ pub fn all_kinds() -> Vec<u32> {
 }
 
 /// The generated code that depends on the shape kinds, for the kinds in
-/// `kinds` only: `closest_hit` and `any_hit` with one loop per kind over its
-/// range of the kind-sorted primitives (twins of the single loops of
-/// `cpu::intersect`, which visit the primitives in the same order), and the
-/// dispatch of `shape_surface` and `shading_normal`. A kind the scene lacks
-/// is left out altogether (its functions stay, unused): drivers that run
-/// every branch under a mask, lavapipe among them, would otherwise run each
-/// shape's code for every primitive tested.
-pub fn dispatch(kinds: &[u32]) -> String {
+/// `kinds` only: `closest_hit` and `any_hit` with, per kind, the walk of its
+/// BVH (only for the kinds in `walked`, those that have one) and a loop
+/// over its other primitives (twins of `cpu::intersect`, which visits the
+/// primitives in the same order), the mesh walk, and the dispatch of
+/// `shape_surface` and `shading_normal`. A kind the scene lacks is left out
+/// altogether (its functions stay, unused): drivers that run every branch
+/// under a mask, lavapipe among them, would otherwise run each shape's code
+/// for every primitive tested, and even a walk that never runs costs
+/// lavapipe a third of the showcase's tracing time.
+pub fn dispatch(kinds: &[u32], walked: &[u32]) -> String {
     let present: Vec<_> = SHAPE_DISPATCH.iter().filter(|k| kinds.contains(&k.0)).collect();
     let chain = |call: fn(&(u32, &'static str, &'static str, &'static str)) -> &'static str| {
         let mut s = String::new();
@@ -201,6 +203,17 @@ pub fn dispatch(kinds: &[u32]) -> String {
     }
     if kinds.contains(&SHAPE_MESH) {
         s.push_str(&format!("fn hit_kind_{SHAPE_MESH}(i: u32, ray: Ray, closest: f32) -> Hit {{\n    return intersect_mesh(i, ray, closest);\n}}\n\n"));
+        // The nearest triangle of a mesh instance: the walk of the mesh's
+        // BVH in its object space (twin of cpu::intersect::intersect_mesh)
+        s.push_str("fn intersect_mesh(inst: u32, ray: Ray, t_max: f32) -> Hit {\n    let od = object_ray(inst, ray);\n    let q = ray_box_query(od.o, od.d);\n    let root = u32(primitives[inst].params.x);\n    let tri_base = primitives[inst].data_offset;\n    var best = Hit(t_max, NO_PRIMITIVE, 0u);\n    var stack: array<u32, BVH_STACK_SIZE>;\n    var stack_len = 0u;\n    var current = 0u;\n");
+        s.push_str(&bvh_walk(
+            4,
+            "root",
+            "best.t",
+            None,
+            "let t = mesh_triangle_hit(od.o, od.d, tri_base + item);\nif t > 0.0 && t < best.t {\n    best = Hit(t, inst, hit_tag(item, HIT_OPEN));\n}\n",
+        ));
+        s.push_str("    return best;\n}\n\n");
     }
 
     // Per kind, in the order of the kind tags (the CPU's order): the walk of
@@ -216,20 +229,27 @@ pub fn dispatch(kinds: &[u32]) -> String {
                 at("kind_bounded", k),
                 at("kind_bvh", k)
             ));
-            s.push_str(&format!(
-                "        var stack: array<u32, BVH_STACK_SIZE>;\n        var stack_len = 0u;\n        var current = 0u;\n        loop {{\n            if bounded <= start {{\n                break;\n            }}\n            let node = bvh_nodes[root + current];\n            // Visit the node if the ray enters its box before the closest hit\n            if ray_box(q, node.bounds_min, node.bounds_max, {closest}) < {closest} {{\n                if bvh_is_leaf(node) {{\n                    // Test the leaf's items in order; a later one wins only if strictly nearer\n                    for (var j = 0u; j < bvh_count(node); j++) {{\n                        let h = hit_kind_{k}(start + node.offset + j, ray, {closest});\n{on_hit}                    }}\n                }} else if stack_len < BVH_STACK_SIZE {{\n                    // Go to the near child, pushing the far one\n                    if bvh_dir_is_neg(q, bvh_axis(node)) {{\n                        stack[stack_len] = current + 1u;\n                        current = node.offset;\n                    }} else {{\n                        stack[stack_len] = node.offset;\n                        current = current + 1u;\n                    }}\n                    stack_len++;\n                    continue;\n                }}\n            }}\n            // Resume at the most recently pushed far child\n            if stack_len == 0u {{\n                break;\n            }}\n            stack_len--;\n            current = stack[stack_len];\n        }}\n"
-            ));
-            s.push_str(&format!(
-                "        for (var i = bounded; i < end; i++) {{\n            let h = hit_kind_{k}(i, ray, {closest});\n    {on_hit}        }}\n    }}\n"
-            ));
+            s.push_str("        stack_len = 0u;\n        current = 0u;\n");
+            let leaf = format!("let h = hit_kind_{k}(start + item, ray, {closest});\n{on_hit}");
+            if walked.contains(&k) {
+                s.push_str(&bvh_walk(8, "root", closest, Some("bounded <= start"), &leaf));
+            }
+            s.push_str(&format!("        for (var i = bounded; i < end; i++) {{\n            let h = hit_kind_{k}(i, ray, {closest});\n"));
+            s.push_str(&indent(on_hit, 12));
+            s.push_str("        }\n    }\n");
         }
         s
     };
+    // One traversal stack for all the kinds' walks: WGSL zeroes every
+    // function variable, and lavapipe pays for each one
+    let walk_vars = "    var stack: array<u32, BVH_STACK_SIZE>;\n    var stack_len = 0u;\n    var current = 0u;\n";
     s.push_str("fn closest_hit(ray: Ray, t_max: f32) -> Hit {\n    var best = Hit(t_max, NO_PRIMITIVE, 0u);\n    let q = ray_box_query(ray.origin, ray.direction);\n");
-    s.push_str(&blocks("best.t", "                        if h.t > 0.0 && h.t < best.t {\n                            best = h;\n                        }\n"));
+    s.push_str(walk_vars);
+    s.push_str(&blocks("best.t", "if h.t > 0.0 && h.t < best.t {\n    best = h;\n}\n"));
     s.push_str("    return best;\n}\n\n");
     s.push_str("fn any_hit(ray: Ray, t_max: f32) -> bool {\n    let q = ray_box_query(ray.origin, ray.direction);\n");
-    s.push_str(&blocks("t_max", "                        if h.t > 0.0 && h.t < t_max {\n                            return true;\n                        }\n"));
+    s.push_str(walk_vars);
+    s.push_str(&blocks("t_max", "if h.t > 0.0 && h.t < t_max {\n    return true;\n}\n"));
     s.push_str("    return false;\n}\n\n");
     // The leaves of CSG trees, dispatched on their kind
     s.push_str("fn csg_leaf_hits(prim: u32, ray: Ray) -> HitList {\n");
@@ -257,22 +277,48 @@ pub fn dispatch(kinds: &[u32]) -> String {
     s
 }
 
-/// The complete WGSL program for a scene holding the shape kinds `kinds`:
+/// `code` with every line indented by `n` spaces.
+fn indent(code: &str, n: usize) -> String {
+    code.lines().map(|l| if l.is_empty() { "\n".to_owned() } else { format!("{:n$}{l}\n", "") }).collect()
+}
+
+/// The WGSL walk of one BVH, step for step as `bvh::traverse` documents it
+/// (its visiting order is what makes both paths break ties alike), at
+/// indent `n`: nodes from `bvh_nodes[root]` on, culled against `closest`,
+/// `leaf` run for each item of a reached leaf with `item` (relative to the
+/// BVH's first item) in scope; `guard`, when given, skips the walk. The
+/// caller declares `q` (the ray's `RayBoxQuery`), `stack`, `stack_len` and
+/// `current` (both 0).
+pub fn bvh_walk(n: usize, root: &str, closest: &str, guard: Option<&str>, leaf: &str) -> String {
+    let mut body = String::from("loop {\n");
+    if let Some(guard) = guard {
+        body.push_str(&format!("    if {guard} {{\n        break;\n    }}\n"));
+    }
+    body.push_str(&format!(
+        "    let node = bvh_nodes[{root} + current];\n    // Visit the node if the ray enters its box before the closest hit\n    if ray_box(q, node.bounds_min, node.bounds_max, {closest}) < {closest} {{\n        if bvh_is_leaf(node) {{\n            // Test the leaf's items in order; a later one wins only if strictly nearer\n            for (var j = 0u; j < bvh_count(node); j++) {{\n                let item = node.offset + j;\n"
+    ));
+    body.push_str(&indent(leaf, 16));
+    body.push_str("            }\n        } else if stack_len < BVH_STACK_SIZE {\n            // Go to the near child, pushing the far one\n            if bvh_dir_is_neg(q, bvh_axis(node)) {\n                stack[stack_len] = current + 1u;\n                current = node.offset;\n            } else {\n                stack[stack_len] = node.offset;\n                current = current + 1u;\n            }\n            stack_len++;\n            continue;\n        }\n    }\n    // Resume at the most recently pushed far child\n    if stack_len == 0u {\n        break;\n    }\n    stack_len--;\n    current = stack[stack_len];\n}\n");
+    indent(&body, n)
+}
+
+/// The complete WGSL program for a scene holding the shape kinds `kinds`,
+/// those in `walked` with a BVH:
 /// the prelude, then each file in order, each headed by a comment naming it
 /// so naga's error locations can be traced, then the generated dispatch.
-pub fn source_for(kinds: &[u32]) -> String {
+pub fn source_for(kinds: &[u32], walked: &[u32]) -> String {
     let mut s = prelude();
     for (name, text) in SHADER_FILES {
         s.push_str(&format!("\n// ---- shaders/{name} ----\n"));
         s.push_str(text);
     }
-    s.push_str(&dispatch(kinds));
+    s.push_str(&dispatch(kinds, walked));
     s
 }
 
 /// The complete WGSL program for every shape kind.
 pub fn source() -> String {
-    source_for(&all_kinds())
+    source_for(&all_kinds(), &all_kinds())
 }
 
 /// Parses and validates the program with naga, returning the module or a

@@ -9,9 +9,15 @@ use super::transform::normal_from_object;
 use super::{Camera, CsgNode, Light, Object, Scene};
 use crate::bvh::bounds::{object_bounds, world_bounds};
 use crate::bvh::{Aabb, Bvh, GpuBvhNode};
+use crate::cpu::intersect::kind_range;
 use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::gpu::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
+
+/// Kinds with fewer bounded primitives than this get no BVH: their
+/// primitives are all tested in the plain loop (on lavapipe a walk costs
+/// more than the handful of tests it would save).
+pub const MIN_BVH_ITEMS: usize = 8;
 
 /// Per-render settings that override the scene file (command-line flags).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -251,8 +257,10 @@ impl SceneData {
         let mut kind_bvh = [0u32; 16];
         for (k, records) in by_kind.iter().enumerate() {
             kind_start[k] = primitives.len() as u32;
+            // A kind with only a few bounded primitives is cheaper to loop over
+            let few = records.iter().filter(|r| r.1.is_some()).count() < MIN_BVH_ITEMS;
             let (bounded, unbounded): (Vec<&(GpuPrimitive, Option<Aabb>)>, Vec<_>) =
-                records.iter().partition(|r| r.1.is_some());
+                records.iter().partition(|r| r.1.is_some() && !few);
             let boxes: Vec<Aabb> = bounded.iter().filter_map(|r| r.1).collect();
             let bvh = Bvh::new(&boxes);
             kind_bvh[k] = bvh_nodes.len() as u32;
@@ -315,6 +323,17 @@ impl SceneData {
         kinds.sort_unstable();
         kinds.dedup();
         kinds
+    }
+
+    /// The kinds whose top-level primitives have a BVH (the others are
+    /// tested in plain loops), sorted.
+    pub fn walked_kinds(&self) -> Vec<u32> {
+        (0..16)
+            .filter(|&k| {
+                let (start, bounded, _, _) = kind_range(&self.frame, k);
+                bounded > start
+            })
+            .collect()
     }
 
     /// Image width in pixels.

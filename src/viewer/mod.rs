@@ -245,7 +245,7 @@ struct Viewer {
     accumulate: AccumulatePass,
     accumulate_group: wgpu::BindGroup,
     renderer: GpuRenderer,
-    kinds: Vec<u32>,
+    kinds: (Vec<u32>, Vec<u32>),
     scene: Scene,
     scene_path: PathBuf,
     data: SceneData,
@@ -337,7 +337,7 @@ impl Viewer {
         };
         let data = build(&scene, size, order.spp, &scene.camera);
         let renderer = GpuRenderer::for_scene(&gpu.gpu.device, &gpu.gpu.queue, &data)?;
-        let kinds = data.kinds();
+        let kinds = (data.kinds(), data.walked_kinds());
         let (buffers, sums, preview, bind_group) = allocate(&gpu.gpu.device, &renderer, &display, &data)?;
         let accumulate_group = accumulate.bind(&gpu.gpu.device, buffers.tile_pixels(), &sums);
         println!(
@@ -444,7 +444,7 @@ impl Viewer {
         };
         let data = build(&scene, self.size, self.order.spp, &self.controller.camera);
         // Rebuild the pipeline only when the shape kinds change
-        let kinds = data.kinds();
+        let kinds = (data.kinds(), data.walked_kinds());
         if kinds != self.kinds {
             match GpuRenderer::for_scene(self.device(), self.queue(), &data) {
                 Ok(r) => {
