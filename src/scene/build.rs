@@ -14,9 +14,9 @@ use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::gpu::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 
-/// Kinds with fewer bounded primitives than this get no BVH: their
-/// primitives are all tested in the plain loop (on lavapipe a walk costs
-/// more than the handful of tests it would save).
+/// Kinds with fewer bounded primitives than this get no BVH (CSG trees
+/// excepted): their primitives are all tested in the plain loop (on
+/// lavapipe a walk costs more than the handful of tests it would save).
 pub const MIN_BVH_ITEMS: usize = 8;
 
 /// Per-render settings that override the scene file (command-line flags).
@@ -257,8 +257,11 @@ impl SceneData {
         let mut kind_bvh = [0u32; 16];
         for (k, records) in by_kind.iter().enumerate() {
             kind_start[k] = primitives.len() as u32;
-            // A kind with only a few bounded primitives is cheaper to loop over
-            let few = records.iter().filter(|r| r.1.is_some()).count() < MIN_BVH_ITEMS;
+            // A kind with only a few bounded primitives is cheaper to loop
+            // over; CSG trees are dear enough that even one is worth its box
+            // test (a mesh instance's walk starts with its mesh's box anyway)
+            let min = if k == SHAPE_CSG as usize { 1 } else { MIN_BVH_ITEMS };
+            let few = records.iter().filter(|r| r.1.is_some()).count() < min;
             let (bounded, unbounded): (Vec<&(GpuPrimitive, Option<Aabb>)>, Vec<_>) =
                 records.iter().partition(|r| r.1.is_some() && !few);
             let boxes: Vec<Aabb> = bounded.iter().filter_map(|r| r.1).collect();
