@@ -153,3 +153,30 @@ fn gpu_bvh_traversal_matches_the_cpu_ray_by_ray() {
     // Grazing rays may flip between hit and miss in f32
     assert!(disagree as f64 <= 2e-4 * rays.len() as f64, "{disagree} rays disagree");
 }
+
+#[test]
+fn a_thousand_instances_store_their_mesh_once() {
+    // 1000 instances of one generated mesh on a 10 x 10 x 10 grid
+    let mut s = String::from("[camera]\nposition = [0, 0, 60]\n");
+    for i in 0..1000 {
+        let (x, y, z) =
+            ((i % 10) as f32 * 3.0 - 13.5, ((i / 10) % 10) as f32 * 3.0 - 13.5, (i / 100) as f32 * 3.0 - 13.5);
+        s.push_str(&format!(
+            "[[object]]\ntype = \"mesh\"\ngenerate = \"sphere\"\ntriangles = 5000\ntransform = [{{ rotate_y = {i} }}, {{ translate = [{x}, {y}, {z}] }}]\n"
+        ));
+    }
+    let scene = common::parse(&s);
+    assert_eq!((scene.meshes.len(), scene.instances.len()), (1, 1000));
+    let data = SceneData::build(&scene, &RenderOptions::default());
+    let triangles = scene.meshes[0].mesh.triangles.len();
+    assert_eq!(data.mesh_triangles.len(), triangles, "the triangles are stored once");
+    assert_eq!(data.frame.num_primitives, 1000);
+    // The instances' BVH sends rays down the grid's columns to the right sphere
+    for (x, y) in [(-13.5f32, -13.5f32), (1.5, 4.5), (13.5, 10.5)] {
+        let ray = Ray::new(Vec3::new(x, y, 60.0), Vec3::new(0.0, 0.0, -1.0));
+        let b = brute_force(&data, &ray);
+        let h = closest_hit(&data, &ray, T_FAR);
+        assert_eq!((h.t.to_bits(), h.prim), (b.t.to_bits(), b.prim));
+        assert!((h.t - (60.0 - 13.5 - 1.0)).abs() < 0.02, "ray at ({x}, {y}) hit at {}", h.t);
+    }
+}
