@@ -369,11 +369,11 @@ pub fn leaf_interval_bound(shape: &Shape) -> u32 {
     }
 }
 
-/// Builds the postfix program of a tree: `emit(CSG_LEAF, leaf)` for a leaf,
-/// children left to right with `emit(op, 0)` after each child from the
-/// second on. The program, as stored: one vec4 of header (instruction
-/// count), then one vec4 per instruction (opcode, operand), as f32 values
-/// (exact below 2^24; no bit casts, which some drivers flush as
+/// The postfix program of a tree (written by `scene::build`): `(CSG_LEAF,
+/// leaf index)` for a leaf; a node's children left to right with `(op, 0)`
+/// after each child from the second on. As stored: one vec4 of header (the
+/// instruction count), then one vec4 per instruction (opcode, operand), as
+/// f32 values (exact below 2^24; no bit casts, which some drivers flush as
 /// denormals).
 pub mod program {
     use glam::Vec4;
