@@ -4,6 +4,7 @@
 
 use wgpu::util::DeviceExt;
 
+use super::compute_buffer_entry;
 use super::layout::{GpuBatchHit, GpuFrame};
 use super::renderer::map_read;
 use super::shader::{self, RAY_BATCH_ENTRY_POINT};
@@ -15,15 +16,6 @@ use crate::scene::build::SceneData;
 pub struct RayBatch {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
-}
-
-fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
-        count: None,
-    }
 }
 
 impl RayBatch {
@@ -50,14 +42,14 @@ impl RayBatch {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glint ray batch"),
             entries: &[
-                entry(0, wgpu::BufferBindingType::Uniform),
-                entry(1, storage(true)),
-                entry(6, storage(true)),
-                entry(7, storage(true)),
-                entry(8, storage(false)),
-                entry(9, storage(true)),
-                entry(10, storage(true)),
-                entry(11, storage(true)),
+                compute_buffer_entry(0, wgpu::BufferBindingType::Uniform),
+                compute_buffer_entry(1, storage(true)),
+                compute_buffer_entry(6, storage(true)),
+                compute_buffer_entry(7, storage(true)),
+                compute_buffer_entry(8, storage(false)),
+                compute_buffer_entry(9, storage(true)),
+                compute_buffer_entry(10, storage(true)),
+                compute_buffer_entry(11, storage(true)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

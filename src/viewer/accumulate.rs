@@ -10,6 +10,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::gpu::compute_buffer_entry;
+
 /// The accumulate shader's source.
 pub const ACCUMULATE_WGSL: &str = include_str!("../../shaders/viewer/accumulate.wgsl");
 
@@ -39,15 +41,6 @@ pub struct AccumulatePass {
     uniform: wgpu::Buffer,
 }
 
-fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
-        count: None,
-    }
-}
-
 impl AccumulatePass {
     /// Builds the pipeline.
     pub fn new(device: &wgpu::Device) -> Self {
@@ -58,9 +51,9 @@ impl AccumulatePass {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glint accumulate"),
             entries: &[
-                entry(0, wgpu::BufferBindingType::Uniform),
-                entry(1, wgpu::BufferBindingType::Storage { read_only: true }),
-                entry(2, wgpu::BufferBindingType::Storage { read_only: false }),
+                compute_buffer_entry(0, wgpu::BufferBindingType::Uniform),
+                compute_buffer_entry(1, wgpu::BufferBindingType::Storage { read_only: true }),
+                compute_buffer_entry(2, wgpu::BufferBindingType::Storage { read_only: false }),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
