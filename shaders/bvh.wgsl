@@ -1,52 +1,10 @@
 // BVH nodes and the ray-box test. Twin: src/bvh/traverse.rs (algorithm and
-// visiting order) and src/bvh/mod.rs (node layout). Self-contained: it uses
-// nothing from the other shader files.
+// visiting order) and src/bvh/mod.rs (node layout). It uses nothing from the
+// other shader files but the prelude's constants (BVH_STACK_SIZE,
+// BVH_MIN_DIR, BVH_BOX_MISS, BVH_FAR_SCALE, from the Rust ones).
 //
-// The traversal loop is generated per shape kind (WGSL has no closures) and
-// follows src/bvh/traverse.rs::traverse step for step, with node indices
-// offset by the BVH's node base and item indices by its item base:
-//
-//   var closest = t_max;
-//   var stack: array<u32, BVH_STACK_SIZE>;
-//   var stack_len = 0u;
-//   var current = 0u;
-//   loop {
-//       let node = bvh_nodes[node_base + current];
-//       // Visit the node if the ray enters its box before the closest hit
-//       if ray_box(q, node.bounds_min, node.bounds_max, closest) < closest {
-//           if bvh_is_leaf(node) {
-//               // Test the leaf's items in order; a later one wins only if strictly nearer
-//               for (var i = 0u; i < bvh_count(node); i++) {
-//                   item = item_base + node.offset + i; t = <test item>;
-//                   if t > 0.0 && t < closest { closest = t; <record item>; <any: return> }
-//               }
-//           } else if stack_len < BVH_STACK_SIZE {
-//               // Go to the near child, pushing the far one
-//               if bvh_dir_is_neg(q, bvh_axis(node)) {
-//                   stack[stack_len] = current + 1u; current = node.offset;
-//               } else {
-//                   stack[stack_len] = node.offset; current = current + 1u;
-//               }
-//               stack_len++;
-//               continue;
-//           }
-//       }
-//       // Resume at the most recently pushed far child
-//       if stack_len == 0u { break; }
-//       stack_len--;
-//       current = stack[stack_len];
-//   }
-
-// The most items in one leaf (BVH_MAX_LEAF_SIZE in src/bvh/mod.rs)
-const BVH_MAX_LEAF_SIZE: u32 = 4u;
-// Entries in the traversal stack; no leaf is deeper (src/bvh/mod.rs)
-const BVH_STACK_SIZE: u32 = 32u;
-// Direction components smaller than this are replaced before inverting
-const BVH_MIN_DIR: f32 = 1.0e-30;
-// What ray_box returns for a missed box: larger than any t_max (T_FAR included)
-const BVH_BOX_MISS: f32 = 3.0e38;
-// 1 + 2 gamma(3) (pbrt-v4): grows the far distance so rounding never culls a touched box
-const BVH_FAR_SCALE: f32 = 1.0000003576278687;
+// The walk itself is generated (WGSL has no closures) by
+// src/gpu/shader.rs::bvh_walk, step for step as src/bvh/traverse.rs::traverse.
 
 // One flattened node, 32 bytes (GpuBvhNode). Interior: left child = this
 // index + 1, right child = offset, count_axis = split axis (count 0). Leaf:

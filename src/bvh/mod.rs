@@ -295,13 +295,14 @@ mod tests {
     use super::*;
     use naga::{Expression, Literal};
 
-    /// `shaders/bvh.wgsl`, parsed and validated on its own.
+    /// `shaders/bvh.wgsl` after the prelude of constants, parsed and
+    /// validated without the other shader files.
     fn bvh_module() -> naga::Module {
-        let src = include_str!("../../shaders/bvh.wgsl");
-        let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
+        let src = format!("{}{}", crate::gpu::shader::prelude(), include_str!("../../shaders/bvh.wgsl"));
+        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
         naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
             .validate(&module)
-            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
         module
     }
 

@@ -454,7 +454,7 @@ mod tests {
     }
 
     /// A compute kernel running the renderers' generated walk
-    /// (`gpu::shader::bvh_walk`) over balls, appended to `shaders/bvh.wgsl`.
+    /// (`gpu::shader::bvh_walk`) over balls, appended to the prelude and `shaders/bvh.wgsl`.
     fn traversal_kernel() -> String {
         let leaf = "let t = ray_ball(balls[item], ray.o, ray.d);\nif t > 0.0 && t < closest {\n    closest = t;\n    hit_item = item;\n    if ray.any != 0u {\n        hits[id.x] = vec2<u32>(bitcast<u32>(closest), hit_item);\n        return;\n    }\n}\n";
         let walk = crate::gpu::shader::bvh_walk(4, "0u", "closest", None, leaf);
@@ -518,7 +518,12 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
 
     #[test]
     fn wgsl_traversal_kernel_validates() {
-        let src = format!("{}{}", include_str!("../../shaders/bvh.wgsl"), traversal_kernel());
+        let src = format!(
+            "{}{}{}",
+            crate::gpu::shader::prelude(),
+            include_str!("../../shaders/bvh.wgsl"),
+            traversal_kernel()
+        );
         let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
         naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
             .validate(&module)
@@ -535,7 +540,12 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
     ) -> Vec<[u32; 2]> {
         use wgpu::util::DeviceExt;
         let device = &ctx.device;
-        let src = format!("{}{}", include_str!("../../shaders/bvh.wgsl"), traversal_kernel());
+        let src = format!(
+            "{}{}{}",
+            crate::gpu::shader::prelude(),
+            include_str!("../../shaders/bvh.wgsl"),
+            traversal_kernel()
+        );
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("bvh test"),
             source: wgpu::ShaderSource::Wgsl(src.into()),

@@ -307,7 +307,10 @@ fn validate_mesh(
     if let Err(problem) = check_placement(&world_from_object) {
         return ctx.err(obj.span(), format!("{label}: {}", describe(problem)));
     }
-    let material = object_material(ctx, label, o, mats)?.or(inherited.forced);
+    // A mesh in a top-level union that names a material takes it (index 0,
+    // the default, means no node above named one: the file's materials show)
+    let from_node = (inherited.material != 0).then_some(inherited.material);
+    let material = object_material(ctx, label, o, mats)?.or(from_node);
     Ok(MeshInstance { mesh, world_from_object, material })
 }
 
