@@ -1,4 +1,4 @@
-// Shared records and bindings. Twin: src/gpu/layout.rs, where each struct is
+// Shared records and bindings. Twin: src/shared/records.rs, where each struct is
 // defined once with the same member names; the layout test checks every
 // offset and size against naga's layout of these declarations.
 
@@ -32,13 +32,12 @@ struct Light {
     _pad: array<u32, 3>,
 }
 
+// What changes from frame to frame: camera, image size, tile, samples.
 struct Frame {
     camera_origin: vec4<f32>,
     camera_forward: vec4<f32>,
     camera_right: vec4<f32>,
     camera_up: vec4<f32>,
-    background: vec4<f32>,
-    ambient_light: vec4<f32>,
     width: u32,
     height: u32,
     tile_x: u32,
@@ -48,16 +47,22 @@ struct Frame {
     spp: u32,
     sample_base: u32,
     max_depth: u32,
+    pass_samples: u32,
+    accumulate: u32,
+    _pad: u32,
+}
+
+// What is fixed for a scene: lighting settings and the kind tables.
+struct Scene {
+    background: vec4<f32>,
+    ambient_light: vec4<f32>,
     num_primitives: u32,
     num_lights: u32,
     min_weight: f32,
-    pass_samples: u32,
-    accumulate: u32,
-    _pad0: u32,
-    _pad1: u32,
-    kind_start: array<vec4<u32>, 4>,
-    kind_bounded: array<vec4<u32>, 4>,
-    kind_bvh: array<vec4<u32>, 4>,
+    _pad: u32,
+    kind_start: array<vec4<u32>, KIND_TABLE_VEC4S>,
+    kind_bounded: array<vec4<u32>, KIND_TABLE_VEC4S>,
+    kind_bvh: array<vec4<u32>, KIND_TABLE_VEC4S>,
 }
 
 // The nearest hit of one ray of a batch (see ray_batch.wgsl).
@@ -78,6 +83,7 @@ struct RayCounters {
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(12) var<uniform> scene: Scene;
 @group(0) @binding(1) var<storage, read> primitives: array<Primitive>;
 @group(0) @binding(2) var<storage, read> materials: array<Material>;
 @group(0) @binding(3) var<storage, read> lights: array<Light>;

@@ -18,7 +18,7 @@ fn shade_local(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, v: v
     let color = mat.color.xyz;
     var diffuse_sum = vec3<f32>(0.0);
     var specular_sum = vec3<f32>(0.0);
-    for (var i = 0u; i < frame.num_lights; i++) {
+    for (var i = 0u; i < scene.num_lights; i++) {
         let ls = light_direction(i, p);
         let l = ls.l;
         let n_dot_l = dot(ns, l);
@@ -40,6 +40,6 @@ fn shade_local(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, v: v
             specular_sum += radiance * pow(r_dot_v, mat.shininess);
         }
     }
-    let ambient = mat.ambient * color * frame.ambient_light.xyz;
+    let ambient = mat.ambient * color * scene.ambient_light.xyz;
     return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * diffuse_sum) + mat.specular * specular_sum;
 }

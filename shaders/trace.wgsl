@@ -32,7 +32,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         // Find the nearest surface; rays leaving the scene see the background
         let hit = closest_hit(ray, T_FAR);
         if hit.prim == NO_PRIMITIVE {
-            color += entry.weight * frame.background.xyz;
+            color += entry.weight * scene.background.xyz;
             continue;
         }
         let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
@@ -65,7 +65,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             if refraction.valid {
                 let t = refraction.direction;
                 let weight = entry.weight * kt;
-                if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH {
+                if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
                     let origin = offset_ray_origin(surf.p, surf.p_mag, n, t);
                     stack[sp] = PendingRay(origin, normalize(t), weight, entry.depth + 1u);
                     sp += 1u;
@@ -78,7 +78,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         // Spawn the reflected ray
         if kr > 0.0 {
             let weight = entry.weight * kr;
-            if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH {
+            if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
                 // Reflect about the shading normal, unless that sends the
                 // ray below the geometric surface
                 var r = reflect_dir(ray.direction, ns);

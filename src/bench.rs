@@ -13,7 +13,7 @@ use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::gpu::renderer::GpuRenderer;
 use crate::mesh::generate::{uv_sphere_with_triangles, write_obj};
-use crate::scene::build::{RenderOptions, SceneData};
+use crate::scene::build::{self, RenderOptions};
 use crate::scene::Scene;
 
 /// One mesh size's figures.
@@ -88,8 +88,8 @@ pub fn run(
         let _ = std::fs::remove_file(&obj);
         loaded?;
         let scene = scene?;
-        let data =
-            SceneData::build(&scene, &RenderOptions { width: Some(width), height: Some(height), ..Default::default() });
+        let (data, frame) =
+            build::build(&scene, &RenderOptions { width: Some(width), height: Some(height), ..Default::default() });
         let size = |v: usize| v as u64;
         let bvh_bytes = size(std::mem::size_of_val(data.bvh_nodes.as_slice()));
         let gpu_bytes = bvh_bytes
@@ -98,13 +98,13 @@ pub fn run(
         let gpu = match gpu {
             Some(ctx) => {
                 let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, &data)?;
-                let r = renderer.render(&ctx.device, &ctx.queue, &data, &|_, _| {})?;
+                let r = renderer.render(&ctx.device, &ctx.queue, &data, &frame, &|_, _| {})?;
                 Some((r.trace_secs, r.counts.total()))
             }
             None => None,
         };
         let start = Instant::now();
-        let (_, counts) = crate::cpu::render(&data, &|_, _| {});
+        let (_, counts) = crate::cpu::render(&data, &frame, &|_, _| {});
         let cpu = (start.elapsed().as_secs_f64(), counts.total());
         let row = BenchRow { triangles, load_secs, bvh_secs, sah_cost, gpu_bytes, bvh_bytes, gpu, cpu };
         report(&row);

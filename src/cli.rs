@@ -8,14 +8,16 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand};
 
 use glint::compare::{self, Diff};
-use glint::cpu::{self, RayCounts};
+use glint::cpu;
 use glint::error::Error;
 use glint::gpu::context::{self, GpuContext};
 use glint::gpu::renderer::GpuRenderer;
 use glint::image::{save_rgba8_png, Image};
-use glint::scene::build::{RenderOptions, SceneData};
+use glint::scene::build::{self, frame_record, RenderOptions, SceneData};
 use glint::scene::validate::MAX_IMAGE_SIDE;
 use glint::scene::{Scene, MAX_TRACE_DEPTH};
+use glint::shared::FrameRecord;
+use glint::shared::RayCounts;
 use glint::viewer::{self, ViewOptions};
 
 /// Largest samples-per-pixel count accepted.
@@ -292,21 +294,22 @@ fn gpu_context(required: bool) -> Result<Option<GpuContext>, Error> {
 fn render_gpu(
     ctx: &GpuContext,
     data: &SceneData,
+    frame: &FrameRecord,
     bar: &indicatif::ProgressBar,
 ) -> Result<(Image, RayCounts, f64, f64), Error> {
     let t = Instant::now();
     let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, data)?;
     let pipeline_secs = t.elapsed().as_secs_f64();
-    let out = renderer.render(&ctx.device, &ctx.queue, data, &|done, total| {
+    let out = renderer.render(&ctx.device, &ctx.queue, data, frame, &|done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     })?;
     Ok((out.image, out.counts, pipeline_secs, out.trace_secs))
 }
 
-fn render_cpu(data: &SceneData, bar: &indicatif::ProgressBar) -> (Image, RayCounts, f64) {
+fn render_cpu(data: &SceneData, frame: &FrameRecord, bar: &indicatif::ProgressBar) -> (Image, RayCounts, f64) {
     let t = Instant::now();
-    let (image, counts) = cpu::render(data, &|done, total| {
+    let (image, counts) = cpu::render(data, frame, &|done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     });
@@ -320,18 +323,18 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
 
     let t = Instant::now();
     let scene = Scene::load(&args.scene)?;
-    let data = SceneData::build(&scene, &options);
+    let (data, frame) = build::build(&scene, &options);
     let load_secs = t.elapsed().as_secs_f64();
 
     let ctx = if args.cpu { None } else { gpu_context(args.gpu)? };
     let bar = progress_bar("tracing");
     let (image, counts, pipeline_secs, trace_secs, adapter) = match &ctx {
         Some(ctx) => {
-            let (image, counts, p, tr) = render_gpu(ctx, &data, &bar)?;
+            let (image, counts, p, tr) = render_gpu(ctx, &data, &frame, &bar)?;
             (image, counts, p, tr, context::describe(&ctx.info))
         }
         None => {
-            let (image, counts, tr) = render_cpu(&data, &bar);
+            let (image, counts, tr) = render_cpu(&data, &frame, &bar);
             (image, counts, 0.0, tr, format!("CPU reference path ({} threads)", rayon::current_num_threads()))
         }
     };
@@ -344,9 +347,9 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
     println!("adapter: {adapter}");
     println!(
         "rendered {}x{} at {} spp in {:.3} s -> {}",
-        data.width(),
-        data.height(),
-        data.frame.spp,
+        frame.width,
+        frame.height,
+        frame.spp,
         load_secs + pipeline_secs + trace_secs + write_secs,
         output.display()
     );
@@ -380,11 +383,11 @@ pub struct Comparison {
 
 /// Renders `scene` on both paths and measures the difference.
 pub fn compare_scene(ctx: &GpuContext, scene: &Scene, options: &RenderOptions) -> Result<Comparison, Error> {
-    let data = SceneData::build(scene, options);
+    let (data, frame) = build::build(scene, options);
     let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, &data)?;
-    let gpu = renderer.render(&ctx.device, &ctx.queue, &data, &|_, _| {})?;
+    let gpu = renderer.render(&ctx.device, &ctx.queue, &data, &frame, &|_, _| {})?;
     let t = Instant::now();
-    let (cpu_image, _) = cpu::render(&data, &|_, _| {});
+    let (cpu_image, _) = cpu::render(&data, &frame, &|_, _| {});
     let cpu_ms = t.elapsed().as_secs_f64() * 1e3;
     let (gpu_srgb, cpu_srgb) = (gpu.image.to_srgb8(), cpu_image.to_srgb8());
     Ok(Comparison {
@@ -414,8 +417,8 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
     let ctx = context::acquire()?;
     let Comparison { diff, gpu_srgb, cpu_srgb, gpu_ms, cpu_ms } = compare_scene(&ctx, &scene, &options)?;
     if let Some(path) = &args.diff {
-        let data = SceneData::build(&scene, &options);
-        save_rgba8_png(path, data.width(), data.height(), &compare::diff_image(&gpu_srgb, &cpu_srgb, 16))?;
+        let frame = frame_record(&scene, &options);
+        save_rgba8_png(path, frame.width, frame.height, &compare::diff_image(&gpu_srgb, &cpu_srgb, 16))?;
     }
     let pass = diff.within_tolerance();
     if args.json {

@@ -32,11 +32,11 @@
 //! `merge`, gaps that short are closed), so a shared face resolves to the
 //! result the exact arithmetic would give: the cut goes through.
 
-use crate::cpu::intersect::{intersect_primitive, Hit, NO_PRIMITIVE};
-use crate::gpu::layout::GpuPrimitive;
+use glam::Vec4;
+
 use crate::math::{Ray, T_FAR};
-use crate::scene::build::SceneData;
-use crate::shapes::{HitList, Shape, HIT_ENTER, HIT_FLIP, HIT_LEAVE};
+use crate::shapes::{intersect_primitive, HitList, Shape, HIT_ENTER, HIT_FLIP, HIT_LEAVE};
+use crate::shared::{Hit, PrimitiveRecord, NO_PRIMITIVE};
 
 /// Program opcode: push the intervals of the leaf primitive in the operand.
 pub const CSG_LEAF: u32 = 0;
@@ -253,19 +253,21 @@ pub fn csg_first_boundary(s: &CsgStack, list: usize) -> Hit {
 
 /// Runs the postfix program of CSG root `root` (see [`program`]) on the
 /// stack of interval lists: the nearest surface of the tree along `ray`.
-pub fn intersect_csg(data: &SceneData, root: &GpuPrimitive, ray: &Ray) -> Hit {
+/// `primitives` holds the tree's leaves and `shape_data` its program.
+pub fn intersect_csg(primitives: &[PrimitiveRecord], shape_data: &[Vec4], root: &PrimitiveRecord, ray: &Ray) -> Hit {
     let base = root.data_offset as usize;
-    let n = data.shape_data[base].x as u32;
+    let n = shape_data[base].x as u32;
     let mut s = CsgStack::default();
     let mut sp = 0usize;
     for k in 0..n as usize {
-        let ins = data.shape_data[base + 1 + k];
+        let ins = shape_data[base + 1 + k];
         let op = ins.x as u32;
         if op == CSG_LEAF {
             // Push the leaf's intervals
             let leaf = ins.y as u32;
             if sp < CSG_MAX_STACK {
-                leaf_intervals(&mut s, sp, &intersect_primitive(data, &data.primitives[leaf as usize], ray), leaf);
+                let hits = intersect_primitive(&primitives[leaf as usize], shape_data, ray);
+                leaf_intervals(&mut s, sp, &hits, leaf);
                 sp += 1;
             }
         } else if sp >= 2 {

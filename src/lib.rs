@@ -4,8 +4,9 @@
 //!
 //! The pipeline is: a scene file ([`scene::format`]) is deserialised with
 //! source spans, validated into a [`scene::Scene`] ([`scene::validate`]),
-//! built into flat GPU-layout records ([`scene::build`]), and rendered either
-//! by [`cpu`] or by [`gpu`]; both return an [`image::Image`] of linear
+//! built once into the flat records both renderers read ([`scene::build`],
+//! records defined in [`shared`]), and rendered frame by frame either by
+//! [`cpu`] or by [`gpu`], which never import each other; both return an [`image::Image`] of linear
 //! radiance that [`image`] encodes to sRGB PNG and [`compare`] measures.
 #![warn(missing_docs)]
 
@@ -22,6 +23,7 @@ pub mod mesh;
 pub mod sampling;
 pub mod scene;
 pub mod shapes;
+pub mod shared;
 pub mod viewer;
 
 pub use error::Error;

@@ -6,10 +6,11 @@
 mod common;
 
 use glam::Vec3;
-use glint::cpu::intersect::{any_hit, closest_hit, hit_primitive, Hit, NO_PRIMITIVE};
+use glint::cpu::intersect::{any_hit, closest_hit, hit_primitive};
 use glint::math::{Ray, T_FAR};
 use glint::sampling::{hash_to_unit, pcg_hash};
-use glint::scene::build::{RenderOptions, SceneData};
+use glint::scene::build::SceneData;
+use glint::shared::{Hit, NO_PRIMITIVE};
 
 /// A seeded stream of numbers in [0, 1).
 struct Rng(u32);
@@ -73,7 +74,7 @@ fn random_scene(seed: u32, n: usize) -> String {
 /// The nearest hit by testing every top-level primitive in order.
 fn brute_force(data: &SceneData, ray: &Ray) -> Hit {
     let mut best = Hit { t: T_FAR, prim: NO_PRIMITIVE, tag: 0 };
-    for i in 0..data.frame.num_primitives {
+    for i in 0..data.scene.num_primitives {
         let h = hit_primitive(data, i, ray, best.t);
         if h.t > 0.0 && h.t < best.t {
             best = h;
@@ -99,7 +100,7 @@ fn bvh_traversal_finds_what_brute_force_finds() {
     let mut hits = 0;
     for seed in 1..=4u32 {
         let scene = common::parse(&random_scene(seed, 60 + 40 * seed as usize));
-        let data = SceneData::build(&scene, &RenderOptions::default());
+        let data = SceneData::new(&scene);
         assert!(data.bvh_nodes.len() > 100, "the scene must have BVHs to test");
         for (k, ray) in random_rays(seed * 7919, 3000).iter().enumerate() {
             let b = brute_force(&data, ray);
@@ -126,7 +127,7 @@ fn bvh_traversal_finds_what_brute_force_finds() {
 fn gpu_bvh_traversal_matches_the_cpu_ray_by_ray() {
     let Some(gpu) = common::gpu() else { return };
     let scene = common::parse(&random_scene(11, 150));
-    let data = SceneData::build(&scene, &RenderOptions::default());
+    let data = SceneData::new(&scene);
     let rays = random_rays(4242, 20_000);
     let batch = common::ray_batch_for(gpu, &data);
     let g = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &data, &rays).expect("GPU ray batch");
@@ -167,10 +168,10 @@ fn a_thousand_instances_store_their_mesh_once() {
     }
     let scene = common::parse(&s);
     assert_eq!((scene.meshes.len(), scene.instances.len()), (1, 1000));
-    let data = SceneData::build(&scene, &RenderOptions::default());
+    let data = SceneData::new(&scene);
     let triangles = scene.meshes[0].mesh.triangles.len();
     assert_eq!(data.mesh_triangles.len(), triangles, "the triangles are stored once");
-    assert_eq!(data.frame.num_primitives, 1000);
+    assert_eq!(data.scene.num_primitives, 1000);
     // The instances' BVH sends rays down the grid's columns to the right sphere
     for (x, y) in [(-13.5f32, -13.5f32), (1.5, 4.5), (13.5, 10.5)] {
         let ray = Ray::new(Vec3::new(x, y, 60.0), Vec3::new(0.0, 0.0, -1.0));

@@ -8,10 +8,11 @@ mod common;
 use std::process::Command;
 
 use glam::{DVec3, Vec3};
-use glint::cpu::intersect::{any_hit, closest_hit, surface_at, NO_PRIMITIVE};
+use glint::cpu::intersect::{any_hit, closest_hit, surface_at};
 use glint::math::{refract_dir, Ray, T_FAR};
-use glint::scene::build::{RenderOptions, SceneData};
+use glint::scene::build::SceneData;
 use glint::scene::CsgNode;
+use glint::shared::NO_PRIMITIVE;
 
 const CAMERA: &str = "[camera]\nposition = [0, 0, 10]\n";
 
@@ -50,7 +51,7 @@ radius = 1.4
 
 fn scene_data(body: &str) -> SceneData {
     let scene = common::parse(&format!("{CAMERA}{body}"));
-    SceneData::build(&scene, &RenderOptions::default())
+    SceneData::new(&scene)
 }
 
 /// The CPU hit of `ray`: (t, normal facing out of the solid).

@@ -15,9 +15,9 @@ fn check_all_scenes(width: u32, height: u32, spp: u32) {
     assert!(scenes.len() >= 6, "expected the shipped scenes, found {scenes:?}");
     for path in scenes {
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let data = build(&scene, width, height, spp);
-        let g = render_gpu(gpu, &data);
-        let c = render_cpu(&data);
+        let (data, frame) = build(&scene, width, height, spp);
+        let g = render_gpu(gpu, &data, &frame);
+        let c = render_cpu(&data, &frame);
         // A comparison of two black images proves nothing
         assert!(common::distinct_colours(&c) > 50, "{}: the CPU image is nearly flat", path.display());
         let d = compare(&g, &c);
@@ -61,8 +61,8 @@ fn odd_sizes_and_several_tiles_are_stitched_correctly() {
     // 300x270 at 4 spp spans 2x2 tiles of 256, with partial edge tiles
     let Some(gpu) = gpu() else { return };
     let scene = Scene::load(&common::scenes_dir().join("showcase.toml")).unwrap();
-    let data = build(&scene, 300, 270, 4);
-    let d = compare(&render_gpu(gpu, &data), &render_cpu(&data));
+    let (data, frame) = build(&scene, 300, 270, 4);
+    let d = compare(&render_gpu(gpu, &data, &frame), &render_cpu(&data, &frame));
     assert!(d.within_tolerance(), "{d:?}");
 }
 
@@ -70,9 +70,10 @@ fn odd_sizes_and_several_tiles_are_stitched_correctly() {
 fn ray_counts_agree_between_paths() {
     let Some(gpu) = gpu() else { return };
     let scene = Scene::load(&common::scenes_dir().join("refraction.toml")).unwrap();
-    let data = build(&scene, 120, 90, 2);
-    let g = common::renderer_for(gpu, &data).render(&gpu.ctx.device, &gpu.ctx.queue, &data, &|_, _| {}).unwrap();
-    let (_, c) = glint::cpu::render(&data, &|_, _| {});
+    let (data, frame) = build(&scene, 120, 90, 2);
+    let g =
+        common::renderer_for(gpu, &data).render(&gpu.ctx.device, &gpu.ctx.queue, &data, &frame, &|_, _| {}).unwrap();
+    let (_, c) = glint::cpu::render(&data, &frame, &|_, _| {});
     assert_eq!(g.counts.primary, 120 * 90 * 2);
     assert_eq!(c.primary, g.counts.primary);
     // Paths may differ on a handful of rays where rounding flips a branch
@@ -109,10 +110,10 @@ fn analytic_radiance(x: u32, y: u32, size: u32) -> Option<f64> {
 fn analytic_sphere_matches_its_closed_form_on_both_paths() {
     let scene = Scene::load(&common::scenes_dir().join("analytic.toml")).unwrap();
     let size = 65;
-    let data = build(&scene, size, size, 1);
-    let mut images = vec![("cpu", render_cpu(&data))];
+    let (data, frame) = build(&scene, size, size, 1);
+    let mut images = vec![("cpu", render_cpu(&data, &frame))];
     if let Some(gpu) = gpu() {
-        images.push(("gpu", render_gpu(gpu, &data)));
+        images.push(("gpu", render_gpu(gpu, &data, &frame)));
     }
     for (path, image) in images {
         // The centre pixel looks straight at N = L: radiance kd * c * I = 0.3
@@ -141,10 +142,10 @@ fn analytic_sphere_matches_its_closed_form_on_both_paths() {
 #[test]
 fn background_only_scene_is_flat_background() {
     let scene = parse("[camera]\nposition = [0, 0, 5]\n[render]\nbackground = [0.25, 0.5, 0.75]\n");
-    let data = build(&scene, 40, 30, 1);
-    let mut images = vec![render_cpu(&data)];
+    let (data, frame) = build(&scene, 40, 30, 1);
+    let mut images = vec![render_cpu(&data, &frame)];
     if let Some(gpu) = gpu() {
-        images.push(render_gpu(gpu, &data));
+        images.push(render_gpu(gpu, &data, &frame));
     }
     for image in images {
         assert!(image.pixels.iter().all(|p| p[..3] == [0.25, 0.5, 0.75]));

@@ -1,8 +1,8 @@
 //! The WGSL program validates with naga, and every struct shared with Rust
 //! has the same size and member offsets on both sides. No device needed.
 
-use glint::gpu::layout::struct_layouts;
 use glint::gpu::shader;
+use glint::shared::records::struct_layouts;
 
 #[test]
 fn shader_program_validates_with_naga() {

@@ -5,9 +5,9 @@
 mod common;
 
 use glam::Vec3;
-use glint::cpu::intersect::NO_PRIMITIVE;
 use glint::math::Ray;
 use glint::sampling::{hash_to_unit, pcg_hash};
+use glint::shared::NO_PRIMITIVE;
 
 /// Every primitive kind, placed with non-uniform scales and rotations.
 const SCENE: &str = r#"
@@ -79,7 +79,7 @@ normals = [[0, 0, 1], [0.3, 0, 1], [0, 0.3, 1]]
 fn gpu_and_cpu_agree_ray_by_ray() {
     let Some(gpu) = common::gpu() else { return };
     let scene = common::parse(SCENE);
-    let data = common::build(&scene, 64, 64, 1);
+    let (data, _) = common::build(&scene, 64, 64, 1);
     // Seeded rays from a ring of origins towards points spread over the scene
     let mut state = 7u32;
     let mut next = || {

@@ -41,10 +41,10 @@ fn camera_ray(pos: DVec3, look_at: DVec3, fov: f64, x: u32, y: u32) -> (DVec3, D
 /// Renders on the CPU and, when there is one, the GPU.
 fn render_both(source: &str) -> Vec<(&'static str, Image)> {
     let scene: Scene = common::parse(source);
-    let data = common::build(&scene, SIZE, SIZE, 1);
-    let mut out = vec![("cpu", common::render_cpu(&data))];
+    let (data, frame) = common::build(&scene, SIZE, SIZE, 1);
+    let mut out = vec![("cpu", common::render_cpu(&data, &frame))];
     if let Some(gpu) = common::gpu() {
-        out.push(("gpu", common::render_gpu(gpu, &data)));
+        out.push(("gpu", common::render_gpu(gpu, &data, &frame)));
     }
     out
 }

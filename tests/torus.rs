@@ -24,9 +24,9 @@
 mod common;
 
 use glam::{DVec3, Vec3, Vec4};
-use glint::cpu::intersect::NO_PRIMITIVE;
 use glint::math::Ray;
 use glint::shapes::torus::intersect_torus;
+use glint::shared::NO_PRIMITIVE;
 use rayon::prelude::*;
 
 /// Rays closer than this to a change of topology (see the module doc) may go
@@ -231,7 +231,7 @@ fn gpu_nearest(rays: &[(Vec3, Vec3)], big_r: f64, r: f64) -> Option<Vec<Option<O
     let traced = |i: usize| (i + i / N) % stride == 0;
     let scene =
         common::parse(&format!("[camera]\n[[object]]\ntype = \"torus\"\nmajor_radius = {big_r}\nminor_radius = {r}\n"));
-    let data = common::build(&scene, 16, 16, 1);
+    let (data, _) = common::build(&scene, 16, 16, 1);
     let batch = common::ray_batch_for(gpu, &data);
     let subset: Vec<Ray> =
         rays.iter().enumerate().filter(|&(i, _)| traced(i)).map(|(_, &(o, d))| Ray::new(o, d)).collect();

@@ -110,8 +110,8 @@ pub fn world_bounds(b: &Aabb, world_from_object: &DMat4) -> Aabb {
 mod tests {
     use super::*;
     use crate::bvh::testing::Rng;
-    use crate::gpu::layout::GpuPrimitive;
     use crate::shapes::intersect_shape;
+    use crate::shared::PrimitiveRecord;
     use bytemuck::Zeroable;
     use glam::{DQuat, Vec4};
 
@@ -152,13 +152,13 @@ mod tests {
 
     /// A primitive of the shape (only what `intersect_shape` reads) and its
     /// shape data.
-    fn primitive(shape: &Shape) -> (GpuPrimitive, Vec<Vec4>) {
-        let prim = GpuPrimitive {
+    fn primitive(shape: &Shape) -> (PrimitiveRecord, Vec<Vec4>) {
+        let prim = PrimitiveRecord {
             kind: shape.kind(),
             flags: shape.flags(),
             params: shape.params(),
             data_offset: 0,
-            ..GpuPrimitive::zeroed()
+            ..PrimitiveRecord::zeroed()
         };
         (prim, shape.data())
     }

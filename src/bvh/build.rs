@@ -49,7 +49,7 @@ use bytemuck::Zeroable;
 use glam::Vec3;
 use rayon::join;
 
-use super::{Aabb, Bvh, GpuBvhNode, BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE, SAH_INTERSECT_COST, SAH_TRAVERSAL_COST};
+use super::{Aabb, Bvh, BvhNode, BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE, SAH_INTERSECT_COST, SAH_TRAVERSAL_COST};
 
 /// Subtrees over more items than this are built with their sibling in
 /// parallel; below it the overhead of a task outweighs the work.
@@ -192,9 +192,9 @@ fn node_bounds(b: &Aabb) -> ([f32; 3], [f32; 3]) {
 /// The scratch node of a subtree root: its box, and whether it is a leaf
 /// with its first item or an interior node with its split axis and the
 /// scratch index of its right child. The dense copy renumbers the latter.
-fn scratch_node(extent: &Extent, offset: u32, count: usize, axis: usize) -> GpuBvhNode {
+fn scratch_node(extent: &Extent, offset: u32, count: usize, axis: usize) -> BvhNode {
     let (bounds_min, bounds_max) = node_bounds(&extent.bounds);
-    GpuBvhNode { bounds_min, offset, bounds_max, count_axis: ((count as u32) << 2) | axis as u32 }
+    BvhNode { bounds_min, offset, bounds_max, count_axis: ((count as u32) << 2) | axis as u32 }
 }
 
 /// The largest axis of a box's extent (0 for an empty or point box).
@@ -362,7 +362,7 @@ fn build_node(
     items: &mut [Item],
     extent: Extent,
     first: u32,
-    nodes: &mut [GpuBvhNode],
+    nodes: &mut [BvhNode],
     base: u32,
     depth: usize,
     options: &BvhOptions,
@@ -451,7 +451,7 @@ fn build_node(
 
 /// Copies the scratch tree (depth first with gaps) into the dense
 /// depth-first array, renumbering each interior node's right child.
-fn compact(scratch: &[GpuBvhNode]) -> Vec<GpuBvhNode> {
+fn compact(scratch: &[BvhNode]) -> Vec<BvhNode> {
     let mut nodes = Vec::with_capacity(scratch.len());
     // Pending right children: (scratch index, dense index of their parent)
     let mut pending: Vec<(usize, usize)> = Vec::new();
@@ -487,7 +487,7 @@ pub fn build_with(boxes: &[Aabb], options: &BvhOptions) -> Bvh {
     let mut items: Vec<Item> =
         boxes.iter().enumerate().map(|(i, b)| Item { min: b.min, max: b.max, index: i as u32 }).collect();
     let extent = Extent::of(&items);
-    let mut scratch = vec![GpuBvhNode::zeroed(); 2 * items.len() - 1];
+    let mut scratch = vec![BvhNode::zeroed(); 2 * items.len() - 1];
     build_node(&mut items, extent, 0, &mut scratch, 0, 0, options);
     Bvh { nodes: compact(&scratch), order: items.iter().map(|it| it.index).collect() }
 }

@@ -10,7 +10,7 @@
 //! leaf's items are the contiguous range `offset .. offset + count` and the
 //! traversal indexes them without an indirection.
 //!
-//! The nodes are flattened depth first into [`GpuBvhNode`]s, the 32-byte
+//! The nodes are flattened depth first into [`BvhNode`]s, the 32-byte
 //! layout of pbrt-v3's `LinearBVHNode`: an interior node's left child is the
 //! next node and its right child is `offset`; a leaf's items start at
 //! `offset`. Both indices are relative to the BVH's own first node and first
@@ -36,8 +36,8 @@ pub mod bounds;
 pub mod build;
 pub mod traverse;
 
-use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
+pub use crate::math::Aabb;
+pub use crate::shared::records::BvhNode;
 
 pub use bounds::{object_bounds, world_bounds};
 pub use build::{build, build_with, BvhOptions};
@@ -59,111 +59,11 @@ pub const SAH_TRAVERSAL_COST: f32 = 1.0;
 /// Cost of testing one item in the surface area heuristic.
 pub const SAH_INTERSECT_COST: f32 = 1.0;
 
-/// An axis-aligned box, `min <= max` componentwise when not empty.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Aabb {
-    /// The lower corner.
-    pub min: Vec3,
-    /// The upper corner.
-    pub max: Vec3,
-}
-
-impl Aabb {
-    /// The empty box (min = +inf, max = -inf), the identity of [`Aabb::union`].
-    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
-
-    /// The box with corners `min` and `max`.
-    pub fn new(min: Vec3, max: Vec3) -> Self {
-        Self { min, max }
-    }
-
-    /// The smallest box holding every point of `points` (empty for none).
-    pub fn from_points(points: &[Vec3]) -> Self {
-        points.iter().fold(Self::EMPTY, |b, &p| Self { min: b.min.min(p), max: b.max.max(p) })
-    }
-
-    /// The smallest box holding both boxes.
-    pub fn union(&self, other: &Aabb) -> Aabb {
-        Aabb { min: self.min.min(other.min), max: self.max.max(other.max) }
-    }
-
-    /// The centre, which the builder sorts and bins by.
-    pub fn centroid(&self) -> Vec3 {
-        (self.min + self.max) * 0.5
-    }
-
-    /// Whether the box holds no point.
-    pub fn is_empty(&self) -> bool {
-        !(self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z)
-    }
-
-    /// Half the surface area, `xy + yz + zx` of the extent (0 when empty):
-    /// the SAH only uses ratios of areas.
-    pub fn half_area(&self) -> f32 {
-        if self.is_empty() {
-            return 0.0;
-        }
-        let e = self.max - self.min;
-        e.x * e.y + e.y * e.z + e.z * e.x
-    }
-
-    /// Whether `other` lies inside this box (boundary included).
-    pub fn contains(&self, other: &Aabb) -> bool {
-        self.min.cmple(other.min).all() && self.max.cmpge(other.max).all()
-    }
-}
-
-/// One flattened BVH node, 32 bytes (WGSL `BvhNode` in `shaders/bvh.wgsl`).
-///
-/// - Interior node: the left child is the next node (this index + 1), the
-///   right child is node `offset`; `count_axis` is the split axis (0, 1, 2)
-///   in its low 2 bits and 0 above them.
-/// - Leaf: `offset` is the first of its items (in [`Bvh::order`] order) and
-///   `count_axis >> 2` their number, at least 1.
-///
-/// Node and item indices are relative to the BVH's own root and first item.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
-pub struct GpuBvhNode {
-    /// Lower corner of the node's box.
-    pub bounds_min: [f32; 3],
-    /// Right child (interior) or first item (leaf).
-    pub offset: u32,
-    /// Upper corner of the node's box.
-    pub bounds_max: [f32; 3],
-    /// Item count << 2 | split axis; the count is 0 for interior nodes.
-    pub count_axis: u32,
-}
-
-const _: () = assert!(std::mem::size_of::<GpuBvhNode>() == 32);
-
-impl GpuBvhNode {
-    /// Whether the node is a leaf (it has items).
-    pub fn is_leaf(&self) -> bool {
-        self.count() != 0
-    }
-
-    /// The number of items of a leaf (0 for an interior node).
-    pub fn count(&self) -> u32 {
-        self.count_axis >> 2
-    }
-
-    /// The split axis of an interior node (0 = x, 1 = y, 2 = z).
-    pub fn axis(&self) -> u32 {
-        self.count_axis & 3
-    }
-
-    /// The node's box.
-    pub fn bounds(&self) -> Aabb {
-        Aabb { min: Vec3::from(self.bounds_min), max: Vec3::from(self.bounds_max) }
-    }
-}
-
 /// A flattened BVH over a list of boxes (see the module docs).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
     /// The nodes, depth first, the root first (empty for no boxes).
-    pub nodes: Vec<GpuBvhNode>,
+    pub nodes: Vec<BvhNode>,
     /// `order[i]` is the input index of the item the leaves call `i`: store
     /// items as `order.iter().map(|&j| items[j])`.
     pub order: Vec<u32>,
@@ -293,6 +193,7 @@ pub(crate) mod testing {
 mod tests {
     use super::traverse::{BVH_BOX_MISS, BVH_FAR_SCALE, BVH_MIN_DIR};
     use super::*;
+    use glam::Vec3;
     use naga::{Expression, Literal};
 
     /// `shaders/bvh.wgsl` after the prelude of constants, parsed and
@@ -317,14 +218,14 @@ mod tests {
             panic!("BvhNode is not a struct");
         };
         assert_eq!(layouter[handle].size, *span);
-        assert_eq!(*span as usize, std::mem::size_of::<GpuBvhNode>());
+        assert_eq!(*span as usize, std::mem::size_of::<BvhNode>());
         let wgsl: Vec<(&str, usize)> =
             members.iter().map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize)).collect();
         let rust = vec![
-            ("bounds_min", std::mem::offset_of!(GpuBvhNode, bounds_min)),
-            ("offset", std::mem::offset_of!(GpuBvhNode, offset)),
-            ("bounds_max", std::mem::offset_of!(GpuBvhNode, bounds_max)),
-            ("count_axis", std::mem::offset_of!(GpuBvhNode, count_axis)),
+            ("bounds_min", std::mem::offset_of!(BvhNode, bounds_min)),
+            ("offset", std::mem::offset_of!(BvhNode, offset)),
+            ("bounds_max", std::mem::offset_of!(BvhNode, bounds_max)),
+            ("count_axis", std::mem::offset_of!(BvhNode, count_axis)),
         ];
         assert_eq!(wgsl, rust);
     }
@@ -361,9 +262,9 @@ mod tests {
 
     #[test]
     fn node_accessors_decode_the_packed_word() {
-        let leaf = GpuBvhNode { bounds_min: [0.0; 3], offset: 7, bounds_max: [1.0; 3], count_axis: 3 << 2 };
+        let leaf = BvhNode { bounds_min: [0.0; 3], offset: 7, bounds_max: [1.0; 3], count_axis: 3 << 2 };
         assert!(leaf.is_leaf() && leaf.count() == 3);
-        let interior = GpuBvhNode { count_axis: 2, ..leaf };
+        let interior = BvhNode { count_axis: 2, ..leaf };
         assert!(!interior.is_leaf() && interior.axis() == 2 && interior.count() == 0);
         assert_eq!(Aabb::EMPTY.half_area(), 0.0);
         assert!(Aabb::EMPTY.is_empty() && !Aabb::new(Vec3::ZERO, Vec3::ZERO).is_empty());

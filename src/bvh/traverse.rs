@@ -13,7 +13,7 @@
 
 use glam::Vec3;
 
-use super::{GpuBvhNode, BVH_STACK_SIZE};
+use super::{BvhNode, BVH_STACK_SIZE};
 
 /// Direction components smaller than this in magnitude are replaced by it
 /// (with the sign rule of [`ray_box_query`]) before inverting, so that the
@@ -135,7 +135,7 @@ pub struct BvhHit {
 ///    [`super::build()`]) both children are skipped;
 /// 5. pop the next current node and go to step 2; stop when the stack is
 ///    empty.
-pub fn traverse<F>(nodes: &[GpuBvhNode], q: &RayBoxQuery, t_max: f32, any: bool, mut test_item: F) -> Option<BvhHit>
+pub fn traverse<F>(nodes: &[BvhNode], q: &RayBoxQuery, t_max: f32, any: bool, mut test_item: F) -> Option<BvhHit>
 where
     F: FnMut(u32, f32) -> f32,
 {
@@ -534,7 +534,7 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
     /// the hit's `t` bits and item (`u32::MAX` for none).
     fn run_kernel(
         ctx: &crate::gpu::context::GpuContext,
-        nodes: &[GpuBvhNode],
+        nodes: &[BvhNode],
         balls: &[[f32; 4]],
         rays: &[[f32; 8]],
     ) -> Vec<[u32; 2]> {

@@ -2,12 +2,12 @@
 
 use glam::Vec3;
 
-use crate::gpu::layout::GpuFrame;
 use crate::math::Ray;
+use crate::shared::FrameRecord;
 
 /// The world-space ray through the continuous pixel position `(x, y)`,
 /// measured in pixels from the top-left corner of the image.
-pub fn camera_ray(frame: &GpuFrame, x: f32, y: f32) -> Ray {
+pub fn camera_ray(frame: &FrameRecord, x: f32, y: f32) -> Ray {
     // Map the pixel position to [-1, 1] on the image plane, y up
     let ndc_x = 2.0 * x / frame.width as f32 - 1.0;
     let ndc_y = 1.0 - 2.0 * y / frame.height as f32;

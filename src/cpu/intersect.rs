@@ -7,33 +7,18 @@
 //! a plain loop over its unbounded ones (planes, unclipped quadrics); mesh
 //! instances walk their mesh's own BVH in object space.
 
-use glam::{Mat3, UVec4, Vec3};
+use glam::{Mat3, Vec3};
 
 use crate::bvh::traverse::{ray_box_query, traverse};
 use crate::csg::intersect_csg;
-use crate::gpu::layout::{GpuFrame, GpuPrimitive};
 use crate::math::{Ray, T_FAR};
 use crate::scene::build::SceneData;
 use crate::shapes::mesh::{mesh_shading_normal, mesh_surface, mesh_triangle_hit};
 use crate::shapes::{
-    hit_tag, intersect_shape, shading_normal, shape_surface, tag_part, HitList, FLAG_MESH_MATERIALS, HIT_FLIP,
+    hit_tag, intersect_primitive, object_ray, shading_normal, shape_surface, tag_part, FLAG_MESH_MATERIALS, HIT_FLIP,
     HIT_OPEN, SHAPE_CSG, SHAPE_MESH,
 };
-
-/// `Hit::prim` when nothing was hit.
-pub const NO_PRIMITIVE: u32 = u32::MAX;
-
-/// The nearest hit along a ray: its `t`, the primitive's index and the
-/// hit's tag (part and kind, see `shapes::hit_tag`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hit {
-    /// Ray parameter (world-space distance) of the hit.
-    pub t: f32,
-    /// Index of the primitive hit, or [`NO_PRIMITIVE`].
-    pub prim: u32,
-    /// Tag of the crossing.
-    pub tag: u32,
-}
+use crate::shared::{kind_range, Hit, PrimitiveRecord, NO_PRIMITIVE};
 
 /// The surface record of the one hit that is shaded.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,32 +35,17 @@ pub struct Surface {
     pub ns: Vec3,
 }
 
-/// Moves a world-space ray into the primitive's object space: the origin as
-/// a point, the direction as a vector, not renormalised.
-pub fn object_ray(prim: &GpuPrimitive, ray: &Ray) -> (Vec3, Vec3) {
-    let m = prim.object_from_world;
-    let o = (m * ray.origin.extend(1.0)).truncate();
-    let d = (m * ray.direction.extend(0.0)).truncate();
-    (o, d)
-}
-
-/// Every crossing of `ray` with one primitive, `t > 0`, in order.
-pub fn intersect_primitive(data: &SceneData, prim: &GpuPrimitive, ray: &Ray) -> HitList {
-    let (o, d) = object_ray(prim, ray);
-    intersect_shape(prim, &data.shape_data, o, d)
-}
-
 /// The nearest hit of top-level primitive `i` along `ray`, or a hit at
 /// `T_FAR` on `NO_PRIMITIVE`: a CSG root reports the leaf that owns its
 /// nearest surface, a mesh instance its nearest triangle before `closest`.
 pub fn hit_primitive(data: &SceneData, i: u32, ray: &Ray, closest: f32) -> Hit {
     let prim = &data.primitives[i as usize];
     match prim.kind {
-        SHAPE_CSG => intersect_csg(data, prim, ray),
+        SHAPE_CSG => intersect_csg(&data.primitives, &data.shape_data, prim, ray),
         SHAPE_MESH => intersect_mesh(data, i, ray, closest),
         _ => {
             // The list is sorted, so its first entry is the primitive's nearest
-            let hits = intersect_primitive(data, prim, ray);
+            let hits = intersect_primitive(prim, &data.shape_data, ray);
             if hits.count > 0 {
                 Hit { t: hits.t[0], prim: i, tag: hits.tag[0] }
             } else {
@@ -83,14 +53,6 @@ pub fn hit_primitive(data: &SceneData, i: u32, ray: &Ray, closest: f32) -> Hit {
             }
         }
     }
-}
-
-/// Kind `k`'s primitives: `(start, bounded_end, end, bvh_root)`; those in
-/// `start..bounded_end` are the leaves of the BVH at `bvh_root`, in order.
-pub fn kind_range(frame: &GpuFrame, k: u32) -> (u32, u32, u32, u32) {
-    let at = |a: &[UVec4; 4], k: u32| a[(k / 4) as usize][(k % 4) as usize];
-    let end = if k + 1 < 16 { at(&frame.kind_start, k + 1) } else { frame.num_primitives };
-    (at(&frame.kind_start, k), at(&frame.kind_bounded, k), end, at(&frame.kind_bvh, k))
 }
 
 /// The nearest hit of `ray` in `(0, t_max)` over all top-level primitives,
@@ -102,7 +64,7 @@ pub fn closest_hit(data: &SceneData, ray: &Ray, t_max: f32) -> Hit {
     let mut best = Hit { t: t_max, prim: NO_PRIMITIVE, tag: 0 };
     let q = ray_box_query(ray.origin, ray.direction);
     for k in 0..=SHAPE_MESH {
-        let (start, bounded, end, root) = kind_range(&data.frame, k);
+        let (start, bounded, end, root) = kind_range(&data.scene, k);
         if bounded > start {
             traverse(&data.bvh_nodes[root as usize..], &q, best.t, false, |item, closest| {
                 let h = hit_primitive(data, start + item, ray, closest);
@@ -126,7 +88,7 @@ pub fn closest_hit(data: &SceneData, ray: &Ray, t_max: f32) -> Hit {
 pub fn any_hit(data: &SceneData, ray: &Ray, t_max: f32) -> bool {
     let q = ray_box_query(ray.origin, ray.direction);
     for k in 0..=SHAPE_MESH {
-        let (start, bounded, end, root) = kind_range(&data.frame, k);
+        let (start, bounded, end, root) = kind_range(&data.scene, k);
         if bounded > start {
             let hit = traverse(&data.bvh_nodes[root as usize..], &q, t_max, true, |item, closest| {
                 hit_primitive(data, start + item, ray, closest).t
@@ -167,7 +129,7 @@ pub fn intersect_mesh(data: &SceneData, inst: u32, ray: &Ray, t_max: f32) -> Hit
 
 /// The material of a hit: a mesh instance without a material of its own
 /// shows each triangle's.
-pub fn hit_material(data: &SceneData, prim: &GpuPrimitive, tag: u32) -> u32 {
+pub fn hit_material(data: &SceneData, prim: &PrimitiveRecord, tag: u32) -> u32 {
     if prim.kind == SHAPE_MESH && prim.flags & FLAG_MESH_MATERIALS != 0 {
         return data.mesh_triangles[(prim.data_offset + tag_part(tag)) as usize].w;
     }
@@ -175,7 +137,7 @@ pub fn hit_material(data: &SceneData, prim: &GpuPrimitive, tag: u32) -> u32 {
 }
 
 /// The surface record of `ray` hitting `prim` at `t` with tag `tag`.
-pub fn surface_at(data: &SceneData, prim: &GpuPrimitive, ray: &Ray, t: f32, tag: u32) -> Surface {
+pub fn surface_at(data: &SceneData, prim: &PrimitiveRecord, ray: &Ray, t: f32, tag: u32) -> Surface {
     // Find the hit point in object space and project it onto the surface
     let (o, d) = object_ray(prim, ray);
     let (vertices, triangles) = (&data.mesh_vertices, &data.mesh_triangles);

@@ -19,42 +19,20 @@ use rayon::prelude::*;
 
 use crate::image::Image;
 use crate::scene::build::SceneData;
+use crate::shared::{FrameRecord, RayCounts};
 
-/// How many rays of each kind a render traced.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct RayCounts {
-    /// Camera rays.
-    pub primary: u64,
-    /// Shadow rays (one per light per shaded hit facing it).
-    pub shadow: u64,
-    /// Reflected and refracted rays.
-    pub secondary: u64,
-}
-
-impl RayCounts {
-    /// All rays.
-    pub fn total(&self) -> u64 {
-        self.primary + self.shadow + self.secondary
-    }
-
-    /// Adds `other` into `self`.
-    pub fn add(&mut self, other: &RayCounts) {
-        self.primary += other.primary;
-        self.shadow += other.shadow;
-        self.secondary += other.secondary;
-    }
-}
-
-/// Renders `data` on the CPU. `progress(done, total)` is called as rows
-/// finish (from worker threads).
-pub fn render(data: &SceneData, progress: &(dyn Fn(u32, u32) + Sync)) -> (Image, RayCounts) {
-    let (width, height) = (data.width(), data.height());
+/// Renders `frame` of the scene `data` on the CPU. `progress(done, total)`
+/// is called as rows finish (from worker threads).
+pub fn render(data: &SceneData, frame: &FrameRecord, progress: &(dyn Fn(u32, u32) + Sync)) -> (Image, RayCounts) {
+    let (width, height) = (frame.width, frame.height);
     let done = AtomicU32::new(0);
     let rows: Vec<(Vec<[f32; 4]>, RayCounts)> = (0..height)
         .into_par_iter()
         .map(|y| {
             let mut counts = RayCounts::default();
-            let row = (0..width).map(|x| trace::render_pixel(data, x, y, &mut counts).extend(1.0).to_array()).collect();
+            let row = (0..width)
+                .map(|x| trace::render_pixel(data, frame, x, y, &mut counts).extend(1.0).to_array())
+                .collect();
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, height);
             (row, counts)
         })

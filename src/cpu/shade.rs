@@ -3,14 +3,13 @@
 use glam::Vec3;
 
 use super::intersect::any_hit;
-use super::RayCounts;
-use crate::gpu::layout::{GpuLight, GpuMaterial, LIGHT_POINT};
 use crate::math::{offset_ray_origin, Ray, T_FAR};
 use crate::scene::build::SceneData;
+use crate::shared::{LightRecord, MaterialRecord, RayCounts, LIGHT_POINT};
 
 /// Unit direction from `p` towards the light, and the distance to it
 /// (`T_FAR` for a directional light).
-pub fn light_direction(light: &GpuLight, p: Vec3) -> (Vec3, f32) {
+pub fn light_direction(light: &LightRecord, p: Vec3) -> (Vec3, f32) {
     if light.kind == LIGHT_POINT {
         let to_light = light.vector.truncate() - p;
         let dist = to_light.length();
@@ -35,13 +34,13 @@ pub fn shade_local(
     n: Vec3,
     ns: Vec3,
     v: Vec3,
-    mat: &GpuMaterial,
+    mat: &MaterialRecord,
     counts: &mut RayCounts,
 ) -> Vec3 {
     let color = mat.color.truncate();
     let mut diffuse_sum = Vec3::ZERO;
     let mut specular_sum = Vec3::ZERO;
-    for i in 0..data.frame.num_lights {
+    for i in 0..data.scene.num_lights {
         let light = &data.lights[i as usize];
         let (l, dist) = light_direction(light, p);
         let n_dot_l = ns.dot(l);
@@ -63,6 +62,6 @@ pub fn shade_local(
             specular_sum += radiance * r_dot_v.powf(mat.shininess);
         }
     }
-    let ambient = mat.ambient * color * data.frame.ambient_light.truncate();
+    let ambient = mat.ambient * color * data.scene.ambient_light.truncate();
     (1.0 - mat.transparency) * (ambient + mat.diffuse * color * diffuse_sum) + mat.specular * specular_sum
 }

@@ -4,13 +4,13 @@
 use glam::Vec3;
 
 use super::camera::camera_ray;
-use super::intersect::{closest_hit, hit_material, surface_at, NO_PRIMITIVE};
+use super::intersect::{closest_hit, hit_material, surface_at};
 use super::shade::shade_local;
-use super::RayCounts;
 use crate::math::{max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
 use crate::sampling::sample_offset;
 use crate::scene::build::SceneData;
 use crate::scene::MAX_TRACE_DEPTH;
+use crate::shared::{FrameRecord, RayCounts, NO_PRIMITIVE};
 
 /// A ray waiting to be traced, with the weight its colour contributes to the
 /// pixel and its depth (the primary ray is depth 1).
@@ -27,8 +27,7 @@ struct PendingRay {
 /// Each popped ray adds its weighted local colour and pushes at most two
 /// children one level deeper, so at most one sibling per level waits: a
 /// stack of `MAX_TRACE_DEPTH` entries holds any tree up to that depth.
-pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3 {
-    let frame = &data.frame;
+pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &mut RayCounts) -> Vec3 {
     let mut stack = [PendingRay { ray: primary, weight: Vec3::ONE, depth: 1 }; MAX_TRACE_DEPTH as usize];
     let mut sp = 1usize;
     let mut color = Vec3::ZERO;
@@ -45,7 +44,7 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
         // Find the nearest surface; rays leaving the scene see the background
         let hit = closest_hit(data, &ray, T_FAR);
         if hit.prim == NO_PRIMITIVE {
-            color += entry.weight * frame.background.truncate();
+            color += entry.weight * data.scene.background.truncate();
             continue;
         }
         let prim = &data.primitives[hit.prim as usize];
@@ -79,7 +78,7 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
             match refracted {
                 Some(t) => {
                     let weight = entry.weight * kt;
-                    if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH as usize {
+                    if max_component(weight) >= data.scene.min_weight && sp < MAX_TRACE_DEPTH as usize {
                         let origin = offset_ray_origin(surf.p, surf.p_mag, n, t);
                         stack[sp] = PendingRay { ray: Ray::new(origin, t.normalize()), weight, depth: entry.depth + 1 };
                         sp += 1;
@@ -92,7 +91,7 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
         // Spawn the reflected ray
         if kr > 0.0 {
             let weight = entry.weight * kr;
-            if max_component(weight) >= frame.min_weight && sp < MAX_TRACE_DEPTH as usize {
+            if max_component(weight) >= data.scene.min_weight && sp < MAX_TRACE_DEPTH as usize {
                 // Reflect about the shading normal, unless that sends the
                 // ray below the geometric surface
                 let mut r = reflect_dir(ray.direction, ns);
@@ -110,13 +109,20 @@ pub fn trace_ray(data: &SceneData, primary: Ray, counts: &mut RayCounts) -> Vec3
 
 /// The sum of the colours of samples `first..first + count` of pixel
 /// `(x, y)` (of `frame.spp` in all, which sets the strata), added in order.
-pub fn sample_sum(data: &SceneData, x: u32, y: u32, first: u32, count: u32, counts: &mut RayCounts) -> Vec3 {
-    let frame = &data.frame;
+pub fn sample_sum(
+    data: &SceneData,
+    frame: &FrameRecord,
+    x: u32,
+    y: u32,
+    first: u32,
+    count: u32,
+    counts: &mut RayCounts,
+) -> Vec3 {
     let mut sum = Vec3::ZERO;
     for s in first..first + count {
         let (u, v) = sample_offset(x, y, s, frame.spp);
         let ray = camera_ray(frame, x as f32 + u, y as f32 + v);
-        sum += trace_ray(data, ray, counts);
+        sum += trace_ray(data, frame, ray, counts);
     }
     sum
 }
@@ -124,7 +130,6 @@ pub fn sample_sum(data: &SceneData, x: u32, y: u32, first: u32, count: u32, coun
 /// The colour of pixel `(x, y)`: the mean over its `spp` samples, numbered
 /// from `frame.sample_base`. The GPU adds the same samples one dispatch at a
 /// time, in the same order, and divides the same way.
-pub fn render_pixel(data: &SceneData, x: u32, y: u32, counts: &mut RayCounts) -> Vec3 {
-    let frame = &data.frame;
-    sample_sum(data, x, y, frame.sample_base, frame.spp, counts) * (1.0 / frame.spp as f32)
+pub fn render_pixel(data: &SceneData, frame: &FrameRecord, x: u32, y: u32, counts: &mut RayCounts) -> Vec3 {
+    sample_sum(data, frame, x, y, frame.sample_base, frame.spp, counts) * (1.0 / frame.spp as f32)
 }

@@ -4,18 +4,19 @@
 
 use wgpu::util::DeviceExt;
 
-use super::compute_buffer_entry;
-use super::layout::{GpuBatchHit, GpuFrame};
+use super::bindings::{self, BufferBinding};
 use super::renderer::map_read;
 use super::shader::{self, RAY_BATCH_ENTRY_POINT};
 use crate::error::Error;
 use crate::math::Ray;
 use crate::scene::build::SceneData;
+use crate::shared::BatchHitRecord;
 
 /// The ray-batch pipeline.
 pub struct RayBatch {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    bindings: Vec<BufferBinding>,
 }
 
 impl RayBatch {
@@ -33,24 +34,18 @@ impl RayBatch {
     /// Builds the pipeline for the shape kinds `kinds`, those in `walked`
     /// with a BVH.
     pub fn for_kinds(device: &wgpu::Device, kinds: &[u32], walked: &[u32]) -> Result<Self, Error> {
+        // Read the bindings from the program, then build it
+        let source = shader::source_for(kinds, walked);
+        let (naga_module, info) = bindings::parse_program(&source).map_err(Error::Gpu)?;
+        let bindings = bindings::entry_point_bindings(&naga_module, &info, RAY_BATCH_ENTRY_POINT)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("glint ray batch"),
-            source: wgpu::ShaderSource::Wgsl(shader::source_for(kinds, walked).into()),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
         });
-        let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glint ray batch"),
-            entries: &[
-                compute_buffer_entry(0, wgpu::BufferBindingType::Uniform),
-                compute_buffer_entry(1, storage(true)),
-                compute_buffer_entry(6, storage(true)),
-                compute_buffer_entry(7, storage(true)),
-                compute_buffer_entry(8, storage(false)),
-                compute_buffer_entry(9, storage(true)),
-                compute_buffer_entry(10, storage(true)),
-                compute_buffer_entry(11, storage(true)),
-            ],
+            entries: &bindings::layout_entries(&bindings),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("glint ray batch"),
@@ -68,7 +63,7 @@ impl RayBatch {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("building the ray-batch pipeline: {e}")));
         }
-        Ok(Self { pipeline, layout })
+        Ok(Self { pipeline, layout, bindings })
     }
 
     /// The nearest hit of each ray with the scene, on the GPU (one
@@ -79,7 +74,7 @@ impl RayBatch {
         queue: &wgpu::Queue,
         data: &SceneData,
         rays: &[Ray],
-    ) -> Result<Vec<GpuBatchHit>, Error> {
+    ) -> Result<Vec<BatchHitRecord>, Error> {
         if rays.is_empty() {
             return Ok(Vec::new());
         }
@@ -89,7 +84,7 @@ impl RayBatch {
             let contents = if contents.is_empty() { &zeros[..] } else { contents };
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
         };
-        let frame = init("frame", bytemuck::bytes_of::<GpuFrame>(&data.frame), wgpu::BufferUsages::UNIFORM);
+        let scene = init("scene", bytemuck::bytes_of(&data.scene), wgpu::BufferUsages::UNIFORM);
         let primitives = init("primitives", bytemuck::cast_slice(&data.primitives), wgpu::BufferUsages::STORAGE);
         let shape_data = init("shape data", bytemuck::cast_slice(&data.shape_data), wgpu::BufferUsages::STORAGE);
         let bvh_nodes = init("BVH nodes", bytemuck::cast_slice(&data.bvh_nodes), wgpu::BufferUsages::STORAGE);
@@ -98,7 +93,7 @@ impl RayBatch {
         let ray_words: Vec<[f32; 4]> =
             rays.iter().flat_map(|r| [r.origin.extend(1.0).to_array(), r.direction.extend(0.0).to_array()]).collect();
         let ray_buffer = init("batch rays", bytemuck::cast_slice(&ray_words), wgpu::BufferUsages::STORAGE);
-        let size = (rays.len() * std::mem::size_of::<GpuBatchHit>()) as u64;
+        let size = (rays.len() * std::mem::size_of::<BatchHitRecord>()) as u64;
         let hits = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("batch hits"),
             size,
@@ -111,20 +106,22 @@ impl RayBatch {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("glint ray batch"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: primitives.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 6, resource: shape_data.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 7, resource: ray_buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 8, resource: hits.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 9, resource: bvh_nodes.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 10, resource: vertices.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 11, resource: triangles.as_entire_binding() },
+        let bind_group = bindings::bind_group(
+            device,
+            "glint ray batch",
+            &self.layout,
+            &self.bindings,
+            &[
+                ("scene", &scene),
+                ("primitives", &primitives),
+                ("shape_data", &shape_data),
+                ("batch_rays", &ray_buffer),
+                ("batch_hits", &hits),
+                ("bvh_nodes", &bvh_nodes),
+                ("mesh_vertices", &vertices),
+                ("mesh_triangles", &triangles),
             ],
-        });
+        )?;
 
         // Dispatch one invocation per ray and read the hits back
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ray batch") });
@@ -140,7 +137,7 @@ impl RayBatch {
         map_read(device, &readback)?;
         let out = {
             let view = readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
-            bytemuck::cast_slice::<u8, GpuBatchHit>(&view).to_vec()
+            bytemuck::cast_slice::<u8, BatchHitRecord>(&view).to_vec()
         };
         readback.unmap();
         Ok(out)

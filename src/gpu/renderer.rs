@@ -13,12 +13,14 @@ use wgpu::util::DeviceExt;
 
 use bytemuck::Zeroable;
 
-use super::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, GpuRayCounters};
+use super::bindings::{self, BufferBinding};
 use super::shader::{self, WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y};
-use crate::cpu::RayCounts;
 use crate::error::Error;
 use crate::image::Image;
 use crate::scene::build::SceneData;
+use crate::shared::{
+    FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord, RayCounterRecord, RayCounts, SceneRecord,
+};
 
 /// The side of a square tile, in pixels.
 pub const TILE_SIZE: u32 = 256;
@@ -35,6 +37,7 @@ pub const SAMPLES_PER_DISPATCH: u32 = 1;
 pub struct GpuRenderer {
     pipeline: wgpu::ComputePipeline,
     bind_group_layout: wgpu::BindGroupLayout,
+    bindings: Vec<BufferBinding>,
 }
 
 /// What a GPU render produced.
@@ -45,19 +48,6 @@ pub struct GpuRender {
     pub counts: RayCounts,
     /// Seconds from the first submission to the last readback.
     pub trace_secs: f64,
-}
-
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
 }
 
 /// Blocks until `buffer` is mapped for reading.
@@ -94,34 +84,18 @@ impl GpuRenderer {
     /// with a BVH (see `SceneData::walked_kinds`; a scene with a BVH for a
     /// kind not in `walked` would miss that kind's bounded primitives).
     pub fn for_kinds(device: &wgpu::Device, queue: &wgpu::Queue, kinds: &[u32], walked: &[u32]) -> Result<Self, Error> {
+        // Read the bindings from the program, then build it
+        let source = shader::source_for(kinds, walked);
+        let (naga_module, info) = bindings::parse_program(&source).map_err(Error::Gpu)?;
+        let bindings = bindings::entry_point_bindings(&naga_module, &info, shader::ENTRY_POINT)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("glint render"),
-            source: wgpu::ShaderSource::Wgsl(shader::source_for(kinds, walked).into()),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
         });
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glint render"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                storage_entry(1, true),
-                storage_entry(2, true),
-                storage_entry(3, true),
-                storage_entry(4, false),
-                storage_entry(5, false),
-                storage_entry(6, true),
-                storage_entry(9, true),
-                storage_entry(10, true),
-                storage_entry(11, true),
-            ],
+            entries: &bindings::layout_entries(&bindings),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("glint render"),
@@ -139,7 +113,7 @@ impl GpuRenderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("building the render pipeline: {e}")));
         }
-        let renderer = Self { pipeline, bind_group_layout };
+        let renderer = Self { pipeline, bind_group_layout, bindings };
 
         // Warm up with an empty scene and an empty tile
         let empty = SceneData {
@@ -150,10 +124,10 @@ impl GpuRenderer {
             bvh_nodes: Vec::new(),
             mesh_vertices: Vec::new(),
             mesh_triangles: Vec::new(),
-            frame: GpuFrame::zeroed(),
+            scene: SceneRecord::zeroed(),
         };
         let buffers = renderer.upload(device, &empty, 16)?;
-        renderer.dispatch_tile(device, queue, &buffers, &empty.frame, true)?;
+        renderer.dispatch_tile(device, queue, &buffers, &FrameRecord::zeroed(), true)?;
         Ok(renderer)
     }
 
@@ -194,16 +168,22 @@ impl GpuRenderer {
             })
         };
         let primitives =
-            storage("primitives", bytemuck::cast_slice(&data.primitives), std::mem::size_of::<GpuPrimitive>());
-        let materials = storage("materials", bytemuck::cast_slice(&data.materials), std::mem::size_of::<GpuMaterial>());
-        let lights = storage("lights", bytemuck::cast_slice(&data.lights), std::mem::size_of::<GpuLight>());
+            storage("primitives", bytemuck::cast_slice(&data.primitives), std::mem::size_of::<PrimitiveRecord>());
+        let materials =
+            storage("materials", bytemuck::cast_slice(&data.materials), std::mem::size_of::<MaterialRecord>());
+        let lights = storage("lights", bytemuck::cast_slice(&data.lights), std::mem::size_of::<LightRecord>());
         let shape_data = storage("shape data", bytemuck::cast_slice(&data.shape_data), 16);
         let bvh_nodes = storage("BVH nodes", bytemuck::cast_slice(&data.bvh_nodes), 32);
         let mesh_vertices = storage("mesh vertices", bytemuck::cast_slice(&data.mesh_vertices), 16);
         let mesh_triangles = storage("mesh triangles", bytemuck::cast_slice(&data.mesh_triangles), 16);
+        let scene = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("scene"),
+            contents: bytemuck::bytes_of(&data.scene),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
         let frame = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame"),
-            size: std::mem::size_of::<GpuFrame>() as u64,
+            size: std::mem::size_of::<FrameRecord>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -221,34 +201,37 @@ impl GpuRenderer {
         });
         let counters = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("ray counters"),
-            contents: bytemuck::bytes_of(&GpuRayCounters::default()),
+            contents: bytemuck::bytes_of(&RayCounterRecord::default()),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         });
         let counters_readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("ray counters readback"),
-            size: std::mem::size_of::<GpuRayCounters>() as u64,
+            size: std::mem::size_of::<RayCounterRecord>() as u64,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::DeviceLimits(format!("cannot allocate the scene's GPU buffers: {e}")));
         }
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("glint render"),
-            layout: &self.bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: primitives.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: materials.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: lights.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 4, resource: tile_pixels.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 5, resource: counters.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 6, resource: shape_data.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 9, resource: bvh_nodes.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 10, resource: mesh_vertices.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 11, resource: mesh_triangles.as_entire_binding() },
+        let bind_group = bindings::bind_group(
+            device,
+            "glint render",
+            &self.bind_group_layout,
+            &self.bindings,
+            &[
+                ("frame", &frame),
+                ("scene", &scene),
+                ("primitives", &primitives),
+                ("materials", &materials),
+                ("lights", &lights),
+                ("tile_pixels", &tile_pixels),
+                ("ray_counters", &counters),
+                ("shape_data", &shape_data),
+                ("bvh_nodes", &bvh_nodes),
+                ("mesh_vertices", &mesh_vertices),
+                ("mesh_triangles", &mesh_triangles),
             ],
-        });
+        )?;
         Ok(SceneBuffers { frame, tile_pixels, tile_readback, counters, counters_readback, bind_group })
     }
 
@@ -260,7 +243,7 @@ impl GpuRenderer {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         buffers: &SceneBuffers,
-        frame: &GpuFrame,
+        frame: &FrameRecord,
         read_back: bool,
     ) -> Result<(), Error> {
         queue.write_buffer(&buffers.frame, 0, bytemuck::bytes_of(frame));
@@ -296,7 +279,7 @@ impl GpuRenderer {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         buffers: &SceneBuffers,
-        frame: &GpuFrame,
+        frame: &FrameRecord,
     ) -> Result<(), Error> {
         self.dispatch_tile(device, queue, buffers, frame, false)
     }
@@ -313,7 +296,7 @@ impl GpuRenderer {
         encoder.copy_buffer_to_buffer(&buffers.counters, 0, &buffers.counters_readback, 0, None);
         queue.submit([encoder.finish()]);
         map_read(device, &buffers.counters_readback)?;
-        let c: GpuRayCounters = {
+        let c: RayCounterRecord = {
             let view =
                 buffers.counters_readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
             *bytemuck::from_bytes(&view)
@@ -323,15 +306,18 @@ impl GpuRenderer {
         Ok(RayCounts { primary: word(c.primary), shadow: word(c.shadow), secondary: word(c.secondary) })
     }
 
-    /// Renders `data`, calling `progress(done, total)` after each tile.
+    /// Renders `frame` of the scene `data`, calling `progress(done, total)`
+    /// after each tile.
     pub fn render(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         data: &SceneData,
+        frame: &FrameRecord,
         progress: &dyn Fn(u32, u32),
     ) -> Result<GpuRender, Error> {
-        let (width, height) = (data.width(), data.height());
+        let image_frame = frame;
+        let (width, height) = (frame.width, frame.height);
         let tile = TILE_SIZE.min(width.max(height));
         let buffers = self.upload(device, data, (tile as u64) * (tile as u64) * 16)?;
 
@@ -339,7 +325,7 @@ impl GpuRenderer {
         // sums back into the image once its last sample is in
         let tiles_x = width.div_ceil(tile);
         let tiles_y = height.div_ceil(tile);
-        let spp = data.frame.spp;
+        let spp = image_frame.spp;
         let passes = spp.div_ceil(SAMPLES_PER_DISPATCH);
         let total = tiles_x * tiles_y * passes;
         let inv_spp = 1.0 / spp as f32;
@@ -347,14 +333,14 @@ impl GpuRenderer {
         let start = Instant::now();
         for ty in 0..tiles_y {
             for tx in 0..tiles_x {
-                let mut frame = data.frame;
+                let mut frame = *image_frame;
                 frame.tile_x = tx * tile;
                 frame.tile_y = ty * tile;
                 frame.tile_width = tile.min(width - frame.tile_x);
                 frame.tile_height = tile.min(height - frame.tile_y);
                 for pass in 0..passes {
                     let first = pass * SAMPLES_PER_DISPATCH;
-                    frame.sample_base = data.frame.sample_base + first;
+                    frame.sample_base = image_frame.sample_base + first;
                     frame.pass_samples = SAMPLES_PER_DISPATCH.min(spp - first);
                     frame.accumulate = (pass > 0) as u32;
                     self.dispatch_tile(device, queue, &buffers, &frame, pass + 1 == passes)?;
@@ -389,8 +375,9 @@ impl GpuRenderer {
     }
 }
 
-/// The device resources of one render: the scene, the frame uniform, the
-/// tile of pixel sums and the ray counters.
+/// The device resources of one scene's renders: the scene's records, the
+/// frame uniform (written before every dispatch), the tile of pixel sums
+/// and the ray counters.
 pub struct SceneBuffers {
     frame: wgpu::Buffer,
     tile_pixels: wgpu::Buffer,

@@ -5,12 +5,10 @@
 
 use crate::bvh::traverse::{BVH_BOX_MISS, BVH_FAR_SCALE, BVH_MIN_DIR};
 use crate::bvh::{BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE};
-use crate::cpu::intersect::NO_PRIMITIVE;
 use crate::csg::{
     CSG_DIFFERENCE, CSG_EPSILON, CSG_INTERSECTION, CSG_LEAF, CSG_MAX_INTERVALS, CSG_MAX_STACK, CSG_MERGE, CSG_SLOTS,
     CSG_UNION,
 };
-use crate::gpu::layout::{LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::math::{NO_HIT, OFFSET_SCALE, T_FAR};
 use crate::scene::MAX_TRACE_DEPTH;
 use crate::shapes::{
@@ -18,6 +16,7 @@ use crate::shapes::{
     MAX_SHAPE_HITS, SHAPE_BOX, SHAPE_CONE, SHAPE_CSG, SHAPE_CYLINDER, SHAPE_DISK, SHAPE_HYPERBOLOID, SHAPE_MESH,
     SHAPE_PARABOLOID, SHAPE_PLANE, SHAPE_QUADRIC, SHAPE_SPHERE, SHAPE_SUPERELLIPSOID, SHAPE_TORUS, SHAPE_TRIANGLE,
 };
+use crate::shared::{KIND_SLOTS, LIGHT_DIRECTIONAL, LIGHT_POINT, NO_PRIMITIVE};
 
 /// Workgroup width of the render kernel, in pixels.
 pub const WORKGROUP_SIZE_X: u32 = 8;
@@ -116,6 +115,7 @@ pub fn prelude() -> String {
         ("NO_PRIMITIVE", NO_PRIMITIVE),
         ("WORKGROUP_SIZE_X", WORKGROUP_SIZE_X),
         ("WORKGROUP_SIZE_Y", WORKGROUP_SIZE_Y),
+        ("KIND_TABLE_VEC4S", (KIND_SLOTS / 4) as u32),
     ];
     let f32s: &[(&str, f32)] = &[
         ("T_FAR", T_FAR),
@@ -229,11 +229,12 @@ pub fn dispatch(kinds: &[u32], walked: &[u32]) -> String {
 
     // Per kind, in the order of the kind tags (the CPU's order): the walk of
     // its BVH, step for step as bvh::traverse, then its unbounded primitives
-    let at = |field: &str, k: u32| format!("frame.{field}[{}].{}", k / 4, ["x", "y", "z", "w"][(k % 4) as usize]);
+    let at = |field: &str, k: u32| format!("scene.{field}[{}].{}", k / 4, ["x", "y", "z", "w"][(k % 4) as usize]);
     let blocks = |closest: &str, on_hit: &str| {
         let mut s = String::new();
         for &k in &tested {
-            let end = if k + 1 < 16 { at("kind_start", k + 1) } else { "frame.num_primitives".to_owned() };
+            let end =
+                if (k as usize) + 1 < KIND_SLOTS { at("kind_start", k + 1) } else { "scene.num_primitives".to_owned() };
             s.push_str(&format!(
                 "    {{\n        let start = {};\n        let bounded = {};\n        let end = {end};\n        let root = {};\n",
                 at("kind_start", k),
@@ -335,10 +336,5 @@ pub fn source() -> String {
 /// Parses and validates the program with naga, returning the module or a
 /// readable error (with the offending line of the joined source).
 pub fn validate() -> Result<(naga::Module, naga::valid::ModuleInfo), String> {
-    let src = source();
-    let module = naga::front::wgsl::parse_str(&src).map_err(|e| e.emit_to_string(&src))?;
-    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-        .validate(&module)
-        .map_err(|e| e.emit_to_string(&src))?;
-    Ok((module, info))
+    super::bindings::parse_program(&source())
 }

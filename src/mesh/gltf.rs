@@ -26,7 +26,7 @@ use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DQuat, DVec3, Vec2, Vec3};
 
 use super::{warn, Mesh, MeshError, MeshMaterial};
-use crate::scene::Material;
+use crate::shared::Material;
 
 /// Extensions a file may require that glint understands.
 const SUPPORTED_EXTENSIONS: [&str; 2] = ["KHR_materials_ior", "KHR_materials_transmission"];

@@ -85,7 +85,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec2, Vec3};
 
-use crate::scene::Material;
+use crate::shared::Material;
 
 /// An indexed triangle mesh in the object space of its file.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -26,7 +26,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use glam::{Vec2, Vec3};
 
 use super::{warn, Mesh, MeshError, MeshMaterial};
-use crate::scene::Material;
+use crate::shared::Material;
 
 /// Loads the OBJ file at `path` and the MTL files it names (without the
 /// shared checks of [`Mesh::validate`]).

@@ -1,18 +1,22 @@
-//! The build step: a validated [`Scene`] plus per-render options become the
-//! flat records that both renderers read. The CPU reference path reads the
-//! very same records that are uploaded to the GPU, so the two consume
-//! identical data.
+//! The build step: a validated [`Scene`] becomes the flat records that both
+//! renderers read ([`SceneData`], built once per scene: primitives, BVHs,
+//! materials, lights), and per-render options become a [`FrameRecord`]
+//! (camera, image size, tile, samples), cheap to make for every frame. The
+//! CPU reference path reads the very same records that are uploaded to the
+//! GPU, so the two consume identical data.
 
 use glam::{Mat4, UVec4, Vec4};
 
 use super::transform::normal_from_object;
 use super::{Camera, CsgNode, Light, Object, Scene};
 use crate::bvh::bounds::{object_bounds, world_bounds};
-use crate::bvh::{Aabb, Bvh, GpuBvhNode};
-use crate::cpu::intersect::kind_range;
+use crate::bvh::{Aabb, Bvh, BvhNode};
 use crate::csg::{program, CsgOp, CSG_LEAF};
-use crate::gpu::layout::{GpuFrame, GpuLight, GpuMaterial, GpuPrimitive, LIGHT_DIRECTIONAL, LIGHT_POINT};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
+use crate::shared::{
+    kind_range, FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord, SceneRecord, KIND_SLOTS, LIGHT_DIRECTIONAL,
+    LIGHT_POINT,
+};
 
 /// Kinds with fewer bounded primitives than this get no BVH (CSG trees
 /// excepted): their primitives are all tested in the plain loop (on
@@ -33,12 +37,12 @@ pub struct RenderOptions {
 }
 
 /// The GPU record of a placed primitive, appending its shape data.
-fn primitive(o: &Object, shape_data: &mut Vec<Vec4>) -> GpuPrimitive {
+fn primitive(o: &Object, shape_data: &mut Vec<Vec4>) -> PrimitiveRecord {
     let object_from_world = o.world_from_object.inverse();
     let n = normal_from_object(&object_from_world).as_mat3();
     let data_offset = shape_data.len() as u32;
     shape_data.extend(o.shape.data());
-    GpuPrimitive {
+    PrimitiveRecord {
         object_from_world: object_from_world.as_mat4(),
         world_from_object: o.world_from_object.as_mat4(),
         normal_from_object: [n.x_axis.extend(0.0), n.y_axis.extend(0.0), n.z_axis.extend(0.0)],
@@ -92,7 +96,7 @@ fn csg_postfix<'s>(node: &'s CsgNode, first_leaf: u32, leaves: &mut Vec<&'s Obje
 /// Sets the camera fields of `frame` from `cam` for the frame's image size
 /// (`frame.width` by `frame.height`). The basis is computed in f64, then
 /// stored in f32.
-pub fn set_camera(frame: &mut GpuFrame, cam: &Camera) {
+pub fn set_camera(frame: &mut FrameRecord, cam: &Camera) {
     let forward = (cam.look_at - cam.position).normalize();
     let right = forward.cross(cam.up).normalize();
     let up = right.cross(forward);
@@ -104,75 +108,80 @@ pub fn set_camera(frame: &mut GpuFrame, cam: &Camera) {
     frame.camera_up = (up * half_height).as_vec3().extend(0.0);
 }
 
-/// Everything one render reads, in GPU layout.
+/// The frame record of one render of `scene` with `options` applied: the
+/// camera, the image size, the whole image as the tile, the samples from 0.
+/// The options must already be valid (see `cli`): sizes in
+/// `1..=MAX_IMAGE_SIDE`, spp >= 1, max_depth in `1..=MAX_TRACE_DEPTH`.
+pub fn frame_record(scene: &Scene, options: &RenderOptions) -> FrameRecord {
+    let width = options.width.unwrap_or(scene.camera.width);
+    let height = options.height.unwrap_or(scene.camera.height);
+    let spp = options.spp.unwrap_or(1);
+    let mut frame = FrameRecord {
+        camera_origin: Vec4::ZERO,
+        camera_forward: Vec4::ZERO,
+        camera_right: Vec4::ZERO,
+        camera_up: Vec4::ZERO,
+        width,
+        height,
+        tile_x: 0,
+        tile_y: 0,
+        tile_width: width,
+        tile_height: height,
+        spp,
+        sample_base: 0,
+        max_depth: options.max_depth.unwrap_or(scene.render.max_depth),
+        pass_samples: spp,
+        accumulate: 0,
+        _pad: 0,
+    };
+    set_camera(&mut frame, &scene.camera);
+    frame
+}
+
+/// Builds the scene's records and the frame record of one render of it
+/// (see [`SceneData::new`] and [`frame_record`]).
+pub fn build(scene: &Scene, options: &RenderOptions) -> (SceneData, FrameRecord) {
+    (SceneData::new(scene), frame_record(scene, options))
+}
+
+/// Everything the renders of one scene read, in the layout both renderers
+/// share, built once per scene: a camera move, a resize or another sample
+/// count changes only the [`FrameRecord`].
 #[derive(Debug, Clone)]
 pub struct SceneData {
-    /// The top-level primitives sorted by kind (`frame.kind_start` holds
-    /// each kind's range; `frame.num_primitives` counts them), the CSG roots
+    /// The top-level primitives sorted by kind (`scene.kind_start` holds
+    /// each kind's range; `scene.num_primitives` counts them), the CSG roots
     /// among them as kind `SHAPE_CSG`, then the CSG leaves.
-    pub primitives: Vec<GpuPrimitive>,
+    pub primitives: Vec<PrimitiveRecord>,
     /// Materials; index 0 is the default material.
-    pub materials: Vec<GpuMaterial>,
+    pub materials: Vec<MaterialRecord>,
     /// Lights.
-    pub lights: Vec<GpuLight>,
+    pub lights: Vec<LightRecord>,
     /// Shape parameters that do not fit in a primitive record (quadric
     /// coefficients, triangle vertices), indexed by `data_offset`.
     pub shape_data: Vec<Vec4>,
     /// Every BVH: one per shape kind over its bounded primitives (roots at
-    /// `frame.kind_bvh`), one per mesh.
-    pub bvh_nodes: Vec<GpuBvhNode>,
+    /// `scene.kind_bvh`), one per mesh.
+    pub bvh_nodes: Vec<BvhNode>,
     /// Mesh vertices, two vec4 each: (position, u), (normal, v).
     pub mesh_vertices: Vec<Vec4>,
     /// Mesh triangles: three absolute vertex indices and a material index.
     pub mesh_triangles: Vec<UVec4>,
-    /// Camera and settings; the tile fields cover the whole image.
-    pub frame: GpuFrame,
+    /// The lighting settings and the kind tables.
+    pub scene: SceneRecord,
 }
 
 impl SceneData {
-    /// Builds the render records of `scene` with `options` applied.
-    /// The options must already be valid (see `cli`): sizes in
-    /// `1..=MAX_IMAGE_SIDE`, spp >= 1, max_depth in `1..=MAX_TRACE_DEPTH`.
-    pub fn build(scene: &Scene, options: &RenderOptions) -> SceneData {
-        let width = options.width.unwrap_or(scene.camera.width);
-        let height = options.height.unwrap_or(scene.camera.height);
-
-        let mut frame = GpuFrame {
-            camera_origin: Vec4::ZERO,
-            camera_forward: Vec4::ZERO,
-            camera_right: Vec4::ZERO,
-            camera_up: Vec4::ZERO,
-            background: scene.render.background.extend(0.0),
-            ambient_light: scene.render.ambient_light.extend(0.0),
-            width,
-            height,
-            tile_x: 0,
-            tile_y: 0,
-            tile_width: width,
-            tile_height: height,
-            spp: options.spp.unwrap_or(1),
-            sample_base: 0,
-            max_depth: options.max_depth.unwrap_or(scene.render.max_depth),
-            num_primitives: scene.objects.len() as u32,
-            num_lights: scene.lights.len() as u32,
-            min_weight: scene.render.min_weight,
-            pass_samples: options.spp.unwrap_or(1),
-            accumulate: 0,
-            _pad0: 0,
-            _pad1: 0,
-            kind_start: [UVec4::ZERO; 4],
-            kind_bounded: [UVec4::ZERO; 4],
-            kind_bvh: [UVec4::ZERO; 4],
-        };
-        set_camera(&mut frame, &scene.camera);
-
+    /// Builds the records of `scene`: primitives grouped by kind with each
+    /// kind's BVH, CSG programs, meshes with their BVHs, materials, lights.
+    pub fn new(scene: &Scene) -> SceneData {
         // Make every top-level record with its world bounds (None:
         // unbounded), grouped by kind: the GPU tests each kind in code of
         // its own. The CSG roots are kind SHAPE_CSG, the mesh instances
         // SHAPE_MESH; the CSG leaves follow all of them, visited only
         // through their trees
         let mut shape_data = Vec::new();
-        let mut by_kind: Vec<Vec<(GpuPrimitive, Option<Aabb>)>> = vec![Vec::new(); 16];
+        let mut by_kind: Vec<Vec<(PrimitiveRecord, Option<Aabb>)>> = vec![Vec::new(); KIND_SLOTS];
         for o in &scene.objects {
             let bounds = object_bounds(&o.shape).map(|b| world_bounds(&b, &o.world_from_object));
             by_kind[o.shape.kind() as usize].push((primitive(o, &mut shape_data), bounds));
@@ -185,7 +194,7 @@ impl SceneData {
             csg_postfix(&tree.root, top_level, &mut leaves, &mut ops);
             let data_offset = shape_data.len() as u32;
             program::encode(&ops, &mut shape_data);
-            let root = GpuPrimitive {
+            let root = PrimitiveRecord {
                 object_from_world: Mat4::IDENTITY,
                 world_from_object: Mat4::IDENTITY,
                 normal_from_object: [Vec4::X, Vec4::Y, Vec4::Z],
@@ -200,7 +209,7 @@ impl SceneData {
 
         // Each mesh once: its BVH in its object space, its triangles in
         // that BVH's leaf order, then its instances
-        let mut bvh_nodes: Vec<GpuBvhNode> = Vec::new();
+        let mut bvh_nodes: Vec<BvhNode> = Vec::new();
         let mut mesh_vertices: Vec<Vec4> = Vec::new();
         let mut mesh_triangles: Vec<UVec4> = Vec::new();
         let mut mesh_records = Vec::with_capacity(scene.meshes.len());
@@ -235,7 +244,7 @@ impl SceneData {
             if inst.material.is_none() {
                 flags |= FLAG_MESH_MATERIALS;
             }
-            let record = GpuPrimitive {
+            let record = PrimitiveRecord {
                 object_from_world: object_from_world.as_mat4(),
                 world_from_object: inst.world_from_object.as_mat4(),
                 normal_from_object: [n.x_axis.extend(0.0), n.y_axis.extend(0.0), n.z_axis.extend(0.0)],
@@ -252,9 +261,9 @@ impl SceneData {
         // Each kind's range: the bounded records in the order of the
         // leaves of the kind's BVH, then the unbounded ones
         let mut primitives = Vec::with_capacity(top_level as usize + leaves.len());
-        let mut kind_start = [0u32; 16];
-        let mut kind_bounded = [0u32; 16];
-        let mut kind_bvh = [0u32; 16];
+        let mut kind_start = [0u32; KIND_SLOTS];
+        let mut kind_bounded = [0u32; KIND_SLOTS];
+        let mut kind_bvh = [0u32; KIND_SLOTS];
         for (k, records) in by_kind.iter().enumerate() {
             kind_start[k] = primitives.len() as u32;
             // A kind with only a few bounded primitives is cheaper to loop
@@ -262,7 +271,7 @@ impl SceneData {
             // test (a mesh instance's walk starts with its mesh's box anyway)
             let min = if k == SHAPE_CSG as usize { 1 } else { MIN_BVH_ITEMS };
             let few = records.iter().filter(|r| r.1.is_some()).count() < min;
-            let (bounded, unbounded): (Vec<&(GpuPrimitive, Option<Aabb>)>, Vec<_>) =
+            let (bounded, unbounded): (Vec<&(PrimitiveRecord, Option<Aabb>)>, Vec<_>) =
                 records.iter().partition(|r| r.1.is_some() && !few);
             let boxes: Vec<Aabb> = bounded.iter().filter_map(|r| r.1).collect();
             let bvh = Bvh::new(&boxes);
@@ -272,11 +281,18 @@ impl SceneData {
             kind_bounded[k] = primitives.len() as u32;
             primitives.extend(unbounded.iter().map(|r| r.0));
         }
-        let quads = |a: &[u32; 16]| [0, 4, 8, 12].map(|i| UVec4::from_slice(&a[i..i + 4]));
-        frame.kind_start = quads(&kind_start);
-        frame.kind_bounded = quads(&kind_bounded);
-        frame.kind_bvh = quads(&kind_bvh);
-        frame.num_primitives = top_level;
+        let quads = |a: &[u32; KIND_SLOTS]| std::array::from_fn(|i| UVec4::from_slice(&a[4 * i..4 * i + 4]));
+        let record = SceneRecord {
+            background: scene.render.background.extend(0.0),
+            ambient_light: scene.render.ambient_light.extend(0.0),
+            num_primitives: top_level,
+            num_lights: scene.lights.len() as u32,
+            min_weight: scene.render.min_weight,
+            _pad: 0,
+            kind_start: quads(&kind_start),
+            kind_bounded: quads(&kind_bounded),
+            kind_bvh: quads(&kind_bvh),
+        };
         for leaf in leaves {
             primitives.push(primitive(leaf, &mut shape_data));
         }
@@ -284,7 +300,7 @@ impl SceneData {
         let materials = scene
             .materials
             .iter()
-            .map(|m| GpuMaterial {
+            .map(|m| MaterialRecord {
                 color: m.color.extend(0.0),
                 ambient: m.ambient,
                 diffuse: m.diffuse,
@@ -301,13 +317,13 @@ impl SceneData {
             .lights
             .iter()
             .map(|l| match *l {
-                Light::Point { position, radiance } => GpuLight {
+                Light::Point { position, radiance } => LightRecord {
                     vector: position.as_vec3().extend(1.0),
                     radiance: radiance.extend(0.0),
                     kind: LIGHT_POINT,
                     _pad: [0; 3],
                 },
-                Light::Directional { direction, radiance } => GpuLight {
+                Light::Directional { direction, radiance } => LightRecord {
                     vector: (-direction).as_vec3().extend(0.0),
                     radiance: radiance.extend(0.0),
                     kind: LIGHT_DIRECTIONAL,
@@ -316,7 +332,7 @@ impl SceneData {
             })
             .collect();
 
-        SceneData { primitives, materials, lights, shape_data, bvh_nodes, mesh_vertices, mesh_triangles, frame }
+        SceneData { primitives, materials, lights, shape_data, bvh_nodes, mesh_vertices, mesh_triangles, scene: record }
     }
 
     /// The shape kind tags present (top-level or CSG leaves), sorted, each
@@ -331,21 +347,11 @@ impl SceneData {
     /// The kinds whose top-level primitives have a BVH (the others are
     /// tested in plain loops), sorted.
     pub fn walked_kinds(&self) -> Vec<u32> {
-        (0..16)
+        (0..KIND_SLOTS as u32)
             .filter(|&k| {
-                let (start, bounded, _, _) = kind_range(&self.frame, k);
+                let (start, bounded, _, _) = kind_range(&self.scene, k);
                 bounded > start
             })
             .collect()
-    }
-
-    /// Image width in pixels.
-    pub fn width(&self) -> u32 {
-        self.frame.width
-    }
-
-    /// Image height in pixels.
-    pub fn height(&self) -> u32 {
-        self.frame.height
     }
 }

@@ -3,8 +3,10 @@
 //!
 //! Data flows one way: [`format::SceneFile`] (as written, with spans) ->
 //! [`validate::validate`] -> [`Scene`] (meaningful, checked) ->
-//! [`build::SceneData`] (GPU-layout records for one render). Nothing
-//! downstream of validation re-checks the input.
+//! [`build::SceneData`] (the flat records both renderers read, built once
+//! per scene) with a [`FrameRecord`](crate::shared::FrameRecord) per frame
+//! (camera, image size, tile, samples). Nothing downstream of validation
+//! re-checks the input.
 
 pub mod build;
 pub mod format;
@@ -19,6 +21,7 @@ use crate::csg::CsgOp;
 use crate::error::SceneError;
 use crate::mesh::Mesh;
 use crate::shapes::Shape;
+pub use crate::shared::Material;
 
 /// The deepest ray tree the renderers support: the size of the GPU's
 /// explicit ray stack. `render.max_depth` above it is refused at load.
@@ -122,42 +125,6 @@ pub enum Light {
         /// Colour times intensity.
         radiance: Vec3,
     },
-}
-
-/// A Phong material with mirror reflection and refraction.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Material {
-    /// Linear RGB colour.
-    pub color: Vec3,
-    /// Ambient coefficient.
-    pub ambient: f32,
-    /// Diffuse coefficient.
-    pub diffuse: f32,
-    /// Specular coefficient.
-    pub specular: f32,
-    /// Phong exponent.
-    pub shininess: f32,
-    /// Mirror reflection weight.
-    pub reflection: f32,
-    /// Transmission weight.
-    pub transparency: f32,
-    /// Index of refraction inside the object.
-    pub ior: f32,
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        Self {
-            color: Vec3::splat(0.8),
-            ambient: 0.1,
-            diffuse: 0.9,
-            specular: 0.0,
-            shininess: 50.0,
-            reflection: 0.0,
-            transparency: 0.0,
-            ior: 1.0,
-        }
-    }
 }
 
 /// A primitive placed in the world.

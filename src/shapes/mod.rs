@@ -14,8 +14,8 @@
 //!
 //! Dispatch is by the kind tag, mirroring `switch kind` in
 //! `shaders/shapes/shapes.wgsl`. Shapes with more parameters than fit in
-//! `GpuPrimitive::params` keep them in the shape-data buffer, at
-//! `GpuPrimitive::data_offset`.
+//! `PrimitiveRecord::params` keep them in the shape-data buffer, at
+//! `PrimitiveRecord::data_offset`.
 
 pub mod r#box;
 pub mod cone;
@@ -33,8 +33,8 @@ pub mod triangle;
 
 use glam::{Vec3, Vec4};
 
-use crate::gpu::layout::GpuPrimitive;
-use crate::math::T_FAR;
+use crate::math::{Ray, T_FAR};
+use crate::shared::{PrimitiveRecord, KIND_SLOTS};
 
 /// Kind tag of the unit sphere.
 pub const SHAPE_SPHERE: u32 = 0;
@@ -66,6 +66,9 @@ pub const SHAPE_CSG: u32 = 12;
 /// Kind tag of a mesh instance (not a shape: its triangles and BVH live in
 /// the mesh buffers; see `mesh`).
 pub const SHAPE_MESH: u32 = 13;
+
+// Every kind has a slot in the scene record's kind tables
+const _: () = assert!((SHAPE_MESH as usize) < KIND_SLOTS);
 
 /// Primitive flag: the surface has no caps (cylinder, cone, paraboloid,
 /// hyperboloid), so it is open and its hits have no inside/outside.
@@ -355,7 +358,7 @@ impl Shape {
         }
     }
 
-    /// The small parameters stored in `GpuPrimitive::params`.
+    /// The small parameters stored in `PrimitiveRecord::params`.
     pub fn params(&self) -> Vec4 {
         match *self {
             Shape::Cone { base_radius, cap_radius, .. } => Vec4::new(base_radius, cap_radius, 0.0, 0.0),
@@ -400,13 +403,29 @@ impl Shape {
 }
 
 /// The shape-data slice of a primitive.
-fn data_of<'a>(prim: &GpuPrimitive, data: &'a [Vec4]) -> &'a [Vec4] {
+fn data_of<'a>(prim: &PrimitiveRecord, data: &'a [Vec4]) -> &'a [Vec4] {
     &data[(prim.data_offset as usize).min(data.len())..]
+}
+
+/// Moves a world-space ray into the primitive's object space: the origin as
+/// a point, the direction as a vector, not renormalised.
+pub fn object_ray(prim: &PrimitiveRecord, ray: &Ray) -> (Vec3, Vec3) {
+    let m = prim.object_from_world;
+    let o = (m * ray.origin.extend(1.0)).truncate();
+    let d = (m * ray.direction.extend(0.0)).truncate();
+    (o, d)
+}
+
+/// Every crossing of the world-space `ray` with one primitive, `t > 0`, in
+/// order. `data` is the whole shape-data buffer.
+pub fn intersect_primitive(prim: &PrimitiveRecord, data: &[Vec4], ray: &Ray) -> HitList {
+    let (o, d) = object_ray(prim, ray);
+    intersect_shape(prim, data, o, d)
 }
 
 /// Every crossing of the object-space ray `(o, d)` with the primitive's
 /// shape. `data` is the whole shape-data buffer.
-pub fn intersect_shape(prim: &GpuPrimitive, data: &[Vec4], o: Vec3, d: Vec3) -> HitList {
+pub fn intersect_shape(prim: &PrimitiveRecord, data: &[Vec4], o: Vec3, d: Vec3) -> HitList {
     let (params, flags) = (prim.params, prim.flags);
     match prim.kind {
         SHAPE_SPHERE => sphere::intersect_sphere(o, d),
@@ -427,7 +446,7 @@ pub fn intersect_shape(prim: &GpuPrimitive, data: &[Vec4], o: Vec3, d: Vec3) -> 
 
 /// The surface record, in object space, of the hit at object-space point
 /// `p` on part `part` of the primitive's shape.
-pub fn shape_surface(prim: &GpuPrimitive, data: &[Vec4], p: Vec3, part: u32) -> ShapeSurface {
+pub fn shape_surface(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, part: u32) -> ShapeSurface {
     let params = prim.params;
     match prim.kind {
         SHAPE_SPHERE => sphere::sphere_surface(p),
@@ -449,7 +468,7 @@ pub fn shape_surface(prim: &GpuPrimitive, data: &[Vec4], p: Vec3, part: u32) -> 
 /// The object-space shading normal at the surface point `p` (from
 /// [`shape_surface`]) whose geometric normal is `n`: `n` itself except where
 /// a shape interpolates normals (smooth triangles).
-pub fn shading_normal(prim: &GpuPrimitive, data: &[Vec4], p: Vec3, n: Vec3) -> Vec3 {
+pub fn shading_normal(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, n: Vec3) -> Vec3 {
     match prim.kind {
         SHAPE_TRIANGLE => triangle::triangle_shading_normal(p, data_of(prim, data), prim.flags, n),
         _ => n,

@@ -53,11 +53,11 @@ use winit::window::{Window, WindowId};
 
 use crate::error::Error;
 use crate::gpu::context::{self, WindowContext};
-use crate::gpu::layout::GpuFrame;
 use crate::gpu::renderer::{map_read, GpuRenderer, SceneBuffers};
 use crate::image::Image;
 use crate::scene::build::{set_camera, RenderOptions, SceneData};
 use crate::scene::Scene;
+use crate::shared::FrameRecord;
 
 use accumulate::{AccumulatePass, GpuBand};
 use camera::{Controller, FlyKeys};
@@ -249,6 +249,7 @@ struct Viewer {
     scene: Scene,
     scene_path: PathBuf,
     data: SceneData,
+    frame: FrameRecord,
     buffers: SceneBuffers,
     sums: wgpu::Buffer,
     preview: wgpu::Buffer,
@@ -335,10 +336,10 @@ impl Viewer {
             Some(n) => SampleOrder::identity(n),
             None => SampleOrder::spread(options.spp_limit),
         };
-        let data = build(&scene, size, order.spp, &scene.camera);
+        let (data, frame) = build(&scene, size, order.spp, &scene.camera);
         let renderer = GpuRenderer::for_scene(&gpu.gpu.device, &gpu.gpu.queue, &data)?;
         let kinds = (data.kinds(), data.walked_kinds());
-        let (buffers, sums, preview, bind_group) = allocate(&gpu.gpu.device, &renderer, &display, &data)?;
+        let (buffers, sums, preview, bind_group) = allocate(&gpu.gpu.device, &renderer, &display, &data, &frame)?;
         let accumulate_group = accumulate.bind(&gpu.gpu.device, buffers.tile_pixels(), &sums);
         println!(
             "view: loaded {} ({}x{}) on {}",
@@ -361,6 +362,7 @@ impl Viewer {
             watcher,
             scene,
             data,
+            frame,
             buffers,
             sums,
             preview,
@@ -442,7 +444,7 @@ impl Viewer {
             Ok(s) => s,
             Err(e) => return self.show_error(Error::from(e)),
         };
-        let data = build(&scene, self.size, self.order.spp, &self.controller.camera);
+        let (data, frame) = build(&scene, self.size, self.order.spp, &self.controller.camera);
         // Rebuild the pipeline only when the shape kinds change
         let kinds = (data.kinds(), data.walked_kinds());
         if kinds != self.kinds {
@@ -454,7 +456,7 @@ impl Viewer {
                 Err(e) => return self.show_error(e),
             }
         }
-        if let Err(e) = self.install(data) {
+        if let Err(e) = self.install(data, frame) {
             return self.show_error(e);
         }
         self.controller.set_home(scene.camera);
@@ -478,10 +480,12 @@ impl Viewer {
     }
 
     /// Makes `data` the scene traced, with new buffers, from nothing.
-    fn install(&mut self, data: SceneData) -> Result<(), Error> {
-        let (buffers, sums, preview, bind_group) = allocate(self.device(), &self.renderer, &self.display, &data)?;
+    fn install(&mut self, data: SceneData, frame: FrameRecord) -> Result<(), Error> {
+        let (buffers, sums, preview, bind_group) =
+            allocate(self.device(), &self.renderer, &self.display, &data, &frame)?;
         self.accumulate_group = self.accumulate.bind(self.device(), buffers.tile_pixels(), &sums);
         self.data = data;
+        self.frame = frame;
         self.buffers = buffers;
         self.sums = sums;
         self.preview = preview;
@@ -499,8 +503,8 @@ impl Viewer {
         self.config.width = width;
         self.config.height = height;
         self.gpu.surface.configure(&self.gpu.gpu.device, &self.config);
-        let data = build(&self.scene, self.size, self.order.spp, &self.controller.camera);
-        self.install(data)?;
+        let (data, frame) = build(&self.scene, self.size, self.order.spp, &self.controller.camera);
+        self.install(data, frame)?;
         self.planner = BandPlanner::new(FRAME_BUDGET_SECS);
         self.window.request_redraw();
         Ok(())
@@ -617,7 +621,7 @@ impl Viewer {
             self.camera_moved();
         }
         if self.camera_dirty {
-            set_camera(&mut self.data.frame, &self.controller.camera);
+            set_camera(&mut self.frame, &self.controller.camera);
             self.camera_dirty = false;
             self.reset();
         }
@@ -649,7 +653,7 @@ impl Viewer {
         let (w, h) = self.size;
         let d = self.preview_divisor;
         let (pw, ph) = (w.div_ceil(d).max(1), h.div_ceil(d).max(1));
-        let mut frame = self.data.frame;
+        let mut frame = self.frame;
         frame.width = pw;
         frame.height = ph;
         set_camera(&mut frame, &self.controller.camera);
@@ -705,7 +709,7 @@ impl Viewer {
 
     /// Adds sample `sample` of rows `y0..y0 + rows` to the sums.
     fn trace_band(&self, y0: u32, rows: u32, sample: u32) -> Result<(), Error> {
-        let frame = GpuFrame {
+        let frame = FrameRecord {
             tile_x: 0,
             tile_y: y0,
             tile_width: self.size.0,
@@ -713,7 +717,7 @@ impl Viewer {
             sample_base: sample,
             pass_samples: 1,
             accumulate: 0,
-            ..self.data.frame
+            ..self.frame
         };
         self.renderer.trace_pass(self.device(), self.queue(), &self.buffers, &frame)?;
         let band = GpuBand {
@@ -864,11 +868,11 @@ impl Viewer {
 }
 
 /// The render records of `scene` at `size` with `spp`, seen from `camera`.
-fn build(scene: &Scene, size: (u32, u32), spp: u32, camera: &crate::scene::Camera) -> SceneData {
+fn build(scene: &Scene, size: (u32, u32), spp: u32, camera: &crate::scene::Camera) -> (SceneData, FrameRecord) {
     let options = RenderOptions { width: Some(size.0), height: Some(size.1), spp: Some(spp), max_depth: None };
-    let mut data = SceneData::build(scene, &options);
-    set_camera(&mut data.frame, camera);
-    data
+    let (data, mut frame) = crate::scene::build::build(scene, &options);
+    set_camera(&mut frame, camera);
+    (data, frame)
 }
 
 /// The renderer's buffers for `data` with a tile the image's size, the
@@ -878,8 +882,9 @@ fn allocate(
     renderer: &GpuRenderer,
     display: &DisplayPass,
     data: &SceneData,
+    frame: &FrameRecord,
 ) -> Result<(SceneBuffers, wgpu::Buffer, wgpu::Buffer, wgpu::BindGroup), Error> {
-    let bytes = data.width() as u64 * data.height() as u64 * 16;
+    let bytes = frame.width as u64 * frame.height as u64 * 16;
     let buffers = renderer.upload(device, data, bytes)?;
     let make = |label: &str, extra: wgpu::BufferUsages| {
         device.create_buffer(&wgpu::BufferDescriptor {

@@ -12,6 +12,7 @@ use glint::gpu::renderer::GpuRenderer;
 use glint::image::Image;
 use glint::scene::build::{RenderOptions, SceneData};
 use glint::scene::Scene;
+use glint::shared::FrameRecord;
 
 /// A device (pipelines are built per set of shape kinds: see
 /// [`renderer_for`] and [`ray_batch_for`]; the program for every kind takes
@@ -86,13 +87,13 @@ pub fn ray_batch_for(gpu: &Gpu, data: &SceneData) -> Arc<RayBatch> {
 }
 
 /// Renders `data` on the GPU with [`renderer_for`].
-pub fn render_gpu(gpu: &Gpu, data: &SceneData) -> Image {
-    renderer_for(gpu, data).render(&gpu.ctx.device, &gpu.ctx.queue, data, &|_, _| {}).expect("GPU render").image
+pub fn render_gpu(gpu: &Gpu, data: &SceneData, frame: &FrameRecord) -> Image {
+    renderer_for(gpu, data).render(&gpu.ctx.device, &gpu.ctx.queue, data, frame, &|_, _| {}).expect("GPU render").image
 }
 
 /// Renders `data` on the CPU.
-pub fn render_cpu(data: &SceneData) -> Image {
-    glint::cpu::render(data, &|_, _| {}).0
+pub fn render_cpu(data: &SceneData, frame: &FrameRecord) -> Image {
+    glint::cpu::render(data, frame, &|_, _| {}).0
 }
 
 /// The repository's `scenes/` folder.
@@ -116,9 +117,9 @@ pub fn parse(source: &str) -> Scene {
     Scene::parse(Path::new("test.toml"), source).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Builds a scene at a size.
-pub fn build(scene: &Scene, width: u32, height: u32, spp: u32) -> SceneData {
-    SceneData::build(
+/// Builds a scene's records and the frame of one render at a size.
+pub fn build(scene: &Scene, width: u32, height: u32, spp: u32) -> (SceneData, FrameRecord) {
+    glint::scene::build::build(
         scene,
         &RenderOptions { width: Some(width), height: Some(height), spp: Some(spp), max_depth: None },
     )

@@ -1,5 +1,5 @@
-//! The records shared by the host, the CPU reference path and the WGSL
-//! shaders, defined once here.
+//! The flat records both renderers read, defined once here: the CPU
+//! reference path reads the very slices that are uploaded to the GPU.
 //!
 //! Twin: `shaders/layout.wgsl`, which declares the same structs with the same
 //! member names. Each type is `#[repr(C)]` and Pod with explicit padding and
@@ -7,14 +7,16 @@
 //! offset and struct size with naga's layout of the WGSL declarations.
 //! Storage structs use `vec4` rather than `vec3` members.
 
-use crate::bvh::GpuBvhNode;
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat4, UVec4, Vec4};
+use glam::{Mat4, UVec4, Vec3, Vec4};
+
+use super::KIND_SLOTS;
+use crate::math::Aabb;
 
 /// One primitive: a canonical shape placed by its matrices.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct GpuPrimitive {
+pub struct PrimitiveRecord {
     /// World space to object space (the inverse placement).
     pub object_from_world: Mat4,
     /// Object space to world space (the placement), for surface points.
@@ -37,7 +39,7 @@ pub struct GpuPrimitive {
 /// One material.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct GpuMaterial {
+pub struct MaterialRecord {
     /// Linear RGB colour; `w` unused.
     pub color: Vec4,
     /// Ambient coefficient.
@@ -61,7 +63,7 @@ pub struct GpuMaterial {
 /// One light.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct GpuLight {
+pub struct LightRecord {
     /// Point light: position. Directional light: unit vector towards the light.
     pub vector: Vec4,
     /// Colour times intensity; `w` unused.
@@ -72,10 +74,13 @@ pub struct GpuLight {
     pub _pad: [u32; 3],
 }
 
-/// Camera and render settings for one dispatch (a uniform buffer).
+/// What changes from frame to frame (a uniform buffer): the camera, the
+/// image size, the tile and the samples one dispatch traces. Everything
+/// that belongs to the scene is in [`SceneRecord`], so a camera move or a
+/// resize rewrites only this record.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct GpuFrame {
+pub struct FrameRecord {
     /// Eye point.
     pub camera_origin: Vec4,
     /// Unit view direction.
@@ -84,10 +89,6 @@ pub struct GpuFrame {
     pub camera_right: Vec4,
     /// Image-plane up vector, scaled to half the image height at distance 1.
     pub camera_up: Vec4,
-    /// Background radiance.
-    pub background: Vec4,
-    /// Ambient light.
-    pub ambient_light: Vec4,
     /// Image width in pixels.
     pub width: u32,
     /// Image height in pixels.
@@ -106,12 +107,6 @@ pub struct GpuFrame {
     pub sample_base: u32,
     /// Longest ray path; the primary ray is depth 1.
     pub max_depth: u32,
-    /// Number of primitives in the primitive buffer.
-    pub num_primitives: u32,
-    /// Number of lights in the light buffer.
-    pub num_lights: u32,
-    /// Weight below which secondary rays are not traced.
-    pub min_weight: f32,
     /// Samples this dispatch traces per pixel, from `sample_base` on (the
     /// renderer traces one per dispatch: see `gpu::renderer`).
     pub pass_samples: u32,
@@ -119,27 +114,45 @@ pub struct GpuFrame {
     /// than overwrite it.
     pub accumulate: u32,
     /// Padding.
-    pub _pad0: u32,
+    pub _pad: u32,
+}
+
+/// What is fixed for a scene (a uniform buffer): its lighting settings and
+/// where each shape kind's primitives and BVH are.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct SceneRecord {
+    /// Background radiance.
+    pub background: Vec4,
+    /// Ambient light.
+    pub ambient_light: Vec4,
+    /// Number of top-level primitives in the primitive buffer (the CSG
+    /// leaves follow them).
+    pub num_primitives: u32,
+    /// Number of lights in the light buffer.
+    pub num_lights: u32,
+    /// Weight below which secondary rays are not traced.
+    pub min_weight: f32,
     /// Padding.
-    pub _pad1: u32,
+    pub _pad: u32,
     /// Index of the first primitive of each shape kind (primitives are
     /// ordered by kind): kind k occupies `kind_start[k]..kind_start[k + 1]`
-    /// of the 16 entries, read as `[k / 4][k % 4]`.
-    pub kind_start: [UVec4; 4],
+    /// of the [`KIND_SLOTS`] entries, read as `[k / 4][k % 4]`.
+    pub kind_start: [UVec4; KIND_SLOTS / 4],
     /// End of each kind's primitives that have bounds, which come first in
     /// its range, in the order of its BVH's leaves; the rest of the range
     /// (unbounded: planes, unclipped quadrics) is tested in a plain loop.
-    pub kind_bounded: [UVec4; 4],
+    pub kind_bounded: [UVec4; KIND_SLOTS / 4],
     /// Index in the BVH node buffer of each kind's BVH root (read only when
     /// the kind has bounded primitives).
-    pub kind_bvh: [UVec4; 4],
+    pub kind_bvh: [UVec4; KIND_SLOTS / 4],
 }
 
 /// Counters of traced rays, kept as 64-bit values split into two u32 words
 /// (WGSL has no 64-bit atomics).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Default)]
-pub struct GpuRayCounters {
+pub struct RayCounterRecord {
     /// Primary rays: low word, high word.
     pub primary: [u32; 2],
     /// Shadow rays: low word, high word.
@@ -151,7 +164,7 @@ pub struct GpuRayCounters {
 /// The nearest hit of one ray of a test batch, with its surface record.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct GpuBatchHit {
+pub struct BatchHitRecord {
     /// Ray parameter of the hit (`T_FAR` on a miss).
     pub t: f32,
     /// Primitive index, or `NO_PRIMITIVE` on a miss.
@@ -166,17 +179,64 @@ pub struct GpuBatchHit {
     pub n: Vec4,
 }
 
+/// One flattened BVH node, 32 bytes (WGSL `BvhNode` in `shaders/bvh.wgsl`), built by `bvh::build`.
+///
+/// - Interior node: the left child is the next node (this index + 1), the
+///   right child is node `offset`; `count_axis` is the split axis (0, 1, 2)
+///   in its low 2 bits and 0 above them.
+/// - Leaf: `offset` is the first of its items (in `Bvh::order` order) and
+///   `count_axis >> 2` their number, at least 1.
+///
+/// Node and item indices are relative to the BVH's own root and first item.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
+pub struct BvhNode {
+    /// Lower corner of the node's box.
+    pub bounds_min: [f32; 3],
+    /// Right child (interior) or first item (leaf).
+    pub offset: u32,
+    /// Upper corner of the node's box.
+    pub bounds_max: [f32; 3],
+    /// Item count << 2 | split axis; the count is 0 for interior nodes.
+    pub count_axis: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<BvhNode>() == 32);
+
+impl BvhNode {
+    /// Whether the node is a leaf (it has items).
+    pub fn is_leaf(&self) -> bool {
+        self.count() != 0
+    }
+
+    /// The number of items of a leaf (0 for an interior node).
+    pub fn count(&self) -> u32 {
+        self.count_axis >> 2
+    }
+
+    /// The split axis of an interior node (0 = x, 1 = y, 2 = z).
+    pub fn axis(&self) -> u32 {
+        self.count_axis & 3
+    }
+
+    /// The node's box.
+    pub fn bounds(&self) -> Aabb {
+        Aabb { min: Vec3::from(self.bounds_min), max: Vec3::from(self.bounds_max) }
+    }
+}
+
 /// Light kind tag of a point light.
 pub const LIGHT_POINT: u32 = 0;
 /// Light kind tag of a directional light.
 pub const LIGHT_DIRECTIONAL: u32 = 1;
 
-const _: () = assert!(std::mem::size_of::<GpuPrimitive>() == 208);
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
-const _: () = assert!(std::mem::size_of::<GpuLight>() == 48);
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 352);
-const _: () = assert!(std::mem::size_of::<GpuRayCounters>() == 24);
-const _: () = assert!(std::mem::size_of::<GpuBatchHit>() == 48);
+const _: () = assert!(std::mem::size_of::<PrimitiveRecord>() == 208);
+const _: () = assert!(std::mem::size_of::<MaterialRecord>() == 48);
+const _: () = assert!(std::mem::size_of::<LightRecord>() == 48);
+const _: () = assert!(std::mem::size_of::<FrameRecord>() == 112);
+const _: () = assert!(std::mem::size_of::<SceneRecord>() == 240);
+const _: () = assert!(std::mem::size_of::<RayCounterRecord>() == 24);
+const _: () = assert!(std::mem::size_of::<BatchHitRecord>() == 48);
 
 /// The layout of one struct as Rust sees it: name, size, and each member's
 /// name and byte offset. The `layout` test checks these against naga.
@@ -204,7 +264,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
     vec![
         layout_of!(
             "Primitive",
-            GpuPrimitive {
+            PrimitiveRecord {
                 object_from_world,
                 world_from_object,
                 normal_from_object,
@@ -217,18 +277,16 @@ pub fn struct_layouts() -> Vec<StructLayout> {
         ),
         layout_of!(
             "Material",
-            GpuMaterial { color, ambient, diffuse, specular, shininess, reflection, transparency, ior, _pad }
+            MaterialRecord { color, ambient, diffuse, specular, shininess, reflection, transparency, ior, _pad }
         ),
-        layout_of!("Light", GpuLight { vector, radiance, kind, _pad }),
+        layout_of!("Light", LightRecord { vector, radiance, kind, _pad }),
         layout_of!(
             "Frame",
-            GpuFrame {
+            FrameRecord {
                 camera_origin,
                 camera_forward,
                 camera_right,
                 camera_up,
-                background,
-                ambient_light,
                 width,
                 height,
                 tile_x,
@@ -238,20 +296,27 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 spp,
                 sample_base,
                 max_depth,
+                pass_samples,
+                accumulate,
+                _pad
+            }
+        ),
+        layout_of!(
+            "Scene",
+            SceneRecord {
+                background,
+                ambient_light,
                 num_primitives,
                 num_lights,
                 min_weight,
-                pass_samples,
-                accumulate,
-                _pad0,
-                _pad1,
+                _pad,
                 kind_start,
                 kind_bounded,
                 kind_bvh
             }
         ),
-        layout_of!("BvhNode", GpuBvhNode { bounds_min, offset, bounds_max, count_axis }),
-        layout_of!("RayCounters", GpuRayCounters { primary, shadow, secondary }),
-        layout_of!("BatchHit", GpuBatchHit { t, prim, tag, _pad, p, n }),
+        layout_of!("BvhNode", BvhNode { bounds_min, offset, bounds_max, count_axis }),
+        layout_of!("RayCounters", RayCounterRecord { primary, shadow, secondary }),
+        layout_of!("BatchHit", BatchHitRecord { t, prim, tag, _pad, p, n }),
     ]
 }

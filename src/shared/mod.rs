@@ -1,0 +1,106 @@
+//! The vocabulary both renderers share, below both of them: the flat
+//! records they read ([`records`]), the nearest-hit record, the ray counts
+//! they report, the Phong material, and the table of shape-kind ranges.
+//!
+//! `cpu/` and `gpu/` import this layer and never each other; this layer
+//! imports only `math`.
+
+pub mod records;
+
+use glam::{UVec4, Vec3};
+
+pub use records::{
+    BatchHitRecord, BvhNode, FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord, RayCounterRecord, SceneRecord,
+    LIGHT_DIRECTIONAL, LIGHT_POINT,
+};
+
+/// The number of shape-kind slots in [`SceneRecord`]'s kind tables (and in
+/// the WGSL `Scene`, which reads it from the generated prelude). Every kind
+/// tag must be below it: `shapes` asserts that at compile time.
+pub const KIND_SLOTS: usize = 16;
+// The tables are arrays of vec4
+const _: () = assert!(KIND_SLOTS % 4 == 0);
+
+/// `Hit::prim` when nothing was hit.
+pub const NO_PRIMITIVE: u32 = u32::MAX;
+
+/// The nearest hit along a ray: its `t`, the primitive's index and the
+/// hit's tag (part and kind, see `shapes::hit_tag`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Ray parameter (world-space distance) of the hit.
+    pub t: f32,
+    /// Index of the primitive hit, or [`NO_PRIMITIVE`].
+    pub prim: u32,
+    /// Tag of the crossing.
+    pub tag: u32,
+}
+
+/// How many rays of each kind a render traced.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    /// Camera rays.
+    pub primary: u64,
+    /// Shadow rays (one per light per shaded hit facing it).
+    pub shadow: u64,
+    /// Reflected and refracted rays.
+    pub secondary: u64,
+}
+
+impl RayCounts {
+    /// All rays.
+    pub fn total(&self) -> u64 {
+        self.primary + self.shadow + self.secondary
+    }
+
+    /// Adds `other` into `self`.
+    pub fn add(&mut self, other: &RayCounts) {
+        self.primary += other.primary;
+        self.shadow += other.shadow;
+        self.secondary += other.secondary;
+    }
+}
+
+/// A Phong material with mirror reflection and refraction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// Linear RGB colour.
+    pub color: Vec3,
+    /// Ambient coefficient.
+    pub ambient: f32,
+    /// Diffuse coefficient.
+    pub diffuse: f32,
+    /// Specular coefficient.
+    pub specular: f32,
+    /// Phong exponent.
+    pub shininess: f32,
+    /// Mirror reflection weight.
+    pub reflection: f32,
+    /// Transmission weight.
+    pub transparency: f32,
+    /// Index of refraction inside the object.
+    pub ior: f32,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            color: Vec3::splat(0.8),
+            ambient: 0.1,
+            diffuse: 0.9,
+            specular: 0.0,
+            shininess: 50.0,
+            reflection: 0.0,
+            transparency: 0.0,
+            ior: 1.0,
+        }
+    }
+}
+
+/// Kind `k`'s primitives: `(start, bounded_end, end, bvh_root)`; those in
+/// `start..bounded_end` are the leaves of the BVH at `bvh_root`, in order.
+pub fn kind_range(scene: &SceneRecord, k: u32) -> (u32, u32, u32, u32) {
+    let at = |a: &[UVec4; KIND_SLOTS / 4], k: u32| a[(k / 4) as usize][(k % 4) as usize];
+    let end = if (k as usize) + 1 < KIND_SLOTS { at(&scene.kind_start, k + 1) } else { scene.num_primitives };
+    (at(&scene.kind_start, k), at(&scene.kind_bounded, k), end, at(&scene.kind_bvh, k))
+}
