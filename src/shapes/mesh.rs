@@ -51,6 +51,6 @@ pub fn mesh_shading_normal(
     }
     let t = triangles[(tri_base + part) as usize];
     let [a, b, c] = mesh_positions(vertices, triangles, tri_base + part);
-    let n = [t.x, t.y, t.z].map(|i| vertices[2 * i as usize + 1].truncate());
-    triangle_blend_normal(p, a, b, c, n, n_g)
+    let [n_a, n_b, n_c] = [t.x, t.y, t.z].map(|i| vertices[2 * i as usize + 1].truncate());
+    triangle_blend_normal(p, a, b, c, n_a, n_b, n_c, n_g)
 }

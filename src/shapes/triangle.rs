@@ -177,20 +177,21 @@ pub fn triangle_shading_normal(p: Vec3, data: &[Vec4], flags: u32, n_g: Vec3) ->
         return n_g;
     }
     let [a, b, c, n_a, n_b, n_c] = [0, 1, 2, 3, 4, 5].map(|i| data[i].truncate());
-    triangle_blend_normal(p, a, b, c, [n_a, n_b, n_c], n_g)
+    triangle_blend_normal(p, a, b, c, n_a, n_b, n_c, n_g)
 }
 
-/// The barycentric blend at `p` of the vertex normals `n` of the triangle
-/// `(a, b, c)`, turned to the side of the geometric normal `n_g` (which it
-/// falls back to where the blend vanishes).
-pub fn triangle_blend_normal(p: Vec3, a: Vec3, b: Vec3, c: Vec3, n: [Vec3; 3], n_g: Vec3) -> Vec3 {
+/// The barycentric blend at `p` of the vertex normals `n_a`, `n_b`, `n_c`
+/// of the triangle `(a, b, c)`, turned to the side of the geometric normal
+/// `n_g` (which it falls back to where the blend vanishes).
+#[allow(clippy::too_many_arguments)]
+pub fn triangle_blend_normal(p: Vec3, a: Vec3, b: Vec3, c: Vec3, n_a: Vec3, n_b: Vec3, n_c: Vec3, n_g: Vec3) -> Vec3 {
     let nn = n_g.dot(n_g);
     // Recover the barycentrics from the areas of the sub-triangles opposite a and b
     let w_a = (c - b).cross(p - b).dot(n_g) / nn;
     let w_b = (a - c).cross(p - c).dot(n_g) / nn;
     let w_c = 1.0 - w_a - w_b;
     // Interpolate the vertex normals
-    let n_s = w_a * n[0] + w_b * n[1] + w_c * n[2];
+    let n_s = w_a * n_a + w_b * n_b + w_c * n_c;
     // Turn the shading normal to the geometric side, falling back to n_g where it vanishes
     if n_s.dot(n_s) == 0.0 {
         return n_g;
