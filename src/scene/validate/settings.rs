@@ -1,0 +1,167 @@
+//! The camera, render settings, lights and materials.
+
+use glam::{DVec3, Vec3};
+use toml::Spanned;
+
+use super::{Ctx, MAX_IMAGE_SIDE};
+use crate::error::SceneError;
+use crate::scene::format::{LightDesc, MaterialDesc, SceneFile};
+use crate::scene::{Camera, Light, Material, RenderSettings, MAX_TRACE_DEPTH};
+
+pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
+    let Some(cam) = &file.camera else {
+        return Err(SceneError::at(ctx.path, ctx.source, None, "missing [camera] table (position, look_at, fov)"));
+    };
+    let position = match &cam.position {
+        Some(p) => ctx.finite3(p, "camera.position")?,
+        None => DVec3::new(0.0, 0.0, 5.0),
+    };
+    let look_at = match &cam.look_at {
+        Some(p) => ctx.finite3(p, "camera.look_at")?,
+        None => DVec3::ZERO,
+    };
+    let up = match &cam.up {
+        Some(p) => ctx.finite3(p, "camera.up")?,
+        None => DVec3::Y,
+    };
+    let forward = look_at - position;
+    let at = |s: &Option<Spanned<[f64; 3]>>| s.as_ref().map(|s| s.span().start);
+    if forward.length() < 1e-12 {
+        let off = at(&cam.look_at).or(at(&cam.position));
+        return Err(SceneError::at(ctx.path, ctx.source, off, "camera.look_at must differ from camera.position"));
+    }
+    if up.length() < 1e-12 || forward.normalize().cross(up.normalize()).length() < 1e-9 {
+        let off = at(&cam.up).or(at(&cam.look_at));
+        return Err(SceneError::at(
+            ctx.path,
+            ctx.source,
+            off,
+            "camera.up must be non-zero and not parallel to the view direction",
+        ));
+    }
+    let fov_deg = match &cam.fov {
+        Some(f) => {
+            let x = *f.get_ref();
+            if !(x > 0.0 && x < 180.0) {
+                return ctx.err(f.span(), format!("camera.fov must be between 0 and 180 degrees (exclusive), not {x}"));
+            }
+            x
+        }
+        None => 60.0,
+    };
+    let side = |v: &Option<Spanned<i64>>, what: &str, default: u32| -> Result<u32, SceneError> {
+        match v {
+            Some(s) => {
+                let x = *s.get_ref();
+                if x < 1 || x > MAX_IMAGE_SIDE as i64 {
+                    return ctx.err(s.span(), format!("{what} must be between 1 and {MAX_IMAGE_SIDE} pixels, not {x}"));
+                }
+                Ok(x as u32)
+            }
+            None => Ok(default),
+        }
+    };
+    Ok(Camera {
+        position,
+        look_at,
+        up,
+        fov_deg,
+        width: side(&cam.width, "camera.width", 640)?,
+        height: side(&cam.height, "camera.height", 480)?,
+    })
+}
+
+pub(super) fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSettings, SceneError> {
+    let mut settings =
+        RenderSettings { max_depth: 5, min_weight: 1.0 / 255.0, background: Vec3::ZERO, ambient_light: Vec3::ONE };
+    let Some(r) = &file.render else {
+        return Ok(settings);
+    };
+    if let Some(d) = &r.max_depth {
+        let x = *d.get_ref();
+        if x < 1 || x > MAX_TRACE_DEPTH as i64 {
+            return ctx.err(
+                d.span(),
+                format!("render.max_depth must be between 1 and {MAX_TRACE_DEPTH} (the GPU ray stack holds {MAX_TRACE_DEPTH}), not {x}"),
+            );
+        }
+        settings.max_depth = x as u32;
+    }
+    settings.min_weight = ctx.number(&r.min_weight, "render.min_weight", settings.min_weight as f64, 0.0, 1.0)? as f32;
+    if let Some(c) = &r.background {
+        settings.background = ctx.color(c, "render.background")?;
+    }
+    if let Some(c) = &r.ambient_light {
+        settings.ambient_light = ctx.color(c, "render.ambient_light")?;
+    }
+    Ok(settings)
+}
+
+pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneError> {
+    let l = light.get_ref();
+    let color = match &l.color {
+        Some(c) => ctx.color(c, "light.color")?,
+        None => Vec3::ONE,
+    };
+    let intensity = ctx.number(&l.intensity, "light.intensity", 1.0, 0.0, f64::INFINITY)?;
+    let radiance = color * intensity as f32;
+    let kind = match &l.kind {
+        Some(k) => match k.get_ref().as_str() {
+            "point" | "directional" => k.get_ref().as_str(),
+            other => {
+                return ctx.err(k.span(), format!("unknown light type `{other}` (expected `point` or `directional`)"))
+            }
+        },
+        None => match (&l.position, &l.direction) {
+            (Some(_), None) => "point",
+            (None, Some(_)) => "directional",
+            (Some(_), Some(d)) => {
+                return ctx
+                    .err(d.span(), "a light has either `position` (point) or `direction` (directional), not both")
+            }
+            (None, None) => {
+                return ctx
+                    .err(light.span(), "a light needs `position` (point light) or `direction` (directional light)")
+            }
+        },
+    };
+    if kind == "point" {
+        if let Some(d) = &l.direction {
+            return ctx.err(d.span(), "a point light has no `direction`");
+        }
+        let Some(p) = &l.position else {
+            return ctx.err(light.span(), "a point light needs `position`");
+        };
+        Ok(Light::Point { position: ctx.finite3(p, "light.position")?, radiance })
+    } else {
+        if let Some(p) = &l.position {
+            return ctx.err(p.span(), "a directional light has no `position`");
+        }
+        let Some(d) = &l.direction else {
+            return ctx.err(light.span(), "a directional light needs `direction`");
+        };
+        let dir = ctx.finite3(d, "light.direction")?;
+        if dir.length() < 1e-12 {
+            return ctx.err(d.span(), "light.direction must not be zero");
+        }
+        Ok(Light::Directional { direction: dir.normalize(), radiance })
+    }
+}
+
+pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material, SceneError> {
+    let d = Material::default();
+    let inf = f64::INFINITY;
+    Ok(Material {
+        color: match &m.color {
+            Some(c) => ctx.color(c, "material color")?,
+            None => d.color,
+        },
+        ambient: ctx.number(&m.ambient, "ambient", d.ambient as f64, 0.0, inf)? as f32,
+        diffuse: ctx.number(&m.diffuse, "diffuse", d.diffuse as f64, 0.0, inf)? as f32,
+        specular: ctx.number(&m.specular, "specular", d.specular as f64, 0.0, inf)? as f32,
+        shininess: ctx.number(&m.shininess, "shininess", d.shininess as f64, 0.0, 1e6)? as f32,
+        reflection: ctx.number(&m.reflection, "reflection", d.reflection as f64, 0.0, 1.0)? as f32,
+        transparency: ctx.number(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)? as f32,
+        ior: ctx.number(&m.ior, "ior", d.ior as f64, 0.01, 100.0)? as f32,
+    })
+}
