@@ -34,42 +34,42 @@
 //!   exits. The count restarts on every reload; `--after-reloads K` starts
 //!   it only after the K-th reload, so a test can edit the scene and be
 //!   sure the screenshot shows the edit.
+//!
+//! This file holds the entry point and the event loop's glue ([`run`],
+//! [`ViewOptions`], [`screenshot_path`], the window's state and its frame).
+//! The input and camera control are in `input.rs` (over [`camera`]), the
+//! pass schedule and its state in [`progressive`] (driving [`accumulate`]),
+//! and the GPU resources, with every build of the scene's records (load,
+//! reload, resize), in `resources.rs`.
 
 pub mod accumulate;
 pub mod camera;
 pub mod display;
+mod input;
 pub mod progressive;
+mod resources;
 pub mod watch;
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use winit::application::ApplicationHandler;
-use winit::event::{ElementState, KeyEvent, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
-use winit::keyboard::{KeyCode, PhysicalKey};
-use winit::window::{Window, WindowId};
+use winit::window::WindowId;
 
 use crate::error::Error;
-use crate::gpu::context::{self, WindowContext};
-use crate::gpu::layout::GpuFrame;
-use crate::gpu::renderer::{map_read, GpuRenderer, SceneBuffers};
-use crate::image::Image;
-use crate::scene::build::{set_camera, RenderOptions, SceneData};
+use crate::gpu::context;
+use crate::scene::build::set_camera;
 use crate::scene::Scene;
 
-use accumulate::{AccumulatePass, GpuBand};
-use camera::{Controller, FlyKeys};
-use display::{DisplayPass, GpuDisplay};
-use progressive::{BandPlanner, SampleOrder};
+use input::{Command, Input};
+use progressive::{BandPlanner, Progress, SampleOrder};
+use resources::Resources;
 use watch::Watcher;
 
 /// Seconds of tracing per frame the viewer aims for.
 pub const FRAME_BUDGET_SECS: f64 = 0.03;
-/// The camera counts as moving until it has been still this long: a pass
-/// does not start between two mouse events of one drag.
-const SETTLE: Duration = Duration::from_millis(120);
 /// A gap between frames longer than this is idling, not frame time.
 const IDLE_GAP: f64 = 1.0;
 /// How often the title bar's figures are refreshed.
@@ -177,7 +177,7 @@ impl ApplicationHandler for App {
         let Some((scene, watcher)) = self.scene.take() else { return };
         match Viewer::new(event_loop, &self.options, scene, watcher, self.started) {
             Ok(v) => {
-                v.window.request_redraw();
+                v.gpu.window.request_redraw();
                 self.viewer = Some(v);
             }
             Err(e) => self.fail(event_loop, e),
@@ -204,7 +204,7 @@ impl ApplicationHandler for App {
         }
         if viewer.busy(now) {
             event_loop.set_control_flow(ControlFlow::Poll);
-            viewer.window.request_redraw();
+            viewer.gpu.window.request_redraw();
         } else {
             event_loop.set_control_flow(ControlFlow::WaitUntil(viewer.watcher.next_poll()));
         }
@@ -217,60 +217,14 @@ enum Flow {
     Exit(i32),
 }
 
-/// Which mouse buttons are held.
-#[derive(Default)]
-struct Buttons {
-    left: bool,
-    pan: bool,
-}
-
-/// Which fly keys are held (W, S, A, D, Q, E).
-#[derive(Default)]
-struct Held([bool; 6]);
-
-impl Held {
-    fn fly_keys(&self) -> FlyKeys {
-        let axis = |plus: bool, minus: bool| plus as i8 - minus as i8;
-        let k = &self.0;
-        FlyKeys { forward: axis(k[0], k[1]), right: axis(k[3], k[2]), up: axis(k[5], k[4]) }
-    }
-}
-
-/// The window's state: device, surface, scene, buffers and progress.
+/// The window's state: its GPU resources, the progress of the image, the
+/// input and camera, the scene, and the figures the title shows.
 struct Viewer {
-    window: Arc<Window>,
-    gpu: WindowContext,
-    config: wgpu::SurfaceConfiguration,
-    display: DisplayPass,
-    accumulate: AccumulatePass,
-    accumulate_group: wgpu::BindGroup,
-    renderer: GpuRenderer,
-    kinds: (Vec<u32>, Vec<u32>),
+    gpu: Resources,
+    progress: Progress,
+    input: Input,
     scene: Scene,
     scene_path: PathBuf,
-    data: SceneData,
-    buffers: SceneBuffers,
-    sums: wgpu::Buffer,
-    preview: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
-    /// Image size: the window's inner size.
-    size: (u32, u32),
-    preview_size: (u32, u32),
-    preview_divisor: u32,
-    order: SampleOrder,
-    /// Complete passes in `sums`.
-    passes: u32,
-    /// Rows of the pass in progress already traced.
-    row: u32,
-    planner: BandPlanner,
-    controller: Controller,
-    fixed_camera: bool,
-    buttons: Buttons,
-    held: Held,
-    cursor: Option<(f64, f64)>,
-    last_motion: Option<Instant>,
-    camera_dirty: bool,
-    preview_stale: bool,
     watcher: Watcher,
     reloads: u32,
     error: Option<String>,
@@ -284,8 +238,6 @@ struct Viewer {
     frame_secs: f64,
     frames_drawn: u64,
     motion_secs: Vec<f64>,
-    first_trace: Option<Instant>,
-    trace_secs: f64,
     last_title: Instant,
     rays_seen: u64,
     rays_at: Instant,
@@ -302,83 +254,26 @@ impl Viewer {
     ) -> Result<Self, Error> {
         let width = options.width.unwrap_or(scene.camera.width);
         let height = options.height.unwrap_or(scene.camera.height);
-        let attributes = Window::default_attributes()
-            .with_title("glint view")
-            .with_inner_size(winit::dpi::PhysicalSize::new(width, height));
-        let window = Arc::new(
-            event_loop.create_window(attributes).map_err(|e| Error::Usage(format!("cannot open a window: {e}")))?,
-        );
-        let gpu = context::acquire_for_window(Box::new(event_loop.owned_display_handle()), window.clone())?;
-
-        // Configure the surface: a plain 8-bit format, no vsync wait
-        let caps = gpu.surface.get_capabilities(&gpu.adapter);
-        let format = display::choose_format(&caps.formats)
-            .ok_or_else(|| Error::Gpu("the window's surface offers no format".into()))?;
-        let inner = window.inner_size();
-        let size = (inner.width.max(1), inner.height.max(1));
-        let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            format,
-            width: size.0,
-            height: size.1,
-            present_mode: wgpu::PresentMode::AutoNoVsync,
-            desired_maximum_frame_latency: 2,
-            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
-            view_formats: vec![],
-            color_space: wgpu::SurfaceColorSpace::Auto,
-        };
-        gpu.surface.configure(&gpu.gpu.device, &config);
-        let display = DisplayPass::new(&gpu.gpu.device, format);
-        let accumulate = AccumulatePass::new(&gpu.gpu.device);
-
         let order = match options.frames {
             Some(n) => SampleOrder::identity(n),
             None => SampleOrder::spread(options.spp_limit),
         };
-        let data = build(&scene, size, order.spp, &scene.camera);
-        let renderer = GpuRenderer::for_scene(&gpu.gpu.device, &gpu.gpu.queue, &data)?;
-        let kinds = (data.kinds(), data.walked_kinds());
-        let (buffers, sums, preview, bind_group) = allocate(&gpu.gpu.device, &renderer, &display, &data)?;
-        let accumulate_group = accumulate.bind(&gpu.gpu.device, buffers.tile_pixels(), &sums);
+        let (gpu, size) = Resources::new(event_loop, (width, height), &scene, order.spp)?;
         println!(
             "view: loaded {} ({}x{}) on {}",
             options.scene.display(),
             size.0,
             size.1,
-            context::describe(&gpu.gpu.info)
+            context::describe(&gpu.context.gpu.info)
         );
         let now = Instant::now();
         let mut viewer = Viewer {
-            window,
-            config,
-            display,
-            accumulate,
-            accumulate_group,
-            renderer,
-            kinds,
-            controller: Controller::new(scene.camera),
+            gpu,
+            progress: Progress::new(size, order),
+            input: Input::new(scene.camera, options.frames.is_some() || options.simulate_motion.is_some()),
             scene_path: options.scene.clone(),
             watcher,
             scene,
-            data,
-            buffers,
-            sums,
-            preview,
-            bind_group,
-            size,
-            preview_size: (1, 1),
-            preview_divisor: 4,
-            order,
-            passes: 0,
-            row: 0,
-            planner: BandPlanner::new(FRAME_BUDGET_SECS),
-            fixed_camera: options.frames.is_some() || options.simulate_motion.is_some(),
-            buttons: Buttons::default(),
-            held: Held::default(),
-            cursor: None,
-            last_motion: None,
-            camera_dirty: false,
-            preview_stale: true,
             reloads: 0,
             error: None,
             frames: options.frames,
@@ -390,49 +285,24 @@ impl Viewer {
             frame_secs: 0.0,
             frames_drawn: 0,
             motion_secs: Vec::new(),
-            first_trace: None,
-            trace_secs: 0.0,
             last_title: now,
             rays_seen: 0,
             rays_at: now,
             mrays: 0.0,
-            gpu,
         };
         viewer.update_title();
         Ok(viewer)
     }
 
-    fn device(&self) -> &wgpu::Device {
-        &self.gpu.gpu.device
-    }
-
-    fn queue(&self) -> &wgpu::Queue {
-        &self.gpu.gpu.queue
-    }
-
     /// Whether there is work for another frame now.
     fn busy(&self, now: Instant) -> bool {
-        self.moving(now)
-            || self.controller.flying()
-            || self.camera_dirty
-            || self.passes < self.order.len()
-            || self.simulate_motion.is_some()
+        self.input.busy(now) || self.progress.passes < self.progress.order.len() || self.simulate_motion.is_some()
     }
 
-    fn moving(&self, now: Instant) -> bool {
-        self.last_motion.is_some_and(|t| now.duration_since(t) < SETTLE)
-    }
-
-    /// Forgets the sums: the next pass starts from nothing.
-    fn reset(&mut self) {
-        self.passes = 0;
-        self.row = 0;
-        self.preview_stale = true;
-    }
-
-    fn camera_moved(&mut self) {
-        self.camera_dirty = true;
-        self.last_motion = Some(Instant::now());
+    /// Starts the image over on new buffers: no sums, no rays counted.
+    fn restart(&mut self) {
+        self.rays_seen = 0;
+        self.progress.reset();
     }
 
     /// Reloads the scene after a change on disk; on an error keeps
@@ -442,29 +312,19 @@ impl Viewer {
             Ok(s) => s,
             Err(e) => return self.show_error(Error::from(e)),
         };
-        let data = build(&scene, self.size, self.order.spp, &self.controller.camera);
-        // Rebuild the pipeline only when the shape kinds change
-        let kinds = (data.kinds(), data.walked_kinds());
-        if kinds != self.kinds {
-            match GpuRenderer::for_scene(self.device(), self.queue(), &data) {
-                Ok(r) => {
-                    self.renderer = r;
-                    self.kinds = kinds;
-                }
-                Err(e) => return self.show_error(e),
-            }
-        }
-        if let Err(e) = self.install(data) {
+        let (size, spp) = (self.progress.size, self.progress.order.spp);
+        if let Err(e) = self.gpu.reload(&scene, size, spp, &self.input.controller.camera) {
             return self.show_error(e);
         }
-        self.controller.set_home(scene.camera);
+        self.restart();
+        self.input.controller.set_home(scene.camera);
         // The meshes may have changed with the scene: watch the new list
         let files = scene.files();
         if !files.iter().eq(self.watcher.paths()) {
             self.watcher = Watcher::new(files);
         }
         self.scene = scene;
-        self.camera_dirty = true;
+        self.input.camera_dirty = true;
         self.error = None;
         self.reloads += 1;
         println!("view: reloaded {}", self.scene_path.display());
@@ -477,32 +337,16 @@ impl Viewer {
         self.update_title();
     }
 
-    /// Makes `data` the scene traced, with new buffers, from nothing.
-    fn install(&mut self, data: SceneData) -> Result<(), Error> {
-        let (buffers, sums, preview, bind_group) = allocate(self.device(), &self.renderer, &self.display, &data)?;
-        self.accumulate_group = self.accumulate.bind(self.device(), buffers.tile_pixels(), &sums);
-        self.data = data;
-        self.buffers = buffers;
-        self.sums = sums;
-        self.preview = preview;
-        self.bind_group = bind_group;
-        self.rays_seen = 0;
-        self.reset();
-        Ok(())
-    }
-
     fn resize(&mut self, width: u32, height: u32) -> Result<(), Error> {
-        if width == 0 || height == 0 || (width, height) == self.size {
+        if width == 0 || height == 0 || (width, height) == self.progress.size {
             return Ok(());
         }
-        self.size = (width, height);
-        self.config.width = width;
-        self.config.height = height;
-        self.gpu.surface.configure(&self.gpu.gpu.device, &self.config);
-        let data = build(&self.scene, self.size, self.order.spp, &self.controller.camera);
-        self.install(data)?;
-        self.planner = BandPlanner::new(FRAME_BUDGET_SECS);
-        self.window.request_redraw();
+        self.progress.size = (width, height);
+        let (size, spp) = (self.progress.size, self.progress.order.spp);
+        self.gpu.resize(&self.scene, size, spp, &self.input.controller.camera)?;
+        self.restart();
+        self.progress.planner = BandPlanner::new(FRAME_BUDGET_SECS);
+        self.gpu.window.request_redraw();
         Ok(())
     }
 
@@ -511,82 +355,17 @@ impl Viewer {
             WindowEvent::CloseRequested => return Ok(Flow::Exit(0)),
             WindowEvent::Resized(s) => self.resize(s.width, s.height)?,
             WindowEvent::RedrawRequested => return self.frame(),
-            WindowEvent::Focused(false) => {
-                self.held = Held::default();
-                self.buttons = Buttons::default();
-                self.controller.keys = FlyKeys::default();
-            }
-            WindowEvent::KeyboardInput { event, .. } => return self.key(event),
-            WindowEvent::MouseInput { state, button, .. } => {
-                let down = state == ElementState::Pressed;
-                match button {
-                    MouseButton::Left => self.buttons.left = down,
-                    MouseButton::Right | MouseButton::Middle => self.buttons.pan = down,
-                    _ => {}
-                }
-            }
-            WindowEvent::CursorMoved { position, .. } => {
-                let (x, y) = (position.x, position.y);
-                if let Some((px, py)) = self.cursor {
-                    let (dx, dy) = (x - px, y - py);
-                    if !self.fixed_camera && (dx != 0.0 || dy != 0.0) {
-                        if self.buttons.left {
-                            self.controller.drag_orbit(dx, dy);
-                            self.camera_moved();
-                        } else if self.buttons.pan {
-                            self.controller.drag_pan(dx, dy, self.size.1 as f64);
-                            self.camera_moved();
-                        }
+            event => match self.input.handle(event, self.progress.size.1) {
+                Some(Command::Quit) => return Ok(Flow::Exit(0)),
+                Some(Command::Save) => {
+                    let path = screenshot_path(&self.scene_path, Path::new("."));
+                    match self.save(&path) {
+                        Ok(()) => println!("view: saved {}", path.display()),
+                        Err(e) => eprintln!("error: {e}"),
                     }
                 }
-                self.cursor = Some((x, y));
-            }
-            WindowEvent::CursorLeft { .. } => self.cursor = None,
-            WindowEvent::MouseWheel { delta, .. } => {
-                let notches = match delta {
-                    MouseScrollDelta::LineDelta(_, y) => y as f64,
-                    // Trackpads: about 40 pixels per notch
-                    MouseScrollDelta::PixelDelta(p) => p.y / 40.0,
-                };
-                if !self.fixed_camera && notches != 0.0 {
-                    self.controller.wheel(notches);
-                    self.camera_moved();
-                }
-            }
-            _ => {}
-        }
-        Ok(Flow::Continue)
-    }
-
-    fn key(&mut self, event: KeyEvent) -> Result<Flow, Error> {
-        let PhysicalKey::Code(code) = event.physical_key else { return Ok(Flow::Continue) };
-        let down = event.state == ElementState::Pressed;
-        let fly = [KeyCode::KeyW, KeyCode::KeyS, KeyCode::KeyA, KeyCode::KeyD, KeyCode::KeyQ, KeyCode::KeyE];
-        if let Some(i) = fly.iter().position(|&k| k == code) {
-            if !self.fixed_camera {
-                self.held.0[i] = down;
-                self.controller.keys = self.held.fly_keys();
-            }
-            return Ok(Flow::Continue);
-        }
-        if !down || event.repeat {
-            return Ok(Flow::Continue);
-        }
-        match code {
-            KeyCode::Escape => return Ok(Flow::Exit(0)),
-            KeyCode::KeyH => println!("{KEY_HELP}"),
-            KeyCode::KeyR if !self.fixed_camera => {
-                self.controller.reset();
-                self.camera_moved();
-            }
-            KeyCode::KeyP => {
-                let path = screenshot_path(&self.scene_path, Path::new("."));
-                match self.save(&path) {
-                    Ok(()) => println!("view: saved {}", path.display()),
-                    Err(e) => eprintln!("error: {e}"),
-                }
-            }
-            _ => {}
+                None => {}
+            },
         }
         Ok(Flow::Continue)
     }
@@ -610,160 +389,44 @@ impl Viewer {
             if self.motion_secs.len() as u32 >= n {
                 return Ok(self.finish_motion());
             }
-            self.controller.camera = camera::orbit(&self.controller.camera, 0.02, 0.0);
-            self.camera_moved();
+            self.input.controller.camera = camera::orbit(&self.input.controller.camera, 0.02, 0.0);
+            self.input.camera_moved();
         }
-        if self.controller.update(dt) {
-            self.camera_moved();
+        if self.input.controller.update(dt) {
+            self.input.camera_moved();
         }
-        if self.camera_dirty {
-            set_camera(&mut self.data.frame, &self.controller.camera);
-            self.camera_dirty = false;
-            self.reset();
+        if self.input.camera_dirty {
+            set_camera(&mut self.gpu.data.frame, &self.input.controller.camera);
+            self.input.camera_dirty = false;
+            self.progress.reset();
         }
 
         // Trace: the preview while moving, else bands of the next pass
-        if self.moving(now) || (self.preview_stale && self.frames.is_none()) {
+        if self.input.moving(now) || (self.progress.preview_stale && self.frames.is_none()) {
             // Between the events of one drag the view may not have changed
-            if self.preview_stale {
-                self.trace_preview()?;
+            if self.progress.preview_stale {
+                self.progress.trace_preview(&self.gpu, &self.input.controller.camera)?;
             }
         } else {
-            self.trace_bands()?;
+            self.progress.trace_bands(&self.gpu)?;
         }
-        self.draw();
+        self.gpu.draw(&self.progress);
 
         if now.duration_since(self.last_title) >= TITLE_INTERVAL {
             self.update_title();
         }
         if let Some(n) = self.frames {
-            if self.reloads >= self.after_reloads && self.passes >= n {
+            if self.reloads >= self.after_reloads && self.progress.passes >= n {
                 return self.finish_frames();
             }
         }
         Ok(Flow::Continue)
     }
 
-    /// Traces one sample of the reduced-size preview.
-    fn trace_preview(&mut self) -> Result<(), Error> {
-        let (w, h) = self.size;
-        let d = self.preview_divisor;
-        let (pw, ph) = (w.div_ceil(d).max(1), h.div_ceil(d).max(1));
-        let mut frame = self.data.frame;
-        frame.width = pw;
-        frame.height = ph;
-        set_camera(&mut frame, &self.controller.camera);
-        frame.spp = 1;
-        frame.sample_base = 0;
-        frame.pass_samples = 1;
-        frame.accumulate = 0;
-        (frame.tile_x, frame.tile_y, frame.tile_width, frame.tile_height) = (0, 0, pw, ph);
-
-        let t = Instant::now();
-        self.renderer.trace_pass(self.device(), self.queue(), &self.buffers, &frame)?;
-        let bytes = pw as u64 * ph as u64 * 16;
-        let mut encoder = self.device().create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(self.buffers.tile_pixels(), 0, &self.preview, 0, bytes);
-        self.queue().submit([encoder.finish()]);
-        self.wait()?;
-        let secs = t.elapsed().as_secs_f64();
-        self.preview_divisor = progressive::next_divisor(d, secs, FRAME_BUDGET_SECS, w, h);
-        self.preview_size = (pw, ph);
-        self.preview_stale = false;
-        Ok(())
-    }
-
-    /// Traces bands of the pass in progress until the frame's budget is
-    /// spent or the passes are done.
-    fn trace_bands(&mut self) -> Result<(), Error> {
-        let h = self.size.1;
-        let mut spent = 0.0;
-        while self.passes < self.order.len() {
-            let rows = self.planner.next_rows(self.row, h, spent);
-            if rows == 0 {
-                break;
-            }
-            self.first_trace.get_or_insert_with(Instant::now);
-            let t = Instant::now();
-            let sample = self.order.order[self.passes as usize];
-            self.trace_band(self.row, rows, sample)?;
-            let secs = t.elapsed().as_secs_f64();
-            self.planner.record(rows, secs);
-            spent += secs;
-            self.trace_secs += secs;
-            self.row += rows;
-            if self.row >= h {
-                self.row = 0;
-                self.passes += 1;
-                if self.passes == self.order.len() {
-                    println!("view: converged at {} samples per pixel", self.passes);
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Adds sample `sample` of rows `y0..y0 + rows` to the sums.
-    fn trace_band(&self, y0: u32, rows: u32, sample: u32) -> Result<(), Error> {
-        let frame = GpuFrame {
-            tile_x: 0,
-            tile_y: y0,
-            tile_width: self.size.0,
-            tile_height: rows,
-            sample_base: sample,
-            pass_samples: 1,
-            accumulate: 0,
-            ..self.data.frame
-        };
-        self.renderer.trace_pass(self.device(), self.queue(), &self.buffers, &frame)?;
-        let band = GpuBand {
-            offset: self.size.0 * y0,
-            count: self.size.0 * rows,
-            overwrite: (self.passes == 0) as u32,
-            _pad: 0,
-        };
-        self.accumulate.add(self.device(), self.queue(), &self.accumulate_group, &band);
-        self.wait()
-    }
-
-    fn wait(&self) -> Result<(), Error> {
-        self.device()
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map(|_| ())
-            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))
-    }
-
-    /// Draws the sums (or the preview) to the window; a frame the surface
-    /// cannot give is skipped.
-    fn draw(&mut self) {
-        let texture = match self.gpu.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.gpu.surface.configure(&self.gpu.gpu.device, &self.config);
-                return;
-            }
-            _ => return,
-        };
-        let view = texture.texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let uniform = GpuDisplay {
-            image_size: glam::UVec2::new(self.size.0, self.size.1),
-            preview_size: glam::UVec2::new(self.preview_size.0, self.preview_size.1),
-            target_size: glam::Vec2::new(self.config.width as f32, self.config.height as f32),
-            count: self.passes,
-            rows_done: self.row,
-            encode_srgb: 0,
-            _pad: [0; 3],
-        };
-        let mut encoder = self.device().create_command_encoder(&Default::default());
-        self.display.draw(self.queue(), &mut encoder, &self.bind_group, &view, &uniform);
-        self.queue().submit([encoder.finish()]);
-        self.window.pre_present_notify();
-        self.queue().present(texture);
-    }
-
     fn update_title(&mut self) {
         let now = Instant::now();
-        if let Ok(c) = self.renderer.read_counts(self.device(), self.queue(), &self.buffers) {
+        let gpu = &self.gpu;
+        if let Ok(c) = gpu.renderer.read_counts(gpu.device(), gpu.queue(), &gpu.buffers) {
             let secs = now.duration_since(self.rays_at).as_secs_f64();
             let rays = c.total().saturating_sub(self.rays_seen);
             if secs > 0.0 {
@@ -779,50 +442,16 @@ impl Viewer {
             None => format!(
                 "glint view - {name} - {:.1} ms - {}/{} spp - {:.2} Mrays/s",
                 self.frame_secs * 1e3,
-                self.passes,
-                self.order.len(),
+                self.progress.passes,
+                self.progress.order.len(),
                 self.mrays
             ),
         };
-        self.window.set_title(&title);
-    }
-
-    /// The current image: the sums divided by each row's pass count, as
-    /// `gpu::renderer::render` divides them.
-    fn image(&self) -> Result<Image, Error> {
-        if self.passes == 0 {
-            return Err(Error::Usage("nothing to save yet: the first pass is still being traced".into()));
-        }
-        let (w, h) = self.size;
-        let bytes = w as u64 * h as u64 * 16;
-        let readback = self.device().create_buffer(&wgpu::BufferDescriptor {
-            label: Some("view readback"),
-            size: bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut encoder = self.device().create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(&self.sums, 0, &readback, 0, bytes);
-        self.queue().submit([encoder.finish()]);
-        map_read(self.device(), &readback)?;
-        let mut pixels = Vec::with_capacity((w * h) as usize);
-        {
-            let view = readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
-            let sums: &[[f32; 4]] = bytemuck::cast_slice(&view);
-            for y in 0..h {
-                let count = self.passes + (y < self.row) as u32;
-                let inv = 1.0 / count as f32;
-                for &[r, g, b, _] in &sums[(y * w) as usize..((y + 1) * w) as usize] {
-                    pixels.push([r * inv, g * inv, b * inv, 1.0]);
-                }
-            }
-        }
-        readback.unmap();
-        Ok(Image { width: w, height: h, pixels })
+        self.gpu.window.set_title(&title);
     }
 
     fn save(&self, path: &Path) -> Result<(), Error> {
-        self.image()?.save_png(path)
+        self.gpu.image(&self.progress)?.save_png(path)
     }
 
     fn finish_frames(&mut self) -> Result<Flow, Error> {
@@ -831,16 +460,16 @@ impl Viewer {
             self.save(path)?;
             println!("view: saved {}", path.display());
         }
-        let first = self.first_trace.unwrap_or(end);
+        let first = self.progress.first_trace.unwrap_or(end);
         println!(
             "view: {} samples per pixel at {}x{}: start-up {:.3} s, then {:.3} s in {} frames ({:.3} s tracing)",
-            self.passes,
-            self.size.0,
-            self.size.1,
+            self.progress.passes,
+            self.progress.size.0,
+            self.progress.size.1,
             first.duration_since(self.started).as_secs_f64(),
             end.duration_since(first).as_secs_f64(),
             self.frames_drawn,
-            self.trace_secs
+            self.progress.trace_secs
         );
         Ok(Flow::Exit(0))
     }
@@ -854,45 +483,13 @@ impl Viewer {
             mean * 1e3,
             worst * 1e3,
             self.motion_secs.len(),
-            self.preview_size.0,
-            self.preview_size.1,
-            self.size.0,
-            self.size.1
+            self.progress.preview_size.0,
+            self.progress.preview_size.1,
+            self.progress.size.0,
+            self.progress.size.1
         );
         Flow::Exit(0)
     }
-}
-
-/// The render records of `scene` at `size` with `spp`, seen from `camera`.
-fn build(scene: &Scene, size: (u32, u32), spp: u32, camera: &crate::scene::Camera) -> SceneData {
-    let options = RenderOptions { width: Some(size.0), height: Some(size.1), spp: Some(spp), max_depth: None };
-    let mut data = SceneData::build(scene, &options);
-    set_camera(&mut data.frame, camera);
-    data
-}
-
-/// The renderer's buffers for `data` with a tile the image's size, the
-/// sums and preview buffers, and the display's bind group over them.
-fn allocate(
-    device: &wgpu::Device,
-    renderer: &GpuRenderer,
-    display: &DisplayPass,
-    data: &SceneData,
-) -> Result<(SceneBuffers, wgpu::Buffer, wgpu::Buffer, wgpu::BindGroup), Error> {
-    let bytes = data.width() as u64 * data.height() as u64 * 16;
-    let buffers = renderer.upload(device, data, bytes)?;
-    let make = |label: &str, extra: wgpu::BufferUsages| {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | extra,
-            mapped_at_creation: false,
-        })
-    };
-    let sums = make("view sums", wgpu::BufferUsages::COPY_SRC);
-    let preview = make("view preview", wgpu::BufferUsages::empty());
-    let bind_group = display.bind(device, &sums, &preview);
-    Ok((buffers, sums, preview, bind_group))
 }
 
 #[cfg(test)]
@@ -913,16 +510,5 @@ mod tests {
         std::fs::write(&second, b"x").unwrap();
         assert_eq!(screenshot_path(scene, &dir), dir.join("showcase-view-2.png"));
         let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    #[test]
-    fn fly_keys_combine_opposites() {
-        let mut held = Held::default();
-        held.0[0] = true; // W
-        held.0[3] = true; // D
-        assert_eq!(held.fly_keys(), FlyKeys { forward: 1, right: 1, up: 0 });
-        held.0[1] = true; // S cancels W
-        held.0[4] = true; // Q
-        assert_eq!(held.fly_keys(), FlyKeys { forward: 0, right: 1, up: -1 });
     }
 }

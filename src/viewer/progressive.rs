@@ -16,8 +16,23 @@
 //! contiguous in the accumulation buffer). [`BandPlanner`] sizes the bands
 //! from the measured time per row so that a frame's tracing stays within
 //! its budget, and adapts as the view changes.
+//!
+//! `Progress` is the window's place in that schedule: the image size, the
+//! passes complete and the rows of the one in progress, the preview's size,
+//! and the time spent tracing. It traces the next bands (or the preview)
+//! with the viewer's GPU resources and starts over when the view changes.
 
+use std::time::Instant;
+
+use crate::error::Error;
+use crate::gpu::layout::GpuFrame;
 use crate::sampling::strata;
+use crate::scene::build::set_camera;
+use crate::scene::Camera;
+
+use super::accumulate::GpuBand;
+use super::resources::Resources;
+use super::FRAME_BUDGET_SECS;
 
 /// The order in which a viewer visits the `spp` sample indices of a pixel.
 #[derive(Debug, Clone, PartialEq)]
@@ -139,6 +154,132 @@ pub fn next_divisor(d: u32, secs: f64, budget_secs: f64, width: u32, height: u32
         d as f64
     };
     (next as u32).clamp(1, most)
+}
+
+/// The viewer's progress through the passes of its image.
+pub(super) struct Progress {
+    /// Image size: the window's inner size.
+    pub(super) size: (u32, u32),
+    pub(super) preview_size: (u32, u32),
+    preview_divisor: u32,
+    pub(super) order: SampleOrder,
+    /// Complete passes in `sums`.
+    pub(super) passes: u32,
+    /// Rows of the pass in progress already traced.
+    pub(super) row: u32,
+    pub(super) planner: BandPlanner,
+    pub(super) preview_stale: bool,
+    /// When the first band was traced.
+    pub(super) first_trace: Option<Instant>,
+    /// Seconds spent tracing bands.
+    pub(super) trace_secs: f64,
+}
+
+impl Progress {
+    /// No passes yet of an image of `size`, visiting samples in `order`.
+    pub(super) fn new(size: (u32, u32), order: SampleOrder) -> Self {
+        Self {
+            size,
+            preview_size: (1, 1),
+            preview_divisor: 4,
+            order,
+            passes: 0,
+            row: 0,
+            planner: BandPlanner::new(FRAME_BUDGET_SECS),
+            preview_stale: true,
+            first_trace: None,
+            trace_secs: 0.0,
+        }
+    }
+
+    /// Forgets the sums: the next pass starts from nothing.
+    pub(super) fn reset(&mut self) {
+        self.passes = 0;
+        self.row = 0;
+        self.preview_stale = true;
+    }
+
+    /// Traces one sample of the reduced-size preview, seen from `camera`.
+    pub(super) fn trace_preview(&mut self, gpu: &Resources, camera: &Camera) -> Result<(), Error> {
+        let (w, h) = self.size;
+        let d = self.preview_divisor;
+        let (pw, ph) = (w.div_ceil(d).max(1), h.div_ceil(d).max(1));
+        let mut frame = gpu.data.frame;
+        frame.width = pw;
+        frame.height = ph;
+        set_camera(&mut frame, camera);
+        frame.spp = 1;
+        frame.sample_base = 0;
+        frame.pass_samples = 1;
+        frame.accumulate = 0;
+        (frame.tile_x, frame.tile_y, frame.tile_width, frame.tile_height) = (0, 0, pw, ph);
+
+        let t = Instant::now();
+        gpu.renderer.trace_pass(gpu.device(), gpu.queue(), &gpu.buffers, &frame)?;
+        let bytes = pw as u64 * ph as u64 * 16;
+        let mut encoder = gpu.device().create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(gpu.buffers.tile_pixels(), 0, &gpu.preview, 0, bytes);
+        gpu.queue().submit([encoder.finish()]);
+        gpu.wait()?;
+        let secs = t.elapsed().as_secs_f64();
+        self.preview_divisor = next_divisor(d, secs, FRAME_BUDGET_SECS, w, h);
+        self.preview_size = (pw, ph);
+        self.preview_stale = false;
+        Ok(())
+    }
+
+    /// Traces bands of the pass in progress until the frame's budget is
+    /// spent or the passes are done.
+    pub(super) fn trace_bands(&mut self, gpu: &Resources) -> Result<(), Error> {
+        let h = self.size.1;
+        let mut spent = 0.0;
+        while self.passes < self.order.len() {
+            let rows = self.planner.next_rows(self.row, h, spent);
+            if rows == 0 {
+                break;
+            }
+            self.first_trace.get_or_insert_with(Instant::now);
+            let t = Instant::now();
+            let sample = self.order.order[self.passes as usize];
+            self.trace_band(gpu, self.row, rows, sample)?;
+            let secs = t.elapsed().as_secs_f64();
+            self.planner.record(rows, secs);
+            spent += secs;
+            self.trace_secs += secs;
+            self.row += rows;
+            if self.row >= h {
+                self.row = 0;
+                self.passes += 1;
+                if self.passes == self.order.len() {
+                    println!("view: converged at {} samples per pixel", self.passes);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds sample `sample` of rows `y0..y0 + rows` to the sums.
+    fn trace_band(&self, gpu: &Resources, y0: u32, rows: u32, sample: u32) -> Result<(), Error> {
+        let frame = GpuFrame {
+            tile_x: 0,
+            tile_y: y0,
+            tile_width: self.size.0,
+            tile_height: rows,
+            sample_base: sample,
+            pass_samples: 1,
+            accumulate: 0,
+            ..gpu.data.frame
+        };
+        gpu.renderer.trace_pass(gpu.device(), gpu.queue(), &gpu.buffers, &frame)?;
+        let band = GpuBand {
+            offset: self.size.0 * y0,
+            count: self.size.0 * rows,
+            overwrite: (self.passes == 0) as u32,
+            _pad: 0,
+        };
+        gpu.accumulate.add(gpu.device(), gpu.queue(), &gpu.accumulate_group, &band);
+        gpu.wait()
+    }
 }
 
 #[cfg(test)]
