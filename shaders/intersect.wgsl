@@ -14,18 +14,6 @@ struct Surface {
     ns: vec3<f32>,
 }
 
-struct ObjectRay {
-    o: vec3<f32>,
-    d: vec3<f32>,
-}
-
-fn object_ray(prim: u32, ray: Ray) -> ObjectRay {
-    let m = primitives[prim].object_from_world;
-    let o = (m * vec4<f32>(ray.origin, 1.0)).xyz;
-    let d = (m * vec4<f32>(ray.direction, 0.0)).xyz;
-    return ObjectRay(o, d);
-}
-
 // closest_hit and any_hit are generated per scene by src/gpu/shader.rs: per
 // shape kind present, the walk of the kind's BVH and a loop over its
 // unbounded primitives, so each test runs only its own shape's code

@@ -25,7 +25,7 @@ fn every_shipped_scene_program_validates() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let started = Instant::now();
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let data = SceneData::build(&scene, &Default::default());
+        let data = SceneData::new(&scene);
         // The call GpuRenderer::for_scene and RayBatch::for_scene make
         let src = shader::source_for(&data.kinds(), &data.walked_kinds());
         let built = started.elapsed();

@@ -80,6 +80,7 @@ const TWINS: &[Twins] = &[
         state: &[],
         one_sided: &[
             ("data_of", Side::Rust, "slices the shape data; WGSL indexes the shape_data binding at data_offset"),
+            ("intersect_primitive", Side::Rust, "WGSL inlines it in the generated hit_kind_* and csg_leaf_hits"),
             (
                 "intersect_shape",
                 Side::Rust,
@@ -113,9 +114,7 @@ const TWINS: &[Twins] = &[
         wgsl: "intersect.wgsl",
         state: &[SCENE],
         one_sided: &[
-            ("intersect_primitive", Side::Rust, "WGSL inlines it in the generated hit_kind_* and csg_leaf_hits"),
             ("hit_primitive", Side::Rust, "WGSL generates one hit_kind_<kind> per kind a scene holds instead"),
-            ("kind_range", Side::Rust, "WGSL reads the frame's kind ranges inline in the generated loops"),
             ("closest_hit", Side::Generated, "walks and loops over the kinds a scene holds"),
             ("any_hit", Side::Generated, "walks and loops over the kinds a scene holds"),
             ("intersect_mesh", Side::Generated, "emitted only for scenes with meshes"),
@@ -124,14 +123,18 @@ const TWINS: &[Twins] = &[
     Twins {
         rust: "src/csg.rs",
         wgsl: "csg.wgsl",
-        state: &[SCENE, ("s", "WGSL's private csg stack")],
+        state: &[
+            ("primitives", "the primitives binding"),
+            ("shape_data", "the shape_data binding"),
+            ("s", "WGSL's private csg stack"),
+        ],
         one_sided: &[("leaf_interval_bound", Side::Rust, "a bound for scene validation on the host")],
     },
     Twins { rust: "src/cpu/shade.rs", wgsl: "shade.wgsl", state: &[SCENE], one_sided: &[] },
     Twins {
         rust: "src/cpu/trace.rs",
         wgsl: "trace.wgsl",
-        state: &[SCENE],
+        state: &[SCENE, ("frame", "the frame uniform")],
         one_sided: &[
             (
                 "render_pixel",

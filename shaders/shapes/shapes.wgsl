@@ -116,6 +116,20 @@ fn insert_open_span(hits: ptr<function, HitList>, side_in: f32, side_out: f32, c
     }
 }
 
+// A world-space ray in a primitive's object space: the origin as a point,
+// the direction as a vector, not renormalised.
+struct ObjectRay {
+    o: vec3<f32>,
+    d: vec3<f32>,
+}
+
+fn object_ray(prim: u32, ray: Ray) -> ObjectRay {
+    let m = primitives[prim].object_from_world;
+    let o = (m * vec4<f32>(ray.origin, 1.0)).xyz;
+    let d = (m * vec4<f32>(ray.direction, 0.0)).xyz;
+    return ObjectRay(o, d);
+}
+
 // The code that depends on the shape kinds (closest_hit and any_hit with one
 // loop per kind, the dispatch of shape_surface and shading_normal) is
 // generated per scene by src/gpu/shader.rs, for the kinds the scene holds

@@ -187,18 +187,7 @@ impl GpuRenderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let tile_pixels = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("tile pixels"),
-            size: tile_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let tile_readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("tile readback"),
-            size: tile_bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let (tile_pixels, tile_readback) = tile_buffers(device, tile_bytes);
         let counters = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("ray counters"),
             contents: bytemuck::bytes_of(&RayCounterRecord::default()),
@@ -213,26 +202,48 @@ impl GpuRenderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::DeviceLimits(format!("cannot allocate the scene's GPU buffers: {e}")));
         }
-        let bind_group = bindings::bind_group(
-            device,
-            "glint render",
-            &self.bind_group_layout,
-            &self.bindings,
-            &[
-                ("frame", &frame),
-                ("scene", &scene),
-                ("primitives", &primitives),
-                ("materials", &materials),
-                ("lights", &lights),
-                ("tile_pixels", &tile_pixels),
-                ("ray_counters", &counters),
-                ("shape_data", &shape_data),
-                ("bvh_nodes", &bvh_nodes),
-                ("mesh_vertices", &mesh_vertices),
-                ("mesh_triangles", &mesh_triangles),
-            ],
-        )?;
-        Ok(SceneBuffers { frame, tile_pixels, tile_readback, counters, counters_readback, bind_group })
+        let scene_buffers = vec![
+            ("frame", frame),
+            ("scene", scene),
+            ("primitives", primitives),
+            ("materials", materials),
+            ("lights", lights),
+            ("ray_counters", counters),
+            ("shape_data", shape_data),
+            ("bvh_nodes", bvh_nodes),
+            ("mesh_vertices", mesh_vertices),
+            ("mesh_triangles", mesh_triangles),
+        ];
+        let bind_group = self.bind(device, &scene_buffers, &tile_pixels)?;
+        Ok(SceneBuffers { scene: scene_buffers, tile_pixels, tile_readback, counters_readback, bind_group })
+    }
+
+    /// The render bind group over a scene's buffers and a tile buffer.
+    fn bind(
+        &self,
+        device: &wgpu::Device,
+        scene: &[(&'static str, wgpu::Buffer)],
+        tile_pixels: &wgpu::Buffer,
+    ) -> Result<wgpu::BindGroup, Error> {
+        let mut named: Vec<(&str, &wgpu::Buffer)> = scene.iter().map(|(n, b)| (*n, b)).collect();
+        named.push(("tile_pixels", tile_pixels));
+        bindings::bind_group(device, "glint render", &self.bind_group_layout, &self.bindings, &named)
+    }
+
+    /// Gives `buffers` a tile buffer of `tile_bytes`, keeping the scene's
+    /// buffers (a viewer's resize changes only the tile and the frame).
+    pub fn resize_tile(&self, device: &wgpu::Device, buffers: &mut SceneBuffers, tile_bytes: u64) -> Result<(), Error> {
+        let limit = device.limits().max_storage_buffer_binding_size;
+        if tile_bytes > limit {
+            return Err(Error::DeviceLimits(format!(
+                "the tile buffer needs {tile_bytes} bytes; this device allows {limit} per storage binding"
+            )));
+        }
+        let (tile_pixels, tile_readback) = tile_buffers(device, tile_bytes);
+        buffers.bind_group = self.bind(device, &buffers.scene, &tile_pixels)?;
+        buffers.tile_pixels = tile_pixels;
+        buffers.tile_readback = tile_readback;
+        Ok(())
     }
 
     /// Traces one pass over the tile described by `frame`; with `read_back`,
@@ -246,7 +257,7 @@ impl GpuRenderer {
         frame: &FrameRecord,
         read_back: bool,
     ) -> Result<(), Error> {
-        queue.write_buffer(&buffers.frame, 0, bytemuck::bytes_of(frame));
+        queue.write_buffer(buffers.buffer("frame"), 0, bytemuck::bytes_of(frame));
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tile") });
         {
             let mut pass = encoder
@@ -293,7 +304,7 @@ impl GpuRenderer {
         buffers: &SceneBuffers,
     ) -> Result<RayCounts, Error> {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("counters") });
-        encoder.copy_buffer_to_buffer(&buffers.counters, 0, &buffers.counters_readback, 0, None);
+        encoder.copy_buffer_to_buffer(buffers.buffer("ray_counters"), 0, &buffers.counters_readback, 0, None);
         queue.submit([encoder.finish()]);
         map_read(device, &buffers.counters_readback)?;
         let c: RayCounterRecord = {
@@ -379,15 +390,40 @@ impl GpuRenderer {
 /// frame uniform (written before every dispatch), the tile of pixel sums
 /// and the ray counters.
 pub struct SceneBuffers {
-    frame: wgpu::Buffer,
+    /// The scene's records, the frame uniform and the ray counters, under
+    /// the names of their WGSL variables.
+    scene: Vec<(&'static str, wgpu::Buffer)>,
     tile_pixels: wgpu::Buffer,
     tile_readback: wgpu::Buffer,
-    counters: wgpu::Buffer,
     counters_readback: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
 }
 
+/// A tile buffer of `bytes` and its mappable copy.
+fn tile_buffers(device: &wgpu::Device, bytes: u64) -> (wgpu::Buffer, wgpu::Buffer) {
+    let tile_pixels = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("tile pixels"),
+        size: bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let tile_readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("tile readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    (tile_pixels, tile_readback)
+}
+
 impl SceneBuffers {
+    /// The scene buffer bound as the WGSL variable `name`.
+    fn buffer(&self, name: &str) -> &wgpu::Buffer {
+        let found = self.scene.iter().find(|(n, _)| *n == name);
+        // Every name looked up here is one `upload` creates
+        &found.expect("a buffer `upload` creates").1
+    }
+
     /// The tile's pixel sums (linear RGBA f32 per pixel), usable as a
     /// read-only storage buffer by other pipelines (the viewer's display).
     pub fn tile_pixels(&self) -> &wgpu::Buffer {
