@@ -364,11 +364,7 @@ impl TreeBound {
 /// hyperboloid, a quadric clipped or not, a superellipsoid with an exponent
 /// above 2, whose first four crossings are kept).
 pub fn leaf_interval_bound(shape: &Shape) -> u32 {
-    match shape {
-        Shape::Hyperboloid { .. } | Shape::Quadric { .. } | Shape::Torus { .. } => 2,
-        Shape::Superellipsoid { e, n } if *e > 2.0 || *n > 2.0 => 2,
-        _ => 1,
-    }
+    (shape.def().csg_intervals)(shape)
 }
 
 /// The postfix program of a tree (written by `scene::build`): `(CSG_LEAF,

@@ -167,6 +167,44 @@ impl Aabb {
     }
 }
 
+/// One ulp towards -inf (`f32::next_down`, written out for the crate's
+/// minimum Rust version); NaN and -inf stay.
+pub fn next_down(x: f32) -> f32 {
+    if x.is_nan() || x == f32::NEG_INFINITY {
+        return x;
+    }
+    if x == 0.0 {
+        return -f32::from_bits(1);
+    }
+    let bits = x.to_bits();
+    f32::from_bits(if x > 0.0 { bits - 1 } else { bits + 1 })
+}
+
+/// One ulp towards +inf; NaN and +inf stay.
+pub fn next_up(x: f32) -> f32 {
+    -next_down(-x)
+}
+
+/// `x` rounded up to an f32 (the smallest f32 not below `x`).
+pub fn round_up(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) < x {
+        next_up(f)
+    } else {
+        f
+    }
+}
+
+/// `x` rounded down to an f32 (the largest f32 not above `x`).
+pub fn round_down(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) > x {
+        next_down(f)
+    } else {
+        f
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -49,7 +49,17 @@ const SCENE: (&str, &str) = ("data", "the scene's buffers: WGSL's bindings");
 
 /// Every pair of twins, named by both files' module headers.
 const TWINS: &[Twins] = &[
-    plain("src/math.rs", "math.wgsl"),
+    Twins {
+        rust: "src/math.rs",
+        wgsl: "math.wgsl",
+        state: &[],
+        one_sided: &[
+            ("next_down", Side::Rust, "rounds the boxes the host builds (BVH nodes, shape bounds)"),
+            ("next_up", Side::Rust, "rounds the boxes the host builds (BVH nodes, shape bounds)"),
+            ("round_up", Side::Rust, "rounds the f64 radii of shape bounds on the host"),
+            ("round_down", Side::Rust, "rounds the f64 corners of world bounds on the host"),
+        ],
+    },
     Twins {
         rust: "src/bvh/traverse.rs",
         wgsl: "bvh.wgsl",

@@ -20,60 +20,14 @@
 
 use glam::{DMat4, DVec3, Vec3};
 
-use super::build::{next_down, next_up};
 use super::Aabb;
+use crate::math::{round_down, round_up};
 use crate::shapes::Shape;
 
-/// `x` rounded up to an f32 (the smallest f32 not below `x`).
-fn round_up(x: f64) -> f32 {
-    let f = x as f32;
-    if (f as f64) < x {
-        next_up(f)
-    } else {
-        f
-    }
-}
-
-/// `x` rounded down to an f32 (the largest f32 not above `x`).
-fn round_down(x: f64) -> f32 {
-    let f = x as f32;
-    if (f as f64) > x {
-        next_down(f)
-    } else {
-        f
-    }
-}
-
-/// The box `[-r, r] x [y0, y1] x [-r, r]` of a surface of revolution.
-fn revolution(r: f32, y0: f32, y1: f32) -> Aabb {
-    Aabb::new(Vec3::new(-r, y0, -r), Vec3::new(r, y1, r))
-}
-
 /// The tight object-space box of a bounded shape, `None` for an unbounded
-/// one (plane, unclipped quadric).
+/// one (plane, unclipped quadric): each shape's own (`ShapeDef::bounds`).
 pub fn object_bounds(shape: &Shape) -> Option<Aabb> {
-    let unit = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
-    Some(match *shape {
-        Shape::Sphere | Shape::Box | Shape::Superellipsoid { .. } => unit,
-        Shape::Plane => return None,
-        Shape::Disk => revolution(1.0, 0.0, 0.0),
-        Shape::Cylinder { .. } | Shape::Paraboloid { .. } => revolution(1.0, 0.0, 1.0),
-        Shape::Cone { base_radius, cap_radius, .. } => revolution(base_radius.max(cap_radius), 0.0, 1.0),
-        Shape::Hyperboloid { k, height, .. } => {
-            // The widest section is at |y| = height, where x^2 + z^2 = k + height^2
-            let h = height.abs();
-            let r2 = (k as f64 + h as f64 * h as f64).max(0.0);
-            revolution(round_up(r2.sqrt()), -h, h)
-        }
-        Shape::Quadric { clip: Some((lo, hi)), .. } => Aabb::new(lo, hi),
-        Shape::Quadric { clip: None, .. } => return None,
-        Shape::Torus { major, minor } => {
-            let r = minor.abs();
-            let outer = round_up(major.abs() as f64 + r as f64);
-            Aabb::new(Vec3::new(-outer, -r, -outer), Vec3::new(outer, r, outer))
-        }
-        Shape::Triangle { vertices, .. } => Aabb::from_points(&vertices),
-    })
+    shape.bounds()
 }
 
 /// The world-space box of the object-space box `b` placed by
@@ -110,7 +64,10 @@ pub fn world_bounds(b: &Aabb, world_from_object: &DMat4) -> Aabb {
 mod tests {
     use super::*;
     use crate::bvh::testing::Rng;
-    use crate::shapes::intersect_shape;
+    use crate::shapes::{
+        cone, cylinder, disk, hyperboloid, intersect_shape, paraboloid, plane, quadric, r#box, sphere, superellipsoid,
+        torus, triangle,
+    };
     use crate::shared::PrimitiveRecord;
     use bytemuck::Zeroable;
     use glam::{DQuat, Vec4};
@@ -119,33 +76,30 @@ mod tests {
     fn bounded_shapes() -> Vec<(&'static str, Shape)> {
         let ellipsoid = [0.25, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
         vec![
-            ("sphere", Shape::Sphere),
-            ("box", Shape::Box),
-            ("disk", Shape::Disk),
-            ("cylinder", Shape::Cylinder { open: false }),
-            ("open cylinder", Shape::Cylinder { open: true }),
-            ("pointed cone", Shape::Cone { base_radius: 1.0, cap_radius: 0.0, open: false }),
-            ("open truncated cone", Shape::Cone { base_radius: 0.4, cap_radius: 1.0, open: true }),
-            ("paraboloid", Shape::Paraboloid { open: false }),
-            ("hyperboloid one sheet", Shape::Hyperboloid { k: 1.0, height: 1.0, open: false }),
-            ("hyperboloid two sheets", Shape::Hyperboloid { k: -1.0, height: 2.0, open: false }),
-            ("open hyperboloid", Shape::Hyperboloid { k: 1.0, height: 1.5, open: true }),
+            ("sphere", sphere::def::shape()),
+            ("box", r#box::def::shape()),
+            ("disk", disk::def::shape()),
+            ("cylinder", cylinder::def::shape(false)),
+            ("open cylinder", cylinder::def::shape(true)),
+            ("pointed cone", cone::def::shape(1.0, 0.0, false)),
+            ("open truncated cone", cone::def::shape(0.4, 1.0, true)),
+            ("paraboloid", paraboloid::def::shape(false)),
+            ("hyperboloid one sheet", hyperboloid::def::shape(1.0, 1.0, false)),
+            ("hyperboloid two sheets", hyperboloid::def::shape(-1.0, 2.0, false)),
+            ("open hyperboloid", hyperboloid::def::shape(1.0, 1.5, true)),
             (
                 "clipped quadric",
-                Shape::Quadric {
-                    coefficients: ellipsoid,
-                    clip: Some((Vec3::new(-1.5, -0.5, -0.5), Vec3::new(1.0, 0.5, 0.8))),
-                },
+                quadric::def::shape(ellipsoid, Some((Vec3::new(-1.5, -0.5, -0.5), Vec3::new(1.0, 0.5, 0.8)))),
             ),
-            ("torus", Shape::Torus { major: 1.0, minor: 0.3 }),
-            ("round superellipsoid", Shape::Superellipsoid { e: 1.0, n: 1.0 }),
-            ("boxy superellipsoid", Shape::Superellipsoid { e: 0.3, n: 0.3 }),
+            ("torus", torus::def::shape(1.0, 0.3)),
+            ("round superellipsoid", superellipsoid::def::shape(1.0, 1.0)),
+            ("boxy superellipsoid", superellipsoid::def::shape(0.3, 0.3)),
             (
                 "triangle",
-                Shape::Triangle {
-                    vertices: [Vec3::new(-0.5, 0.2, 0.1), Vec3::new(1.0, -0.7, 0.3), Vec3::new(0.2, 0.9, -0.8)],
-                    normals: None,
-                },
+                triangle::def::shape(
+                    [Vec3::new(-0.5, 0.2, 0.1), Vec3::new(1.0, -0.7, 0.3), Vec3::new(0.2, 0.9, -0.8)],
+                    None,
+                ),
             ),
         ]
     }
@@ -154,13 +108,13 @@ mod tests {
     /// shape data.
     fn primitive(shape: &Shape) -> (PrimitiveRecord, Vec<Vec4>) {
         let prim = PrimitiveRecord {
-            kind: shape.kind(),
-            flags: shape.flags(),
-            params: shape.params(),
+            kind: shape.kind,
+            flags: shape.flags,
+            params: shape.params,
             data_offset: 0,
             ..PrimitiveRecord::zeroed()
         };
-        (prim, shape.data())
+        (prim, shape.data.clone())
     }
 
     /// A random placement: non-uniform scale, rotation, translation.
@@ -203,8 +157,8 @@ mod tests {
 
     #[test]
     fn unbounded_shapes_have_no_box() {
-        assert_eq!(object_bounds(&Shape::Plane), None);
-        assert_eq!(object_bounds(&Shape::Quadric { coefficients: [1.0; 10], clip: None }), None);
+        assert_eq!(object_bounds(&plane::def::shape()), None);
+        assert_eq!(object_bounds(&quadric::def::shape([1.0; 10], None)), None);
         for (name, shape) in bounded_shapes() {
             assert!(object_bounds(&shape).is_some(), "{name}");
         }
@@ -263,7 +217,7 @@ mod tests {
         assert_eq!((b.min.y, b.max.y), (-3.0, 3.0));
         assert!(world_bounds(&Aabb::EMPTY, &m).is_empty());
         // Radii from square roots round up
-        let hb = object_bounds(&Shape::Hyperboloid { k: 1.0, height: 1.0, open: false }).unwrap_or(Aabb::EMPTY);
+        let hb = object_bounds(&hyperboloid::def::shape(1.0, 1.0, false)).unwrap_or(Aabb::EMPTY);
         assert!(hb.max.x as f64 >= 2f64.sqrt() && hb.min.x as f64 <= -(2f64.sqrt()));
     }
 }

@@ -50,6 +50,7 @@ use glam::Vec3;
 use rayon::join;
 
 use super::{Aabb, Bvh, BvhNode, BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE, SAH_INTERSECT_COST, SAH_TRAVERSAL_COST};
+use crate::math::{next_down, next_up};
 
 /// Subtrees over more items than this are built with their sibling in
 /// parallel; below it the overhead of a task outweighs the work.
@@ -164,24 +165,6 @@ fn bin_of(c: f32, lo: f32, scale: f32, bins: usize) -> usize {
 /// `ceil(log2(c))` for `c >= 1`.
 fn ceil_log2(c: usize) -> usize {
     (usize::BITS - (c.max(1) - 1).leading_zeros()) as usize
-}
-
-/// One ulp towards -inf (`f32::next_down`, written out for the crate's
-/// minimum Rust version); NaN and -inf stay.
-pub(crate) fn next_down(x: f32) -> f32 {
-    if x.is_nan() || x == f32::NEG_INFINITY {
-        return x;
-    }
-    if x == 0.0 {
-        return -f32::from_bits(1);
-    }
-    let bits = x.to_bits();
-    f32::from_bits(if x > 0.0 { bits - 1 } else { bits + 1 })
-}
-
-/// One ulp towards +inf; NaN and +inf stay.
-pub(crate) fn next_up(x: f32) -> f32 {
-    -next_down(-x)
 }
 
 /// The node's box rounded one ulp outward (see the module docs of `bvh`).

@@ -41,16 +41,16 @@ fn primitive(o: &Object, shape_data: &mut Vec<Vec4>) -> PrimitiveRecord {
     let object_from_world = o.world_from_object.inverse();
     let n = normal_from_object(&object_from_world).as_mat3();
     let data_offset = shape_data.len() as u32;
-    shape_data.extend(o.shape.data());
+    shape_data.extend_from_slice(&o.shape.data);
     PrimitiveRecord {
         object_from_world: object_from_world.as_mat4(),
         world_from_object: o.world_from_object.as_mat4(),
         normal_from_object: [n.x_axis.extend(0.0), n.y_axis.extend(0.0), n.z_axis.extend(0.0)],
-        kind: o.shape.kind(),
+        kind: o.shape.kind,
         material: o.material,
-        flags: o.shape.flags(),
+        flags: o.shape.flags,
         data_offset,
-        params: o.shape.params(),
+        params: o.shape.params,
     }
 }
 
@@ -184,7 +184,7 @@ impl SceneData {
         let mut by_kind: Vec<Vec<(PrimitiveRecord, Option<Aabb>)>> = vec![Vec::new(); KIND_SLOTS];
         for o in &scene.objects {
             let bounds = object_bounds(&o.shape).map(|b| world_bounds(&b, &o.world_from_object));
-            by_kind[o.shape.kind() as usize].push((primitive(o, &mut shape_data), bounds));
+            by_kind[o.shape.kind as usize].push((primitive(o, &mut shape_data), bounds));
         }
         let top_level = (scene.objects.len() + scene.csg.len() + scene.instances.len()) as u32;
         let mut leaves: Vec<&Object> = Vec::new();

@@ -104,13 +104,15 @@ pub struct MaterialDesc {
     pub ior: Option<Spanned<f64>>,
 }
 
-/// `[[object]]`: a primitive or a CSG node, its material and its placement.
-/// The keys valid for each `type` are checked in validation.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// `[[object]]`: a primitive, a mesh or a CSG node, its material and its
+/// placement. The keys common to every object and the mesh and CSG keys
+/// are read here; the keys of a shape are kept as written (with their
+/// spans) for the shape's own parser (`shapes::X::def`), which validation
+/// hands them to after checking them against the shape's key list.
+#[derive(Debug)]
 pub struct ObjectDesc {
-    /// Shape name: `"sphere"`, `"plane"`, `"box"`, ... (see `scenes/README.md`).
-    #[serde(rename = "type")]
+    /// `"sphere"`, `"plane"`, `"box"`, ..., `"mesh"`, or a CSG operation
+    /// (see `scenes/README.md`).
     pub kind: Spanned<String>,
     /// Optional label used in error messages.
     pub name: Option<Spanned<String>>,
@@ -118,48 +120,6 @@ pub struct ObjectDesc {
     pub material: Option<Spanned<MaterialRef>>,
     /// Transforms applied in the order written.
     pub transform: Option<Vec<Spanned<TransformOp>>>,
-    /// Sphere, disk: centre.
-    pub center: Option<Spanned<[f64; 3]>>,
-    /// Sphere, disk, cylinder: radius.
-    pub radius: Option<Spanned<f64>>,
-    /// Plane, disk: normal.
-    pub normal: Option<Spanned<[f64; 3]>>,
-    /// Plane: signed distance from the origin along `normal`.
-    pub distance: Option<Spanned<f64>>,
-    /// Box: minimum corner.
-    pub min: Option<Spanned<[f64; 3]>>,
-    /// Box: maximum corner.
-    pub max: Option<Spanned<[f64; 3]>>,
-    /// Cylinder, cone: centre of the y = 0 end.
-    pub base: Option<Spanned<[f64; 3]>>,
-    /// Cylinder, cone: centre of the y = 1 end.
-    pub cap: Option<Spanned<[f64; 3]>>,
-    /// Cone: radius at the base.
-    pub base_radius: Option<Spanned<f64>>,
-    /// Cone: radius at the cap.
-    pub cap_radius: Option<Spanned<f64>>,
-    /// Cylinder, cone, paraboloid, hyperboloid: leave out the caps.
-    pub open: Option<Spanned<bool>>,
-    /// Hyperboloid: 1 or 2 sheets.
-    pub sheets: Option<Spanned<i64>>,
-    /// Hyperboloid: half-height of the clip |y| <= height.
-    pub height: Option<Spanned<f64>>,
-    /// Quadric: A..J.
-    pub coefficients: Option<Spanned<[f64; 10]>>,
-    /// Quadric: clip box minimum.
-    pub clip_min: Option<Spanned<[f64; 3]>>,
-    /// Quadric: clip box maximum.
-    pub clip_max: Option<Spanned<[f64; 3]>>,
-    /// Torus: major radius.
-    pub major_radius: Option<Spanned<f64>>,
-    /// Torus: minor radius.
-    pub minor_radius: Option<Spanned<f64>>,
-    /// Superellipsoid: `[e, n]`.
-    pub exponents: Option<Spanned<[f64; 2]>>,
-    /// Triangle: the three vertices.
-    pub vertices: Option<Spanned<[[f64; 3]; 3]>>,
-    /// Triangle: per-vertex shading normals.
-    pub normals: Option<Spanned<[[f64; 3]; 3]>>,
     /// Mesh: the mesh file (OBJ, glTF 2.0, PLY), relative to the scene file.
     pub file: Option<Spanned<String>>,
     /// Mesh: a procedural mesh instead of a file: `"sphere"` (bumpy),
@@ -172,6 +132,56 @@ pub struct ObjectDesc {
     /// CSG nodes (`union`, `intersection`, `difference`, `merge`): the
     /// operands, primitives or nodes, in order.
     pub children: Option<Spanned<Vec<Spanned<ObjectDesc>>>>,
+    /// Every other key, in file order, with its value as written: the
+    /// shape's keys (validation refuses those the shape does not take).
+    pub shape_keys: Vec<(String, Spanned<toml::Value>)>,
+}
+
+impl<'de> Deserialize<'de> for ObjectDesc {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct ObjectVisitor;
+        impl<'de> Visitor<'de> for ObjectVisitor {
+            type Value = ObjectDesc;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object table")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<ObjectDesc, A::Error> {
+                let mut kind = None;
+                let mut o = ObjectDesc {
+                    kind: Spanned::new(0..0, String::new()),
+                    name: None,
+                    material: None,
+                    transform: None,
+                    file: None,
+                    generate: None,
+                    triangles: None,
+                    bump: None,
+                    children: None,
+                    shape_keys: Vec::new(),
+                };
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "type" => kind = Some(map.next_value()?),
+                        "name" => o.name = Some(map.next_value()?),
+                        "material" => o.material = Some(map.next_value()?),
+                        "transform" => o.transform = Some(map.next_value()?),
+                        "file" => o.file = Some(map.next_value()?),
+                        "generate" => o.generate = Some(map.next_value()?),
+                        "triangles" => o.triangles = Some(map.next_value()?),
+                        "bump" => o.bump = Some(map.next_value()?),
+                        "children" => o.children = Some(map.next_value()?),
+                        _ => {
+                            let value = map.next_value()?;
+                            o.shape_keys.push((key, value));
+                        }
+                    }
+                }
+                o.kind = kind.ok_or_else(|| de::Error::missing_field("type"))?;
+                Ok(o)
+            }
+        }
+        deserializer.deserialize_map(ObjectVisitor)
+    }
 }
 
 /// An object's material: the name of a `[material.NAME]` table, or a table.

@@ -120,6 +120,48 @@ pub fn box_surface(p: Vec3, part: u32) -> ShapeSurface {
     ShapeSurface { p: on_face, n }
 }
 
+/// The box as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, DVec3, Vec4};
+
+    use super::{box_surface, intersect_box};
+    use crate::error::SceneError;
+    use crate::shapes::{unit_cube, Shape, ShapeArgs, ShapeDef, SHAPE_BOX};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "box",
+        keys: &["min", "max"],
+        parse,
+        solid: true,
+        bounds: |_| Some(unit_cube()),
+        csg_intervals: |_| 1,
+        intersect: |_, _, o, d| intersect_box(o, d),
+        surface: |_, _, p, part| box_surface(p, part),
+        shading_normal: None,
+        wgsl_intersect: "intersect_box(o, d)",
+        wgsl_surface: "box_surface(p, part)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The cube [-1, 1]^3.
+    pub fn shape() -> Shape {
+        Shape { kind: SHAPE_BOX, flags: 0, params: Vec4::ZERO, data: Vec::new() }
+    }
+
+    /// The cube from -1 to 1 scaled and moved onto `min`..`max`.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let lo = a.point("min", DVec3::splat(-1.0))?;
+        let hi = a.point("max", DVec3::splat(1.0))?;
+        if (hi - lo).min_element() <= 0.0 {
+            return a
+                .err(a.span_of_any(&["max", "min"]), format!("{}: every component of max must exceed min", a.label));
+        }
+        Ok((shape(), DMat4::from_translation((lo + hi) * 0.5) * DMat4::from_scale((hi - lo) * 0.5)))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

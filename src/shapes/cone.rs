@@ -145,6 +145,58 @@ pub fn cone_surface(p: Vec3, part: u32, params: Vec4) -> ShapeSurface {
     ShapeSurface { p: Vec3::new(x, y, z), n }
 }
 
+/// The cone as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, Vec4};
+
+    use super::{cone_surface, intersect_cone};
+    use crate::error::SceneError;
+    use crate::shapes::{axis_placement, revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_CONE};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "cone",
+        keys: &["base", "cap", "base_radius", "cap_radius", "open"],
+        parse,
+        solid: true,
+        bounds: |s| Some(revolution_bounds(s.params.x.max(s.params.y), 0.0, 1.0)),
+        csg_intervals: |_| 1,
+        intersect: |prim, _, o, d| intersect_cone(o, d, prim.params, prim.flags),
+        surface: |prim, _, p, part| cone_surface(p, part, prim.params),
+        shading_normal: None,
+        wgsl_intersect: "intersect_cone(o, d, params, flags)",
+        wgsl_surface: "cone_surface(p, part, params)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The cone with radius `base_radius` at y = 0 and `cap_radius` at y = 1
+    /// (the larger of the two is 1), without caps if `open`.
+    pub fn shape(base_radius: f32, cap_radius: f32, open: bool) -> Shape {
+        Shape {
+            kind: SHAPE_CONE,
+            flags: FLAG_OPEN * u32::from(open),
+            params: Vec4::new(base_radius, cap_radius, 0.0, 0.0),
+            data: Vec::new(),
+        }
+    }
+
+    /// The radii normalised so the larger is 1, placed on the segment from
+    /// `base` to `cap` and scaled by the larger radius.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let (base, cap) = a.axis()?;
+        let r0 = a.number("base_radius", 1.0, 0.0, f64::INFINITY)?;
+        let r1 = a.number("cap_radius", 0.0, 0.0, f64::INFINITY)?;
+        let largest = r0.max(r1);
+        if largest <= 0.0 {
+            let at = a.span_of_any(&["base_radius", "cap_radius"]);
+            return a.err(at, format!("{}: base_radius and cap_radius cannot both be 0", a.label));
+        }
+        let shape = shape((r0 / largest) as f32, (r1 / largest) as f32, a.flag("open")?);
+        Ok((shape, axis_placement(base, cap, largest)))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -97,6 +97,45 @@ pub fn cylinder_surface(p: Vec3, part: u32) -> ShapeSurface {
 /// (relative), a crossing is within 1e-2 of the origin (where the relative
 /// error of t is the absolute error of the origin over a tiny t), or the line passes
 /// within 0.02 of an apex (where the normal turns fast).
+/// The cylinder as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, Vec4};
+
+    use super::{cylinder_surface, intersect_cylinder};
+    use crate::error::SceneError;
+    use crate::shapes::{axis_placement, revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_CYLINDER};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "cylinder",
+        keys: &["base", "cap", "radius", "open"],
+        parse,
+        solid: true,
+        bounds: |_| Some(revolution_bounds(1.0, 0.0, 1.0)),
+        csg_intervals: |_| 1,
+        intersect: |prim, _, o, d| intersect_cylinder(o, d, prim.flags),
+        surface: |_, _, p, part| cylinder_surface(p, part),
+        shading_normal: None,
+        wgsl_intersect: "intersect_cylinder(o, d, flags)",
+        wgsl_surface: "cylinder_surface(p, part)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The cylinder x^2 + z^2 = 1, 0 <= y <= 1, without caps if `open`.
+    pub fn shape(open: bool) -> Shape {
+        Shape { kind: SHAPE_CYLINDER, flags: FLAG_OPEN * u32::from(open), params: Vec4::ZERO, data: Vec::new() }
+    }
+
+    /// The unit cylinder placed on the segment from `base` to `cap` and
+    /// scaled by `radius`.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let (base, cap) = a.axis()?;
+        let radius = a.positive("radius", 1.0)?;
+        Ok((shape(a.flag("open")?), axis_placement(base, cap, radius)))
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod capped_quadric_checks {
     use glam::{DMat3, DMat4, DQuat, DVec3, Vec3};

@@ -48,6 +48,49 @@ pub fn disk_surface(p: Vec3) -> ShapeSurface {
     ShapeSurface { p: Vec3::new(p.x, 0.0, p.z), n: Vec3::Y }
 }
 
+/// The disk as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, DQuat, DVec3, Vec4};
+
+    use super::{disk_surface, intersect_disk};
+    use crate::error::SceneError;
+    use crate::shapes::{revolution_bounds, Shape, ShapeArgs, ShapeDef, SHAPE_DISK};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "disk",
+        keys: &["center", "normal", "radius"],
+        parse,
+        solid: false,
+        bounds: |_| Some(revolution_bounds(1.0, 0.0, 0.0)),
+        csg_intervals: |_| 1,
+        intersect: |_, _, o, d| intersect_disk(o, d),
+        surface: |_, _, p, _| disk_surface(p),
+        shading_normal: None,
+        wgsl_intersect: "intersect_disk(o, d)",
+        wgsl_surface: "disk_surface(p)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The unit disk in y = 0.
+    pub fn shape() -> Shape {
+        Shape { kind: SHAPE_DISK, flags: 0, params: Vec4::ZERO, data: Vec::new() }
+    }
+
+    /// The unit disk in y = 0 turned to face `normal`, scaled by `radius` and
+    /// moved to `center`.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let center = a.point("center", DVec3::ZERO)?;
+        let normal = a.unit("normal")?;
+        let radius = a.positive("radius", 1.0)?;
+        let placement = DMat4::from_translation(center)
+            * DMat4::from_quat(DQuat::from_rotation_arc(DVec3::Y, normal))
+            * DMat4::from_scale(DVec3::splat(radius));
+        Ok((shape(), placement))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -128,6 +128,67 @@ pub fn hyperboloid_surface(p: Vec3, part: u32, params: Vec4) -> ShapeSurface {
     ShapeSurface { p: q, n: Vec3::new(q.x, -q.y, q.z) }
 }
 
+/// The hyperboloid as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, Vec4};
+
+    use super::{hyperboloid_surface, intersect_hyperboloid};
+    use crate::error::SceneError;
+    use crate::math::round_up;
+    use crate::shapes::{revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_HYPERBOLOID};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "hyperboloid",
+        keys: &["sheets", "height", "open"],
+        parse,
+        solid: true,
+        bounds: |s| {
+            // The widest section is at |y| = height, where x^2 + z^2 = k + height^2
+            let (k, h) = (s.params.x, s.params.y.abs());
+            let r2 = (k as f64 + h as f64 * h as f64).max(0.0);
+            Some(revolution_bounds(round_up(r2.sqrt()), -h, h))
+        },
+        csg_intervals: |_| 2,
+        intersect: |prim, _, o, d| intersect_hyperboloid(o, d, prim.params, prim.flags),
+        surface: |prim, _, p, part| hyperboloid_surface(p, part, prim.params),
+        shading_normal: None,
+        wgsl_intersect: "intersect_hyperboloid(o, d, params, flags)",
+        wgsl_surface: "hyperboloid_surface(p, part, params)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The hyperboloid x^2 + z^2 - y^2 = k (1: one sheet, -1: two), |y| <=
+    /// `height`, without caps if `open`.
+    pub fn shape(k: f32, height: f32, open: bool) -> Shape {
+        Shape {
+            kind: SHAPE_HYPERBOLOID,
+            flags: FLAG_OPEN * u32::from(open),
+            params: Vec4::new(k, height, 0.0, 0.0),
+            data: Vec::new(),
+        }
+    }
+
+    /// One or two `sheets`, clipped to |y| <= `height`.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let k = match a.integer("sheets")? {
+            None => 1.0,
+            Some((1, _)) => 1.0,
+            Some((2, _)) => -1.0,
+            Some((other, span)) => return a.err(span, format!("{}: sheets must be 1 or 2, not {other}", a.label)),
+        };
+        let default_height = if k > 0.0 { 1.0 } else { 2.0 };
+        let height = a.positive("height", default_height)?;
+        if k < 0.0 && height <= 1.0 {
+            let at = a.span_of_any(&["height"]);
+            return a
+                .err(at, format!("{}: a two-sheet hyperboloid starts at |y| = 1, so height must exceed 1", a.label));
+        }
+        Ok((shape(k, height as f32, a.flag("open")?), DMat4::IDENTITY))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,11 +12,13 @@
 //!   and its part, and returns the point (projected back onto the surface
 //!   where a projection exists) with the object-space outward normal.
 //!
-//! Dispatch is by the kind tag, mirroring `switch kind` in
-//! `shaders/shapes/shapes.wgsl`. Shapes with more parameters than fit in
+//! Dispatch is by the kind tag through the registry [`SHAPES`], which the
+//! shader generator (`gpu::shader`) reads too; the WGSL helpers shared by
+//! the shapes are in the twin `shaders/shapes/shapes.wgsl`. Shapes with more parameters than fit in
 //! `PrimitiveRecord::params` keep them in the shape-data buffer, at
 //! `PrimitiveRecord::data_offset`.
 
+pub mod args;
 pub mod r#box;
 pub mod cone;
 pub mod cylinder;
@@ -26,6 +28,7 @@ pub mod mesh;
 pub mod paraboloid;
 pub mod plane;
 pub mod quadric;
+pub mod registry;
 pub mod sphere;
 pub mod superellipsoid;
 pub mod torus;
@@ -33,33 +36,60 @@ pub mod triangle;
 
 use glam::{Vec3, Vec4};
 
-use crate::math::{Ray, T_FAR};
+use crate::math::{Aabb, Ray, T_FAR};
 use crate::shared::{PrimitiveRecord, KIND_SLOTS};
+pub use args::ShapeArgs;
+pub use registry::{axis_placement, revolution_bounds, shape_named, unit_cube, Registered, ShapeDef};
 
-/// Kind tag of the unit sphere.
-pub const SHAPE_SPHERE: u32 = 0;
-/// Kind tag of the plane y = 0 (half-space y < 0).
-pub const SHAPE_PLANE: u32 = 1;
-/// Kind tag of the cube [-1, 1]^3.
-pub const SHAPE_BOX: u32 = 2;
-/// Kind tag of the unit disk in y = 0.
-pub const SHAPE_DISK: u32 = 3;
-/// Kind tag of the cylinder x^2 + z^2 = 1, 0 <= y <= 1.
-pub const SHAPE_CYLINDER: u32 = 4;
-/// Kind tag of the cone (truncated or pointed) over 0 <= y <= 1.
-pub const SHAPE_CONE: u32 = 5;
-/// Kind tag of the paraboloid y = x^2 + z^2, 0 <= y <= 1.
-pub const SHAPE_PARABOLOID: u32 = 6;
-/// Kind tag of the hyperboloid x^2 + z^2 - y^2 = k, |y| <= h.
-pub const SHAPE_HYPERBOLOID: u32 = 7;
-/// Kind tag of the general quadric, optionally clipped to a box.
-pub const SHAPE_QUADRIC: u32 = 8;
-/// Kind tag of the torus in the xz plane.
-pub const SHAPE_TORUS: u32 = 9;
-/// Kind tag of the superellipsoid.
-pub const SHAPE_SUPERELLIPSOID: u32 = 10;
-/// Kind tag of the triangle.
-pub const SHAPE_TRIANGLE: u32 = 11;
+/// The shape registry: one line per shape, its kind tag's name, its tag
+/// and its module (whose `def::SHAPE` says everything else). Validation,
+/// the CPU dispatch, the bounds and the shader generator all read
+/// [`SHAPES`]; nothing else lists the shapes.
+macro_rules! shape_registry {
+    ($($(#[$doc:meta])* $tag:ident = $n:literal => $module:ident,)*) => {
+        $($(#[$doc])* pub const $tag: u32 = $n;)*
+
+        /// Every shape, indexed by its kind tag.
+        pub const SHAPES: &[Registered] = &[$(Registered { tag: $tag, tag_name: stringify!($tag), def: &$module::def::SHAPE }),*];
+    };
+}
+
+shape_registry! {
+    /// Kind tag of the unit sphere.
+    SHAPE_SPHERE = 0 => sphere,
+    /// Kind tag of the plane y = 0 (half-space y < 0).
+    SHAPE_PLANE = 1 => plane,
+    /// Kind tag of the cube [-1, 1]^3.
+    SHAPE_BOX = 2 => r#box,
+    /// Kind tag of the unit disk in y = 0.
+    SHAPE_DISK = 3 => disk,
+    /// Kind tag of the cylinder x^2 + z^2 = 1, 0 <= y <= 1.
+    SHAPE_CYLINDER = 4 => cylinder,
+    /// Kind tag of the cone (truncated or pointed) over 0 <= y <= 1.
+    SHAPE_CONE = 5 => cone,
+    /// Kind tag of the paraboloid y = x^2 + z^2, 0 <= y <= 1.
+    SHAPE_PARABOLOID = 6 => paraboloid,
+    /// Kind tag of the hyperboloid x^2 + z^2 - y^2 = k, |y| <= h.
+    SHAPE_HYPERBOLOID = 7 => hyperboloid,
+    /// Kind tag of the general quadric, optionally clipped to a box.
+    SHAPE_QUADRIC = 8 => quadric,
+    /// Kind tag of the torus in the xz plane.
+    SHAPE_TORUS = 9 => torus,
+    /// Kind tag of the superellipsoid.
+    SHAPE_SUPERELLIPSOID = 10 => superellipsoid,
+    /// Kind tag of the triangle.
+    SHAPE_TRIANGLE = 11 => triangle,
+}
+
+// Each shape sits at the index of its tag
+const _: () = {
+    let mut i = 0;
+    while i < SHAPES.len() {
+        assert!(SHAPES[i].tag as usize == i);
+        i += 1;
+    }
+};
+
 /// Kind tag of a CSG tree's root record (not a shape: its leaves are
 /// primitives stored after the top-level ones; see `crate::csg`).
 pub const SHAPE_CSG: u32 = 12;
@@ -67,8 +97,10 @@ pub const SHAPE_CSG: u32 = 12;
 /// the mesh buffers; see `mesh`).
 pub const SHAPE_MESH: u32 = 13;
 
-// Every kind has a slot in the scene record's kind tables
+// Every kind has a slot in the scene record's kind tables, and the two
+// kinds that are not shapes come after the shapes
 const _: () = assert!((SHAPE_MESH as usize) < KIND_SLOTS);
+const _: () = assert!(SHAPES.len() == SHAPE_CSG as usize && SHAPE_MESH == SHAPE_CSG + 1);
 
 /// Primitive flag: the surface has no caps (cylinder, cone, paraboloid,
 /// hyperboloid), so it is open and its hits have no inside/outside.
@@ -256,154 +288,41 @@ pub struct ShapeSurface {
     pub n: Vec3,
 }
 
-/// A canonical object-space shape with its parameters.
+/// A canonical object-space shape with its parameters, in the form its
+/// primitive record stores them. Each shape's module makes its own
+/// (`X::def::shape(...)`) from typed parameters.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Shape {
-    /// The unit sphere at the origin.
-    Sphere,
-    /// The plane y = 0 with normal +y, bounding the half-space solid y < 0.
-    Plane,
-    /// The cube [-1, 1]^3.
-    Box,
-    /// The unit disk in y = 0.
-    Disk,
-    /// The cylinder x^2 + z^2 = 1, 0 <= y <= 1.
-    Cylinder {
-        /// No caps.
-        open: bool,
-    },
-    /// The cone with radius `base_radius` at y = 0 and `cap_radius` at y = 1
-    /// (the larger of the two is 1).
-    Cone {
-        /// Radius at y = 0.
-        base_radius: f32,
-        /// Radius at y = 1.
-        cap_radius: f32,
-        /// No caps.
-        open: bool,
-    },
-    /// The paraboloid y = x^2 + z^2, 0 <= y <= 1.
-    Paraboloid {
-        /// No cap.
-        open: bool,
-    },
-    /// The hyperboloid x^2 + z^2 - y^2 = k, |y| <= height.
-    Hyperboloid {
-        /// 1: one sheet; -1: two sheets.
-        k: f32,
-        /// Half-height of the clip.
-        height: f32,
-        /// No caps.
-        open: bool,
-    },
-    /// The general quadric, inside where f < 0.
-    Quadric {
-        /// A..J.
-        coefficients: [f32; 10],
-        /// The clip box (min, max), if any.
-        clip: Option<(Vec3, Vec3)>,
-    },
-    /// The torus in the xz plane.
-    Torus {
-        /// Major radius R.
-        major: f32,
-        /// Minor radius r.
-        minor: f32,
-    },
-    /// The superellipsoid with exponents e (xz) and n (y).
-    Superellipsoid {
-        /// East-west exponent e.
-        e: f32,
-        /// North-south exponent n.
-        n: f32,
-    },
-    /// One triangle.
-    Triangle {
-        /// Vertices a, b, c.
-        vertices: [Vec3; 3],
-        /// Per-vertex shading normals.
-        normals: Option<[Vec3; 3]>,
-    },
+pub struct Shape {
+    /// The kind tag (an index into [`SHAPES`]).
+    pub kind: u32,
+    /// The primitive flags (`FLAG_*`).
+    pub flags: u32,
+    /// The small parameters stored in `PrimitiveRecord::params`.
+    pub params: Vec4,
+    /// The shape's records in the shape-data buffer (empty for most shapes).
+    pub data: Vec<Vec4>,
 }
 
 impl Shape {
-    /// The kind tag stored in the primitive buffer.
-    pub fn kind(&self) -> u32 {
-        match self {
-            Shape::Sphere => SHAPE_SPHERE,
-            Shape::Plane => SHAPE_PLANE,
-            Shape::Box => SHAPE_BOX,
-            Shape::Disk => SHAPE_DISK,
-            Shape::Cylinder { .. } => SHAPE_CYLINDER,
-            Shape::Cone { .. } => SHAPE_CONE,
-            Shape::Paraboloid { .. } => SHAPE_PARABOLOID,
-            Shape::Hyperboloid { .. } => SHAPE_HYPERBOLOID,
-            Shape::Quadric { .. } => SHAPE_QUADRIC,
-            Shape::Torus { .. } => SHAPE_TORUS,
-            Shape::Superellipsoid { .. } => SHAPE_SUPERELLIPSOID,
-            Shape::Triangle { .. } => SHAPE_TRIANGLE,
-        }
-    }
-
-    /// The primitive flags (`FLAG_*`).
-    pub fn flags(&self) -> u32 {
-        match self {
-            Shape::Cylinder { open }
-            | Shape::Cone { open, .. }
-            | Shape::Paraboloid { open }
-            | Shape::Hyperboloid { open, .. } => FLAG_OPEN * (*open as u32),
-            Shape::Quadric { clip: Some(_), .. } => FLAG_CLIPPED,
-            Shape::Triangle { normals: Some(_), .. } => FLAG_SMOOTH,
-            _ => 0,
-        }
-    }
-
-    /// The small parameters stored in `PrimitiveRecord::params`.
-    pub fn params(&self) -> Vec4 {
-        match *self {
-            Shape::Cone { base_radius, cap_radius, .. } => Vec4::new(base_radius, cap_radius, 0.0, 0.0),
-            Shape::Hyperboloid { k, height, .. } => Vec4::new(k, height, 0.0, 0.0),
-            Shape::Torus { major, minor } => Vec4::new(major, minor, 0.0, 0.0),
-            Shape::Superellipsoid { e, n } => Vec4::new(e, n, 0.0, 0.0),
-            _ => Vec4::ZERO,
-        }
-    }
-
-    /// The shape's records in the shape-data buffer (empty for most shapes).
-    pub fn data(&self) -> Vec<Vec4> {
-        match self {
-            Shape::Quadric { coefficients: c, clip } => {
-                let mut v = vec![
-                    Vec4::new(c[0], c[1], c[2], c[3]),
-                    Vec4::new(c[4], c[5], c[6], c[7]),
-                    Vec4::new(c[8], c[9], 0.0, 0.0),
-                ];
-                if let Some((lo, hi)) = clip {
-                    v.push(lo.extend(0.0));
-                    v.push(hi.extend(0.0));
-                }
-                v
-            }
-            Shape::Triangle { vertices, normals } => {
-                let mut v: Vec<Vec4> = vertices.iter().map(|p| p.extend(0.0)).collect();
-                if let Some(ns) = normals {
-                    v.extend(ns.iter().map(|n| n.extend(0.0)));
-                }
-                v
-            }
-            _ => Vec::new(),
-        }
+    /// The shape's definition in the registry.
+    pub fn def(&self) -> &'static ShapeDef {
+        SHAPES[self.kind as usize].def
     }
 
     /// Whether the shape bounds a solid (its hits are tagged entering and
     /// leaving) rather than being an open surface.
     pub fn is_closed(&self) -> bool {
-        !matches!(self, Shape::Disk | Shape::Triangle { .. }) && self.flags() & FLAG_OPEN == 0
+        self.def().solid && self.flags & FLAG_OPEN == 0
+    }
+
+    /// The tight object-space box, `None` for an unbounded shape.
+    pub fn bounds(&self) -> Option<Aabb> {
+        (self.def().bounds)(self)
     }
 }
 
 /// The shape-data slice of a primitive.
-fn data_of<'a>(prim: &PrimitiveRecord, data: &'a [Vec4]) -> &'a [Vec4] {
+pub fn data_of<'a>(prim: &PrimitiveRecord, data: &'a [Vec4]) -> &'a [Vec4] {
     &data[(prim.data_offset as usize).min(data.len())..]
 }
 
@@ -424,44 +343,22 @@ pub fn intersect_primitive(prim: &PrimitiveRecord, data: &[Vec4], ray: &Ray) -> 
 }
 
 /// Every crossing of the object-space ray `(o, d)` with the primitive's
-/// shape. `data` is the whole shape-data buffer.
+/// shape. `data` is the whole shape-data buffer. A record that is not a
+/// shape (a CSG root, a mesh instance: `cpu::intersect` dispatches those
+/// before) has no crossings.
 pub fn intersect_shape(prim: &PrimitiveRecord, data: &[Vec4], o: Vec3, d: Vec3) -> HitList {
-    let (params, flags) = (prim.params, prim.flags);
-    match prim.kind {
-        SHAPE_SPHERE => sphere::intersect_sphere(o, d),
-        SHAPE_PLANE => plane::intersect_plane(o, d),
-        SHAPE_BOX => r#box::intersect_box(o, d),
-        SHAPE_DISK => disk::intersect_disk(o, d),
-        SHAPE_CYLINDER => cylinder::intersect_cylinder(o, d, flags),
-        SHAPE_CONE => cone::intersect_cone(o, d, params, flags),
-        SHAPE_PARABOLOID => paraboloid::intersect_paraboloid(o, d, flags),
-        SHAPE_HYPERBOLOID => hyperboloid::intersect_hyperboloid(o, d, params, flags),
-        SHAPE_QUADRIC => quadric::intersect_quadric(o, d, data_of(prim, data), flags),
-        SHAPE_TORUS => torus::intersect_torus(o, d, params),
-        SHAPE_SUPERELLIPSOID => superellipsoid::intersect_superellipsoid(o, d, params),
-        SHAPE_TRIANGLE => triangle::intersect_triangle(o, d, data_of(prim, data)),
-        _ => HitList::new(),
+    match SHAPES.get(prim.kind as usize) {
+        Some(s) => (s.def.intersect)(prim, data, o, d),
+        None => HitList::new(),
     }
 }
 
 /// The surface record, in object space, of the hit at object-space point
 /// `p` on part `part` of the primitive's shape.
 pub fn shape_surface(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, part: u32) -> ShapeSurface {
-    let params = prim.params;
-    match prim.kind {
-        SHAPE_SPHERE => sphere::sphere_surface(p),
-        SHAPE_PLANE => plane::plane_surface(p),
-        SHAPE_BOX => r#box::box_surface(p, part),
-        SHAPE_DISK => disk::disk_surface(p),
-        SHAPE_CYLINDER => cylinder::cylinder_surface(p, part),
-        SHAPE_CONE => cone::cone_surface(p, part, params),
-        SHAPE_PARABOLOID => paraboloid::paraboloid_surface(p, part),
-        SHAPE_HYPERBOLOID => hyperboloid::hyperboloid_surface(p, part, params),
-        SHAPE_QUADRIC => quadric::quadric_surface(p, part, data_of(prim, data)),
-        SHAPE_TORUS => torus::torus_surface(p, params),
-        SHAPE_SUPERELLIPSOID => superellipsoid::superellipsoid_surface(p, params),
-        SHAPE_TRIANGLE => triangle::triangle_surface(p, data_of(prim, data)),
-        _ => ShapeSurface { p, n: Vec3::Y },
+    match SHAPES.get(prim.kind as usize) {
+        Some(s) => (s.def.surface)(prim, data, p, part),
+        None => ShapeSurface { p, n: Vec3::Y },
     }
 }
 
@@ -469,9 +366,9 @@ pub fn shape_surface(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, part: u32) 
 /// [`shape_surface`]) whose geometric normal is `n`: `n` itself except where
 /// a shape interpolates normals (smooth triangles).
 pub fn shading_normal(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, n: Vec3) -> Vec3 {
-    match prim.kind {
-        SHAPE_TRIANGLE => triangle::triangle_shading_normal(p, data_of(prim, data), prim.flags, n),
-        _ => n,
+    match SHAPES.get(prim.kind as usize).and_then(|s| s.def.shading_normal) {
+        Some(f) => f(prim, data, p, n),
+        None => n,
     }
 }
 

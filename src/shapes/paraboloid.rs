@@ -90,6 +90,42 @@ pub fn paraboloid_surface(p: Vec3, part: u32) -> ShapeSurface {
     ShapeSurface { p: Vec3::new(p.x, y, p.z), n: Vec3::new(2.0 * p.x, -1.0, 2.0 * p.z) }
 }
 
+/// The paraboloid as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, Vec4};
+
+    use super::{intersect_paraboloid, paraboloid_surface};
+    use crate::error::SceneError;
+    use crate::shapes::{revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_PARABOLOID};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "paraboloid",
+        keys: &["open"],
+        parse,
+        solid: true,
+        bounds: |_| Some(revolution_bounds(1.0, 0.0, 1.0)),
+        csg_intervals: |_| 1,
+        intersect: |prim, _, o, d| intersect_paraboloid(o, d, prim.flags),
+        surface: |_, _, p, part| paraboloid_surface(p, part),
+        shading_normal: None,
+        wgsl_intersect: "intersect_paraboloid(o, d, flags)",
+        wgsl_surface: "paraboloid_surface(p, part)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The paraboloid y = x^2 + z^2, 0 <= y <= 1, without its cap if `open`.
+    pub fn shape(open: bool) -> Shape {
+        Shape { kind: SHAPE_PARABOLOID, flags: FLAG_OPEN * u32::from(open), params: Vec4::ZERO, data: Vec::new() }
+    }
+
+    /// Canonical, placed only by its transforms.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        Ok((shape(a.flag("open")?), DMat4::IDENTITY))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

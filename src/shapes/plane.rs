@@ -33,6 +33,46 @@ pub fn plane_surface(p: Vec3) -> ShapeSurface {
     ShapeSurface { p: Vec3::new(p.x, 0.0, p.z), n: Vec3::Y }
 }
 
+/// The plane as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, DQuat, DVec3, Vec4};
+
+    use super::{intersect_plane, plane_surface};
+    use crate::error::SceneError;
+    use crate::shapes::{Shape, ShapeArgs, ShapeDef, SHAPE_PLANE};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "plane",
+        keys: &["normal", "distance"],
+        parse,
+        solid: true,
+        bounds: |_| None,
+        csg_intervals: |_| 1,
+        intersect: |_, _, o, d| intersect_plane(o, d),
+        surface: |_, _, p, _| plane_surface(p),
+        shading_normal: None,
+        wgsl_intersect: "intersect_plane(o, d)",
+        wgsl_surface: "plane_surface(p)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The plane y = 0.
+    pub fn shape() -> Shape {
+        Shape { kind: SHAPE_PLANE, flags: 0, params: Vec4::ZERO, data: Vec::new() }
+    }
+
+    /// The y = 0 plane turned to face `normal` and moved `distance` along it.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let normal = a.unit("normal")?;
+        let distance = a.number("distance", 0.0, f64::NEG_INFINITY, f64::INFINITY)?;
+        let placement =
+            DMat4::from_translation(normal * distance) * DMat4::from_quat(DQuat::from_rotation_arc(DVec3::Y, normal));
+        Ok((shape(), placement))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

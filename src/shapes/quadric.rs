@@ -314,6 +314,74 @@ pub fn quadric_surface(p: Vec3, part: u32, data: &[Vec4]) -> ShapeSurface {
     ShapeSurface { p: on_face, n }
 }
 
+/// The quadric as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, Vec3, Vec4};
+
+    use super::{intersect_quadric, quadric_surface};
+    use crate::error::SceneError;
+    use crate::math::Aabb;
+    use crate::shapes::{data_of, Shape, ShapeArgs, ShapeDef, FLAG_CLIPPED, SHAPE_QUADRIC};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "quadric",
+        keys: &["coefficients", "clip_min", "clip_max"],
+        parse,
+        solid: true,
+        // An unclipped quadric is unbounded; a clipped one lies in its clip box
+        bounds: |s| (s.flags & FLAG_CLIPPED != 0).then(|| Aabb::new(s.data[3].truncate(), s.data[4].truncate())),
+        csg_intervals: |_| 2,
+        intersect: |prim, data, o, d| intersect_quadric(o, d, data_of(prim, data), prim.flags),
+        surface: |prim, data, p, part| quadric_surface(p, part, data_of(prim, data)),
+        shading_normal: None,
+        wgsl_intersect: "intersect_quadric(o, d, data_offset, flags)",
+        wgsl_surface: "quadric_surface(p, part, data_offset)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The quadric with coefficients A..J, inside where f < 0, clipped to
+    /// the box `clip` (min, max) if given.
+    pub fn shape(coefficients: [f32; 10], clip: Option<(Vec3, Vec3)>) -> Shape {
+        let c = coefficients;
+        let mut data =
+            vec![Vec4::new(c[0], c[1], c[2], c[3]), Vec4::new(c[4], c[5], c[6], c[7]), Vec4::new(c[8], c[9], 0.0, 0.0)];
+        if let Some((lo, hi)) = clip {
+            data.push(lo.extend(0.0));
+            data.push(hi.extend(0.0));
+        }
+        let flags = if clip.is_some() { FLAG_CLIPPED } else { 0 };
+        Shape { kind: SHAPE_QUADRIC, flags, params: Vec4::ZERO, data }
+    }
+
+    /// Its ten `coefficients`, optionally clipped to `clip_min`..`clip_max`.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let label = a.label;
+        let Some((c, span)) = a.numbers::<10>("coefficients")? else {
+            return a.err(a.span.clone(), format!("{label}: a quadric needs `coefficients` (A..J)"));
+        };
+        let coefficients = c.map(|x| x as f32);
+        if c.iter().any(|x| !x.is_finite()) || coefficients[..9].iter().all(|&x| x == 0.0) {
+            return a.err(span, format!("{label}: quadric coefficients must be finite and not all of A..I zero"));
+        }
+        let clip = match (a.span_of("clip_min"), a.span_of("clip_max")) {
+            (None, None) => None,
+            (Some(_), Some(hi)) => {
+                let (l, h) = (a.point("clip_min", glam::DVec3::ZERO)?, a.point("clip_max", glam::DVec3::ZERO)?);
+                if (h - l).min_element() <= 0.0 {
+                    return a.err(hi, format!("{label}: every component of clip_max must exceed clip_min"));
+                }
+                Some((l.as_vec3(), h.as_vec3()))
+            }
+            (Some(s), None) | (None, Some(s)) => {
+                return a.err(s, format!("{label}: clip_min and clip_max go together"));
+            }
+        };
+        Ok((shape(coefficients, clip), DMat4::IDENTITY))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -47,6 +47,44 @@ pub fn sphere_surface(p: Vec3) -> ShapeSurface {
     ShapeSurface { p: on_surface, n: on_surface }
 }
 
+/// The sphere as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, DVec3, Vec4};
+
+    use super::{intersect_sphere, sphere_surface};
+    use crate::error::SceneError;
+    use crate::shapes::{unit_cube, Shape, ShapeArgs, ShapeDef, SHAPE_SPHERE};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "sphere",
+        keys: &["center", "radius"],
+        parse,
+        solid: true,
+        bounds: |_| Some(unit_cube()),
+        csg_intervals: |_| 1,
+        intersect: |_, _, o, d| intersect_sphere(o, d),
+        surface: |_, _, p, _| sphere_surface(p),
+        shading_normal: None,
+        wgsl_intersect: "intersect_sphere(o, d)",
+        wgsl_surface: "sphere_surface(p)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The unit sphere.
+    pub fn shape() -> Shape {
+        Shape { kind: SHAPE_SPHERE, flags: 0, params: Vec4::ZERO, data: Vec::new() }
+    }
+
+    /// The unit sphere scaled by `radius` and moved to `center`.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let center = a.point("center", DVec3::ZERO)?;
+        let radius = a.positive("radius", 1.0)?;
+        Ok((shape(), DMat4::from_translation(center) * DMat4::from_scale(DVec3::splat(radius))))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -441,6 +441,53 @@ pub fn superellipsoid_surface(p: Vec3, params: Vec4) -> ShapeSurface {
     ShapeSurface { p: q, n }
 }
 
+/// The superellipsoid as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, Vec4};
+
+    use super::{intersect_superellipsoid, superellipsoid_surface};
+    use crate::error::SceneError;
+    use crate::shapes::{unit_cube, Shape, ShapeArgs, ShapeDef, SHAPE_SUPERELLIPSOID};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "superellipsoid",
+        keys: &["exponents"],
+        parse,
+        solid: true,
+        bounds: |_| Some(unit_cube()),
+        // Above 2 an exponent makes the solid non-convex: two intervals
+        csg_intervals: |s| if s.params.x > 2.0 || s.params.y > 2.0 { 2 } else { 1 },
+        intersect: |prim, _, o, d| intersect_superellipsoid(o, d, prim.params),
+        surface: |prim, _, p, _| superellipsoid_surface(p, prim.params),
+        shading_normal: None,
+        wgsl_intersect: "intersect_superellipsoid(o, d, params)",
+        wgsl_surface: "superellipsoid_surface(p, params)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The superellipsoid with exponents `e` (east-west) and `n`
+    /// (north-south).
+    pub fn shape(e: f32, n: f32) -> Shape {
+        Shape { kind: SHAPE_SUPERELLIPSOID, flags: 0, params: Vec4::new(e, n, 0.0, 0.0), data: Vec::new() }
+    }
+
+    /// Its two `exponents`, each between 0.1 and 4.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let [e, n] = match a.numbers::<2>("exponents")? {
+            None => [1.0, 1.0],
+            Some((v, span)) => {
+                if v.iter().any(|&x| !(0.1..=4.0).contains(&x)) {
+                    return a.err(span, format!("{}: exponents must each be between 0.1 and 4, not {v:?}", a.label));
+                }
+                v
+            }
+        };
+        Ok((shape(e as f32, n as f32), DMat4::IDENTITY))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

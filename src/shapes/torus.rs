@@ -261,6 +261,53 @@ pub fn torus_surface(p: Vec3, params: Vec4) -> ShapeSurface {
     ShapeSurface { p: on_surface, n }
 }
 
+/// The torus as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, Vec3, Vec4};
+
+    use super::{intersect_torus, torus_surface};
+    use crate::error::SceneError;
+    use crate::math::{round_up, Aabb};
+    use crate::shapes::{Shape, ShapeArgs, ShapeDef, SHAPE_TORUS};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "torus",
+        keys: &["major_radius", "minor_radius"],
+        parse,
+        solid: true,
+        bounds: |s| {
+            let r = s.params.y.abs();
+            let outer = round_up(s.params.x.abs() as f64 + r as f64);
+            Some(Aabb::new(Vec3::new(-outer, -r, -outer), Vec3::new(outer, r, outer)))
+        },
+        csg_intervals: |_| 2,
+        intersect: |prim, _, o, d| intersect_torus(o, d, prim.params),
+        surface: |prim, _, p, _| torus_surface(p, prim.params),
+        shading_normal: None,
+        wgsl_intersect: "intersect_torus(o, d, params)",
+        wgsl_surface: "torus_surface(p, params)",
+        wgsl_shading_normal: None,
+    };
+
+    /// The torus in the xz plane with radii `major` (R) and `minor` (r).
+    pub fn shape(major: f32, minor: f32) -> Shape {
+        Shape { kind: SHAPE_TORUS, flags: 0, params: Vec4::new(major, minor, 0.0, 0.0), data: Vec::new() }
+    }
+
+    /// `major_radius` and `minor_radius`, the minor the smaller.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let major = a.positive("major_radius", 1.0)?;
+        let minor = a.positive("minor_radius", 0.25)?;
+        if minor >= major {
+            let at = a.span_of_any(&["minor_radius", "major_radius"]);
+            return a.err(at, format!("{}: minor_radius ({minor}) must be less than major_radius ({major})", a.label));
+        }
+        Ok((shape(major as f32, minor as f32), DMat4::IDENTITY))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

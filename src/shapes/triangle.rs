@@ -203,6 +203,67 @@ pub fn triangle_blend_normal(p: Vec3, a: Vec3, b: Vec3, c: Vec3, n_a: Vec3, n_b:
     }
 }
 
+/// The triangle as the scene file and the registry know it: its keys and how
+/// they parse, its record, bounds and CSG capacity, the calls of its twins.
+pub mod def {
+    use glam::{DMat4, DVec3, Vec3, Vec4};
+
+    use super::{intersect_triangle, triangle_shading_normal, triangle_surface};
+    use crate::error::SceneError;
+    use crate::math::Aabb;
+    use crate::shapes::{data_of, Shape, ShapeArgs, ShapeDef, FLAG_SMOOTH, SHAPE_TRIANGLE};
+
+    /// The registry entry.
+    pub const SHAPE: ShapeDef = ShapeDef {
+        name: "triangle",
+        keys: &["vertices", "normals"],
+        parse,
+        solid: false,
+        bounds: |s| Some(Aabb::from_points(&[s.data[0].truncate(), s.data[1].truncate(), s.data[2].truncate()])),
+        csg_intervals: |_| 1,
+        intersect: |prim, data, o, d| intersect_triangle(o, d, data_of(prim, data)),
+        surface: |prim, data, p, _| triangle_surface(p, data_of(prim, data)),
+        shading_normal: Some(|prim, data, p, n| triangle_shading_normal(p, data_of(prim, data), prim.flags, n)),
+        wgsl_intersect: "intersect_triangle(o, d, data_offset)",
+        wgsl_surface: "triangle_surface(p, data_offset)",
+        wgsl_shading_normal: Some("triangle_shading_normal(p, data_offset, flags, n)"),
+    };
+
+    /// The triangle with `vertices` a, b, c and optional per-vertex shading
+    /// `normals`.
+    pub fn shape(vertices: [Vec3; 3], normals: Option<[Vec3; 3]>) -> Shape {
+        let mut data: Vec<Vec4> = vertices.iter().map(|p| p.extend(0.0)).collect();
+        if let Some(ns) = normals {
+            data.extend(ns.iter().map(|n| n.extend(0.0)));
+        }
+        let flags = if normals.is_some() { FLAG_SMOOTH } else { 0 };
+        Shape { kind: SHAPE_TRIANGLE, flags, params: Vec4::ZERO, data }
+    }
+
+    /// Its `vertices`, with optional per-vertex `normals`.
+    fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
+        let label = a.label;
+        let Some((v, span)) = a.points::<3>("vertices")? else {
+            return a.err(a.span.clone(), format!("{label}: a triangle needs `vertices`"));
+        };
+        let p = v.map(DVec3::from);
+        if p.iter().any(|p| !p.is_finite()) || (p[1] - p[0]).cross(p[2] - p[0]).length() < 1e-12 {
+            return a.err(span, format!("{label}: the triangle's vertices must be finite and not collinear"));
+        }
+        let normals = match a.points::<3>("normals")? {
+            None => None,
+            Some((ns, span)) => {
+                let n = ns.map(DVec3::from);
+                if n.iter().any(|n| !n.is_finite() || n.length() < 1e-12) {
+                    return a.err(span, format!("{label}: normals must be finite and non-zero"));
+                }
+                Some(n.map(|n| n.normalize().as_vec3()))
+            }
+        };
+        Ok((shape(p.map(|p| p.as_vec3()), normals), DMat4::IDENTITY))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

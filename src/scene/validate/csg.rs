@@ -23,10 +23,8 @@ pub(super) fn validate_node_keys<'o>(
     let o = obj.get_ref();
     let type_name = o.kind.get_ref();
     let a = if type_name.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
-    for (key, span) in shape_keys(o) {
-        if let Some(span) = span {
-            return ctx.err(span, format!("{label}: `{key}` is not a key of a {type_name} (a CSG node)"));
-        }
+    if let Some((key, span)) = shape_keys(o).into_iter().next() {
+        return ctx.err(span, format!("{label}: `{key}` is not a key of a {type_name} (a CSG node)"));
     }
     let children = match &o.children {
         Some(c) if c.get_ref().len() >= 2 => c.get_ref().as_slice(),

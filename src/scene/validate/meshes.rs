@@ -31,7 +31,7 @@ pub(super) fn validate_mesh(
 ) -> Result<MeshInstance, SceneError> {
     let o = obj.get_ref();
     for (key, span) in shape_keys(o) {
-        if let (Some(span), false) = (span, MESH_KEYS.contains(&key)) {
+        if !MESH_KEYS.contains(&key) {
             return ctx.err(span, format!("{label}: `{key}` is not a key of a mesh"));
         }
     }

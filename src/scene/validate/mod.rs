@@ -38,7 +38,12 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err<T>(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> Result<T, SceneError> {
-        Err(SceneError::at(self.path, self.source, Some(span.start), message))
+        Err(self.located(span, message.into()))
+    }
+
+    /// The error `message` located at the start of `span`.
+    fn located(&self, span: std::ops::Range<usize>, message: String) -> SceneError {
+        SceneError::at(self.path, self.source, Some(span.start), message)
     }
 
     fn finite3(&self, v: &Spanned<[f64; 3]>, what: &str) -> Result<DVec3, SceneError> {
