@@ -127,10 +127,12 @@ impl Bvh {
     }
 }
 
-/// Seeded random numbers and scenes shared by the BVH tests.
+/// Seeded random numbers and scenes shared by the BVH tests here and by
+/// the GPU walk's tests in `gpu::bvh_tests`.
 #[cfg(test)]
 pub(crate) mod testing {
     use super::Aabb;
+    use crate::math::NO_HIT;
     use crate::sampling::{hash_to_unit, pcg_hash};
     use glam::Vec3;
 
@@ -187,78 +189,86 @@ pub(crate) mod testing {
             })
             .collect()
     }
+
+    /// A ball, the item of the traversal tests.
+    #[derive(Clone, Copy, Debug)]
+    pub struct Ball {
+        /// The centre.
+        pub c: Vec3,
+        /// The radius.
+        pub r: f32,
+    }
+
+    /// The nearest `t > 0` of the ray on the ball, or `NO_HIT`.
+    pub fn ray_ball(b: &Ball, o: Vec3, d: Vec3) -> f32 {
+        let oc = o - b.c;
+        let a = d.dot(d);
+        let half_b = oc.dot(d);
+        // The discriminant from the closest approach, as in intersect_sphere:
+        // the textbook form loses every digit for a small, distant ball
+        let f = (oc - (half_b / a) * d).length();
+        let disc = a * ((b.r - f) * (b.r + f));
+        if disc < 0.0 {
+            return NO_HIT;
+        }
+        let s = disc.sqrt();
+        for t in [(-half_b - s) / a, (-half_b + s) / a] {
+            if t > 0.0 {
+                return t;
+            }
+        }
+        NO_HIT
+    }
+
+    /// The box of a ball, grown by 1e-4 of its radius and 1e-5 absolute
+    /// (ulps of the scene's coordinates): the f32 ball test can report a
+    /// grazing hit just outside the exact ball.
+    pub fn ball_box(b: &Ball) -> Aabb {
+        let r = b.r * (1.0 + 1e-4) + 1e-5;
+        Aabb::new(b.c - Vec3::splat(r), b.c + Vec3::splat(r))
+    }
+
+    /// Balls from random boxes (centre, half the largest extent), with a
+    /// tenth of them exactly duplicated so that ties occur.
+    pub fn random_balls(rng: &mut Rng, n: usize, clustered: bool) -> Vec<Ball> {
+        let mut balls: Vec<Ball> = random_boxes(rng, n, clustered)
+            .iter()
+            .map(|b| Ball { c: b.centroid(), r: (b.max - b.min).max_element() * 0.5 + 0.01 })
+            .collect();
+        for _ in 0..n / 10 {
+            let j = (rng.unit() * balls.len() as f32) as usize;
+            balls.push(balls[j.min(balls.len() - 1)]);
+        }
+        balls
+    }
+
+    /// A random ray: uniform or axis-aligned directions (with both signs of
+    /// zero), or one zero component; origins in or around the scene.
+    pub fn random_ray(rng: &mut Rng) -> (Vec3, Vec3) {
+        let o = rng.in_cube(16.0);
+        // Half the rays aim into the scene's middle, where most items are
+        let mut d = if rng.unit() < 0.5 { (rng.in_cube(8.0) - o).normalize() } else { rng.direction() };
+        match (rng.unit() * 8.0) as u32 {
+            0 => {
+                let axis = (rng.unit() * 3.0) as usize % 3;
+                let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+                d = Vec3::splat(if rng.unit() < 0.5 { 0.0 } else { -0.0 });
+                d[axis] = sign;
+            }
+            1 => {
+                d[(rng.unit() * 3.0) as usize % 3] = if rng.unit() < 0.5 { 0.0 } else { -0.0 };
+                d = d.normalize();
+            }
+            _ => {}
+        }
+        (o, d)
+    }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::traverse::{BVH_BOX_MISS, BVH_FAR_SCALE, BVH_MIN_DIR};
     use super::*;
     use glam::Vec3;
-    use naga::{Expression, Literal};
-
-    /// `shaders/bvh.wgsl` after the prelude of constants, parsed and
-    /// validated without the other shader files.
-    fn bvh_module() -> naga::Module {
-        let src = format!("{}{}", crate::gpu::shader::prelude(), include_str!("../../shaders/bvh.wgsl"));
-        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
-        module
-    }
-
-    #[test]
-    fn wgsl_node_struct_has_the_rust_layout() {
-        let module = bvh_module();
-        let mut layouter = naga::proc::Layouter::default();
-        layouter.update(module.to_ctx()).expect("layout");
-        let (handle, ty) =
-            module.types.iter().find(|(_, t)| t.name.as_deref() == Some("BvhNode")).expect("WGSL struct BvhNode");
-        let naga::TypeInner::Struct { members, span } = &ty.inner else {
-            panic!("BvhNode is not a struct");
-        };
-        assert_eq!(layouter[handle].size, *span);
-        assert_eq!(*span as usize, std::mem::size_of::<BvhNode>());
-        let wgsl: Vec<(&str, usize)> =
-            members.iter().map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize)).collect();
-        let rust = vec![
-            ("bounds_min", std::mem::offset_of!(BvhNode, bounds_min)),
-            ("offset", std::mem::offset_of!(BvhNode, offset)),
-            ("bounds_max", std::mem::offset_of!(BvhNode, bounds_max)),
-            ("count_axis", std::mem::offset_of!(BvhNode, count_axis)),
-        ];
-        assert_eq!(wgsl, rust);
-    }
-
-    #[test]
-    fn wgsl_constants_and_helpers_match_the_rust_twins() {
-        let module = bvh_module();
-        let constant = |name: &str| {
-            let (_, c) = module
-                .constants
-                .iter()
-                .find(|(_, c)| c.name.as_deref() == Some(name))
-                .unwrap_or_else(|| panic!("WGSL constant {name} missing"));
-            module.global_expressions[c.init].clone()
-        };
-        for (name, value) in
-            [("BVH_MAX_LEAF_SIZE", BVH_MAX_LEAF_SIZE as u32), ("BVH_STACK_SIZE", BVH_STACK_SIZE as u32)]
-        {
-            assert_eq!(constant(name), Expression::Literal(Literal::U32(value)), "{name}");
-        }
-        for (name, value) in
-            [("BVH_MIN_DIR", BVH_MIN_DIR), ("BVH_BOX_MISS", BVH_BOX_MISS), ("BVH_FAR_SCALE", BVH_FAR_SCALE)]
-        {
-            // Bitwise: both paths must round with the same constants
-            match constant(name) {
-                Expression::Literal(Literal::F32(v)) => assert_eq!(v.to_bits(), value.to_bits(), "{name}"),
-                other => panic!("{name} is {other:?}"),
-            }
-        }
-        for f in ["ray_box_query", "ray_box", "bvh_dir_is_neg", "bvh_is_leaf", "bvh_count", "bvh_axis"] {
-            assert!(module.functions.iter().any(|(_, g)| g.name.as_deref() == Some(f)), "WGSL function {f} missing");
-        }
-    }
 
     #[test]
     fn node_accessors_decode_the_packed_word() {

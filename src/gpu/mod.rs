@@ -12,6 +12,9 @@ pub mod ray_batch;
 pub mod renderer;
 pub mod shader;
 
+#[cfg(test)]
+mod bvh_tests;
+
 /// A compute-stage buffer binding of type `ty` at `binding`, for bind group
 /// layouts.
 pub(crate) fn compute_buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {

@@ -8,6 +8,9 @@ use glam::{DMat3, DMat4, DVec3, DVec4};
 
 use super::format::TransformOp;
 
+/// The normal matrix of a placement, defined with the records it fills.
+pub use crate::shared::normal_from_object;
+
 /// The matrix of one transform step.
 pub fn op_matrix(op: &TransformOp) -> DMat4 {
     match op {
@@ -54,13 +57,6 @@ pub fn check_placement(m: &DMat4) -> Result<(), TransformProblem> {
         return Err(TransformProblem::Singular);
     }
     Ok(())
-}
-
-/// The normal matrix of a placement: `(object_from_world)^T` restricted to
-/// its linear part, which takes object-space normals to world space
-/// (the inverse-transpose rule).
-pub fn normal_from_object(object_from_world: &DMat4) -> DMat3 {
-    DMat3::from_mat4(*object_from_world).transpose()
 }
 
 #[cfg(test)]

@@ -123,8 +123,8 @@ pub fn box_surface(p: Vec3, part: u32) -> ShapeSurface {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::transform::normal_from_object;
     use crate::shapes::{tag_kind, tag_part};
+    use crate::shared::normal_from_object;
     use glam::{DMat4, DQuat, DVec3};
 
     /// A seeded uniform number in [-1, 1).

@@ -51,8 +51,8 @@ pub fn disk_surface(p: Vec3) -> ShapeSurface {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::transform::normal_from_object;
     use crate::shapes::tag_kind;
+    use crate::shared::normal_from_object;
     use glam::{DMat4, DQuat, DVec3};
 
     /// A seeded uniform number in [-1, 1).

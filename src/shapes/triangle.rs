@@ -206,8 +206,8 @@ pub fn triangle_blend_normal(p: Vec3, a: Vec3, b: Vec3, c: Vec3, n_a: Vec3, n_b:
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::transform::normal_from_object;
     use crate::shapes::tag_kind;
+    use crate::shared::normal_from_object;
     use glam::{DMat4, DQuat, DVec3};
 
     /// A seeded uniform number in [-1, 1).

@@ -10,8 +10,8 @@ pub mod records;
 use glam::{UVec4, Vec3};
 
 pub use records::{
-    BatchHitRecord, BvhNode, FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord, RayCounterRecord, SceneRecord,
-    LIGHT_DIRECTIONAL, LIGHT_POINT,
+    normal_from_object, BatchHitRecord, BvhNode, FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord,
+    RayCounterRecord, SceneRecord, LIGHT_DIRECTIONAL, LIGHT_POINT,
 };
 
 /// The number of shape-kind slots in [`SceneRecord`]'s kind tables (and in

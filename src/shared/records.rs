@@ -8,7 +8,7 @@
 //! Storage structs use `vec4` rather than `vec3` members.
 
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat4, UVec4, Vec3, Vec4};
+use glam::{DMat3, DMat4, Mat4, UVec4, Vec3, Vec4};
 
 use super::KIND_SLOTS;
 use crate::math::Aabb;
@@ -34,6 +34,14 @@ pub struct PrimitiveRecord {
     pub data_offset: u32,
     /// Small shape parameters (radii, exponents); see each shape's module.
     pub params: Vec4,
+}
+
+/// The normal matrix of a placement: `(object_from_world)^T` restricted to
+/// its linear part, which takes object-space normals to world space
+/// (the inverse-transpose rule). In f64; [`PrimitiveRecord::normal_from_object`]
+/// holds it in f32.
+pub fn normal_from_object(object_from_world: &DMat4) -> DMat3 {
+    DMat3::from_mat4(*object_from_world).transpose()
 }
 
 /// One material.
