@@ -31,11 +31,12 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     ("image",    &["error"], &[]),
     // The records both renderers read
     ("shared",   &["math"], &[]),
-    // One file per primitive; their tests draw seeded rays
-    ("shapes",   &["shared", "math"], &["sampling"]),
+    // One file per primitive, each parsing its own scene keys (with
+    // located errors); their tests draw seeded rays
+    ("shapes",   &["shared", "math", "error"], &["sampling"]),
     // Aggregates of shapes
-    ("bvh",      &["shapes", "shared", "math", "sampling"], &[]),
-    ("csg",      &["shapes", "shared", "math", "sampling"], &[]),
+    ("bvh",      &["shapes", "shared", "math", "sampling", "error"], &[]),
+    ("csg",      &["shapes", "shared", "math", "sampling", "error"], &[]),
     // Mesh importers and generators
     ("mesh",     &["shared", "math", "error"], &[]),
     // The scene: format, validation, build
