@@ -34,8 +34,9 @@ fn every_shader_file_is_joined() {
     let mut files = Vec::new();
     walk(&root, &root, &mut files);
     // The viewer's display and accumulation passes are programs of their own
-    // (validated by the viewer's tests)
-    files.retain(|f| !f.starts_with("viewer/"));
+    // (validated by the viewer's tests); templates/ holds the pieces the
+    // generator fills (src/gpu/shader.rs checks that each is embedded)
+    files.retain(|f| !f.starts_with("viewer/") && !f.starts_with("templates/"));
     files.sort();
     let mut joined: Vec<String> = shader::SHADER_FILES.iter().map(|(n, _)| n.to_string()).collect();
     joined.sort();

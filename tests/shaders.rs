@@ -1,6 +1,7 @@
 //! The program the renderer builds for each shipped scene, specialised to
 //! the scene's shape kinds, parses and validates with naga as wgpu would
-//! check it, and holds both entry points. No device needed.
+//! check it, and holds both entry points; the generated program matches its
+//! snapshots byte for byte. No device needed.
 
 mod common;
 
