@@ -57,8 +57,8 @@ pub struct ShapeDef {
     /// The WGSL surface call, with `p`, `part`, `params` and `data_offset`
     /// in scope.
     pub wgsl_surface: &'static str,
-    /// The WGSL shading-normal call, with `p`, `n`, `flags` and
-    /// `data_offset` in scope.
+    /// The WGSL shading-normal call, with `prim`, `p`, `part` and `n` in
+    /// scope.
     pub wgsl_shading_normal: Option<&'static str>,
 }
 

@@ -226,7 +226,9 @@ pub mod def {
         shading_normal: Some(|prim, data, p, n| triangle_shading_normal(p, data_of(prim, data), prim.flags, n)),
         wgsl_intersect: "intersect_triangle(o, d, data_offset)",
         wgsl_surface: "triangle_surface(p, data_offset)",
-        wgsl_shading_normal: Some("triangle_shading_normal(p, data_offset, flags, n)"),
+        wgsl_shading_normal: Some(
+            "triangle_shading_normal(p, primitives[prim].data_offset, primitives[prim].flags, n)",
+        ),
     };
 
     /// The triangle with `vertices` a, b, c and optional per-vertex shading
