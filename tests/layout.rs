@@ -19,7 +19,7 @@ fn shader_program_validates_with_naga() {
 
 #[test]
 fn every_shader_file_is_joined() {
-    // A .wgsl file in shaders/ that is not in SHADER_FILES would be dead code
+    // A .wgsl file in shaders/ that is not in shader_files() would be dead code
     fn walk(dir: &std::path::Path, root: &std::path::Path, out: &mut Vec<String>) {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
@@ -38,7 +38,7 @@ fn every_shader_file_is_joined() {
     // generator fills (src/gpu/shader.rs checks that each is embedded)
     files.retain(|f| !f.starts_with("viewer/") && !f.starts_with("templates/"));
     files.sort();
-    let mut joined: Vec<String> = shader::SHADER_FILES.iter().map(|(n, _)| n.to_string()).collect();
+    let mut joined: Vec<String> = shader::shader_files().iter().map(|(n, _)| n.to_string()).collect();
     joined.sort();
     assert_eq!(files, joined);
 }

@@ -2,7 +2,7 @@
 //! the top-level functions they share under the same names, in the same
 //! order, with the same number of parameters, less the Rust parameters
 //! that carry what WGSL reads from module scope (its bindings and private
-//! variables). A function on one side only is listed in [`TWINS`] with the
+//! variables). A function on one side only is listed in [`FIXED_TWINS`] with the
 //! reason it has no twin. No device needed.
 //!
 //! Both languages are read by one small scanner of top-level `fn` items
@@ -15,10 +15,11 @@ use std::path::{Path, PathBuf};
 use glint::gpu::shader;
 
 /// A Rust file, its WGSL twin, and what they are allowed not to share.
+#[derive(Clone)]
 struct Twins {
     /// The Rust file, from the repository root.
     rust: &'static str,
-    /// The WGSL file, under `shaders/` (as in `shader::SHADER_FILES`).
+    /// The WGSL file, under `shaders/` (as in `shader::shader_files`).
     wgsl: &'static str,
     /// Rust parameters, by name, that carry module-scope WGSL state and so
     /// have no WGSL parameter: what each stands for.
@@ -48,7 +49,7 @@ const fn plain(rust: &'static str, wgsl: &'static str) -> Twins {
 const SCENE: (&str, &str) = ("data", "the scene's buffers: WGSL's bindings");
 
 /// Every pair of twins, named by both files' module headers.
-const TWINS: &[Twins] = &[
+const FIXED_TWINS: &[Twins] = &[
     Twins {
         rust: "src/math.rs",
         wgsl: "math.wgsl",
@@ -100,18 +101,6 @@ const TWINS: &[Twins] = &[
             ("shading_normal", Side::Generated, "dispatches on the kinds a scene holds"),
         ],
     },
-    plain("src/shapes/sphere.rs", "shapes/sphere.wgsl"),
-    plain("src/shapes/plane.rs", "shapes/plane.wgsl"),
-    plain("src/shapes/box.rs", "shapes/box.wgsl"),
-    plain("src/shapes/disk.rs", "shapes/disk.wgsl"),
-    plain("src/shapes/cylinder.rs", "shapes/cylinder.wgsl"),
-    plain("src/shapes/cone.rs", "shapes/cone.wgsl"),
-    plain("src/shapes/paraboloid.rs", "shapes/paraboloid.wgsl"),
-    plain("src/shapes/hyperboloid.rs", "shapes/hyperboloid.wgsl"),
-    plain("src/shapes/quadric.rs", "shapes/quadric.wgsl"),
-    plain("src/shapes/torus.rs", "shapes/torus.wgsl"),
-    plain("src/shapes/superellipsoid.rs", "shapes/superellipsoid.wgsl"),
-    plain("src/shapes/triangle.rs", "shapes/triangle.wgsl"),
     Twins {
         rust: "src/shapes/mesh.rs",
         wgsl: "shapes/mesh.wgsl",
@@ -156,6 +145,17 @@ const TWINS: &[Twins] = &[
     },
     Twins { rust: "src/cpu/ray_batch.rs", wgsl: "ray_batch.wgsl", state: &[SCENE], one_sided: &[] },
 ];
+
+/// Every pair of twins: the fixed ones, and each registered shape's file
+/// with its WGSL twin (`shapes::SHAPES`, so a new shape is checked as soon
+/// as it is registered).
+fn twins() -> Vec<Twins> {
+    let shapes = glint::shapes::SHAPES.iter().map(|s| {
+        let rust: &'static str = Box::leak(format!("src/{}", s.def.wgsl_file.replace(".wgsl", ".rs")).into_boxed_str());
+        plain(rust, s.def.wgsl_file)
+    });
+    FIXED_TWINS.iter().cloned().chain(shapes).collect()
+}
 
 /// Joined shader files that are twins of Rust files in something other
 /// than functions, with where that is checked.
@@ -477,10 +477,10 @@ fn root() -> &'static Path {
 
 /// The text of a joined shader file, as the program embeds it.
 fn wgsl_text(name: &str) -> &'static str {
-    shader::SHADER_FILES
-        .iter()
+    shader::shader_files()
+        .into_iter()
         .find(|(n, _)| *n == name)
-        .unwrap_or_else(|| panic!("shaders/{name} is not in shader::SHADER_FILES"))
+        .unwrap_or_else(|| panic!("shaders/{name} is not in shader::shader_files()"))
         .1
 }
 
@@ -488,7 +488,7 @@ fn wgsl_text(name: &str) -> &'static str {
 fn twins_share_names_order_and_arity() {
     let generated = top_level_functions(&shader::dispatch(&shader::all_kinds(), &shader::all_kinds()));
     let mut problems = Vec::new();
-    for twins in TWINS {
+    for twins in &twins() {
         let rust = std::fs::read_to_string(root().join(twins.rust))
             .unwrap_or_else(|e| panic!("{}: {e} (fix its entry in tests/twins.rs)", twins.rust));
         problems.extend(check(twins, &rust, wgsl_text(twins.wgsl), &generated));
@@ -499,11 +499,15 @@ fn twins_share_names_order_and_arity() {
 #[test]
 fn every_joined_shader_file_is_listed() {
     // A new shader file must say which Rust file is its twin
-    let listed: BTreeSet<&str> = TWINS.iter().map(|t| t.wgsl).chain(NOT_FUNCTION_TWINS.iter().map(|t| t.0)).collect();
-    let joined: BTreeSet<&str> = shader::SHADER_FILES.iter().map(|(n, _)| *n).collect();
+    let all = twins();
+    let listed: BTreeSet<&str> = all.iter().map(|t| t.wgsl).chain(NOT_FUNCTION_TWINS.iter().map(|t| t.0)).collect();
+    let joined: BTreeSet<&str> = shader::shader_files().iter().map(|(n, _)| *n).collect();
     let unlisted: Vec<_> = joined.difference(&listed).collect();
-    assert!(unlisted.is_empty(), "shader files with no entry in tests/twins.rs TWINS: {unlisted:?}");
-    assert_eq!(listed.len(), TWINS.len() + NOT_FUNCTION_TWINS.len(), "a shader file is listed twice");
+    assert!(
+        unlisted.is_empty(),
+        "shader files with no entry in tests/twins.rs FIXED_TWINS (nor a registered shape): {unlisted:?}"
+    );
+    assert_eq!(listed.len(), all.len() + NOT_FUNCTION_TWINS.len(), "a shader file is listed twice");
 }
 
 /// Every `.rs` file under `dir`.
@@ -527,7 +531,7 @@ fn module_doc(src: &str) -> String {
 #[test]
 fn module_headers_name_the_listed_twins() {
     let mut problems = Vec::new();
-    for twins in TWINS {
+    for twins in &twins() {
         // The Rust module doc names the WGSL file
         let doc = module_doc(&std::fs::read_to_string(root().join(twins.rust)).unwrap());
         if !doc.contains(&format!("`shaders/{}`", twins.wgsl)) {
@@ -555,7 +559,7 @@ fn module_headers_name_the_listed_twins() {
         let rust = path.strip_prefix(root()).unwrap().to_string_lossy().replace('\\', "/");
         for claim in doc.split("Twin: `shaders/").skip(1) {
             let wgsl = claim.split('`').next().unwrap();
-            let paired = TWINS.iter().any(|t| t.rust == rust && t.wgsl == wgsl);
+            let paired = twins().iter().any(|t| t.rust == rust && t.wgsl == wgsl);
             if !paired && !NOT_FUNCTION_TWINS.iter().any(|t| t.0 == wgsl) {
                 problems.push(format!("{rust}: its module doc names the twin shaders/{wgsl}, not in tests/twins.rs"));
             }

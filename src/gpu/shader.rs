@@ -37,25 +37,12 @@ macro_rules! wgsl {
     };
 }
 
-/// The shader files in the order they are joined.
-pub const SHADER_FILES: &[(&str, &str)] = &[
-    wgsl!("layout.wgsl"),
-    wgsl!("math.wgsl"),
-    wgsl!("bvh.wgsl"),
-    wgsl!("sampling.wgsl"),
-    wgsl!("shapes/shapes.wgsl"),
-    wgsl!("shapes/sphere.wgsl"),
-    wgsl!("shapes/plane.wgsl"),
-    wgsl!("shapes/box.wgsl"),
-    wgsl!("shapes/disk.wgsl"),
-    wgsl!("shapes/cylinder.wgsl"),
-    wgsl!("shapes/cone.wgsl"),
-    wgsl!("shapes/paraboloid.wgsl"),
-    wgsl!("shapes/hyperboloid.wgsl"),
-    wgsl!("shapes/quadric.wgsl"),
-    wgsl!("shapes/torus.wgsl"),
-    wgsl!("shapes/superellipsoid.wgsl"),
-    wgsl!("shapes/triangle.wgsl"),
+/// The shader files joined before the shapes' own.
+const SHADER_FILES_BEFORE_SHAPES: &[(&str, &str)] =
+    &[wgsl!("layout.wgsl"), wgsl!("math.wgsl"), wgsl!("bvh.wgsl"), wgsl!("sampling.wgsl"), wgsl!("shapes/shapes.wgsl")];
+
+/// The shader files joined after the shapes' own.
+const SHADER_FILES_AFTER_SHAPES: &[(&str, &str)] = &[
     wgsl!("shapes/mesh.wgsl"),
     wgsl!("camera.wgsl"),
     wgsl!("intersect.wgsl"),
@@ -64,6 +51,13 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     wgsl!("trace.wgsl"),
     wgsl!("ray_batch.wgsl"),
 ];
+
+/// The shader files (name under `shaders/`, source) in the order they are
+/// joined: the shapes' own come from the shape registry, in tag order.
+pub fn shader_files() -> Vec<(&'static str, &'static str)> {
+    let shapes = SHAPES.iter().map(|s| (s.def.wgsl_file, s.def.wgsl_source));
+    SHADER_FILES_BEFORE_SHAPES.iter().copied().chain(shapes).chain(SHADER_FILES_AFTER_SHAPES.iter().copied()).collect()
+}
 
 /// An f32 as a WGSL literal that parses back to the same value.
 fn f32_literal(x: f32) -> String {
@@ -411,7 +405,7 @@ pub fn bvh_walk(n: usize, root: &str, closest: &str, guard: Option<&str>, leaf: 
 /// so naga's error locations can be traced, then the generated dispatch.
 pub fn source_for(kinds: &[u32], walked: &[u32]) -> String {
     let mut s = prelude();
-    for (name, text) in SHADER_FILES {
+    for (name, text) in shader_files() {
         s.push_str(&format!("\n// ---- shaders/{name} ----\n"));
         s.push_str(text);
     }

@@ -140,6 +140,8 @@ pub mod def {
         intersect: |_, _, o, d| intersect_box(o, d),
         surface: |_, _, p, part| box_surface(p, part),
         shading_normal: None,
+        wgsl_file: "shapes/box.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/box.wgsl"),
         wgsl_intersect: "intersect_box(o, d)",
         wgsl_surface: "box_surface(p, part)",
         wgsl_shading_normal: None,

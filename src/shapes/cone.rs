@@ -165,6 +165,8 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_cone(o, d, prim.params, prim.flags),
         surface: |prim, _, p, part| cone_surface(p, part, prim.params),
         shading_normal: None,
+        wgsl_file: "shapes/cone.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/cone.wgsl"),
         wgsl_intersect: "intersect_cone(o, d, params, flags)",
         wgsl_surface: "cone_surface(p, part, params)",
         wgsl_shading_normal: None,

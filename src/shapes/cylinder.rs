@@ -117,6 +117,8 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_cylinder(o, d, prim.flags),
         surface: |_, _, p, part| cylinder_surface(p, part),
         shading_normal: None,
+        wgsl_file: "shapes/cylinder.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/cylinder.wgsl"),
         wgsl_intersect: "intersect_cylinder(o, d, flags)",
         wgsl_surface: "cylinder_surface(p, part)",
         wgsl_shading_normal: None,

@@ -68,6 +68,8 @@ pub mod def {
         intersect: |_, _, o, d| intersect_disk(o, d),
         surface: |_, _, p, _| disk_surface(p),
         shading_normal: None,
+        wgsl_file: "shapes/disk.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/disk.wgsl"),
         wgsl_intersect: "intersect_disk(o, d)",
         wgsl_surface: "disk_surface(p)",
         wgsl_shading_normal: None,

@@ -154,6 +154,8 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_hyperboloid(o, d, prim.params, prim.flags),
         surface: |prim, _, p, part| hyperboloid_surface(p, part, prim.params),
         shading_normal: None,
+        wgsl_file: "shapes/hyperboloid.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/hyperboloid.wgsl"),
         wgsl_intersect: "intersect_hyperboloid(o, d, params, flags)",
         wgsl_surface: "hyperboloid_surface(p, part, params)",
         wgsl_shading_normal: None,

@@ -19,6 +19,8 @@
 //! `PrimitiveRecord::data_offset`.
 
 pub mod args;
+// The shapes' modules, declared outside the registry macro so that cargo fmt
+// (which does not follow modules declared in macros) formats their files
 pub mod r#box;
 pub mod cone;
 pub mod cylinder;
@@ -92,10 +94,10 @@ const _: () = {
 
 /// Kind tag of a CSG tree's root record (not a shape: its leaves are
 /// primitives stored after the top-level ones; see `crate::csg`).
-pub const SHAPE_CSG: u32 = 12;
+pub const SHAPE_CSG: u32 = SHAPES.len() as u32;
 /// Kind tag of a mesh instance (not a shape: its triangles and BVH live in
 /// the mesh buffers; see `mesh`).
-pub const SHAPE_MESH: u32 = 13;
+pub const SHAPE_MESH: u32 = SHAPE_CSG + 1;
 
 // Every kind has a slot in the scene record's kind tables, and the two
 // kinds that are not shapes come after the shapes

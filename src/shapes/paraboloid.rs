@@ -110,6 +110,8 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_paraboloid(o, d, prim.flags),
         surface: |_, _, p, part| paraboloid_surface(p, part),
         shading_normal: None,
+        wgsl_file: "shapes/paraboloid.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/paraboloid.wgsl"),
         wgsl_intersect: "intersect_paraboloid(o, d, flags)",
         wgsl_surface: "paraboloid_surface(p, part)",
         wgsl_shading_normal: None,

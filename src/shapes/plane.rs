@@ -53,6 +53,8 @@ pub mod def {
         intersect: |_, _, o, d| intersect_plane(o, d),
         surface: |_, _, p, _| plane_surface(p),
         shading_normal: None,
+        wgsl_file: "shapes/plane.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/plane.wgsl"),
         wgsl_intersect: "intersect_plane(o, d)",
         wgsl_surface: "plane_surface(p)",
         wgsl_shading_normal: None,

@@ -336,6 +336,8 @@ pub mod def {
         intersect: |prim, data, o, d| intersect_quadric(o, d, data_of(prim, data), prim.flags),
         surface: |prim, data, p, part| quadric_surface(p, part, data_of(prim, data)),
         shading_normal: None,
+        wgsl_file: "shapes/quadric.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/quadric.wgsl"),
         wgsl_intersect: "intersect_quadric(o, d, data_offset, flags)",
         wgsl_surface: "quadric_surface(p, part, data_offset)",
         wgsl_shading_normal: None,

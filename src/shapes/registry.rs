@@ -51,6 +51,11 @@ pub struct ShapeDef {
     pub surface: fn(&PrimitiveRecord, &[Vec4], Vec3, u32) -> ShapeSurface,
     /// The CPU shading normal, for shapes that interpolate normals.
     pub shading_normal: Option<ShadingNormalFn>,
+    /// The WGSL twin's file, under `shaders/`.
+    pub wgsl_file: &'static str,
+    /// The WGSL twin's source, joined into the program (see
+    /// `gpu::shader::shader_files`).
+    pub wgsl_source: &'static str,
     /// The WGSL intersection call, with `o`, `d`, `params`, `flags` and
     /// `data_offset` in scope.
     pub wgsl_intersect: &'static str,

@@ -67,6 +67,8 @@ pub mod def {
         intersect: |_, _, o, d| intersect_sphere(o, d),
         surface: |_, _, p, _| sphere_surface(p),
         shading_normal: None,
+        wgsl_file: "shapes/sphere.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/sphere.wgsl"),
         wgsl_intersect: "intersect_sphere(o, d)",
         wgsl_surface: "sphere_surface(p)",
         wgsl_shading_normal: None,

@@ -462,6 +462,8 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_superellipsoid(o, d, prim.params),
         surface: |prim, _, p, _| superellipsoid_surface(p, prim.params),
         shading_normal: None,
+        wgsl_file: "shapes/superellipsoid.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/superellipsoid.wgsl"),
         wgsl_intersect: "intersect_superellipsoid(o, d, params)",
         wgsl_surface: "superellipsoid_surface(p, params)",
         wgsl_shading_normal: None,

@@ -286,6 +286,8 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_torus(o, d, prim.params),
         surface: |prim, _, p, _| torus_surface(p, prim.params),
         shading_normal: None,
+        wgsl_file: "shapes/torus.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/torus.wgsl"),
         wgsl_intersect: "intersect_torus(o, d, params)",
         wgsl_surface: "torus_surface(p, params)",
         wgsl_shading_normal: None,

@@ -224,6 +224,8 @@ pub mod def {
         intersect: |prim, data, o, d| intersect_triangle(o, d, data_of(prim, data)),
         surface: |prim, data, p, _| triangle_surface(p, data_of(prim, data)),
         shading_normal: Some(|prim, data, p, n| triangle_shading_normal(p, data_of(prim, data), prim.flags, n)),
+        wgsl_file: "shapes/triangle.wgsl",
+        wgsl_source: include_str!("../../shaders/shapes/triangle.wgsl"),
         wgsl_intersect: "intersect_triangle(o, d, data_offset)",
         wgsl_surface: "triangle_surface(p, data_offset)",
         wgsl_shading_normal: Some(
