@@ -53,18 +53,30 @@ pub struct BenchArgs {
     /// Triangle counts to measure (comma-separated).
     #[arg(long, value_delimiter = ',', default_values_t = [1_000usize, 10_000, 100_000, 1_000_000])]
     pub triangles: Vec<usize>,
-    /// Frame width in pixels.
-    #[arg(long, default_value_t = 640)]
-    pub width: u32,
-    /// Frame height in pixels.
-    #[arg(long, default_value_t = 480)]
-    pub height: u32,
+    /// Frame width in pixels (default 640, or with `--scenes` each scene's).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Frame height in pixels (default 480, or with `--scenes` each scene's).
+    #[arg(long)]
+    pub height: Option<u32>,
     /// Measure the CPU path only.
     #[arg(long)]
     pub cpu: bool,
     /// Print the rows as JSON lines.
     #[arg(long)]
     pub json: bool,
+    /// Measure scene files instead of meshes: these, or with no file every
+    /// `.toml` in `./scenes`.
+    #[arg(long, num_args = 0.., value_name = "SCENE")]
+    pub scenes: Option<Vec<PathBuf>>,
+    /// With `--scenes`: frames traced per scene and path (the table shows
+    /// the fastest and slowest).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    /// Create one scene's render pipeline and print its seconds (what
+    /// `--scenes` runs in a fresh process for the cold and warm figures).
+    #[arg(long, hide = true, value_name = "SCENE")]
+    pub pipeline_only: Option<PathBuf>,
 }
 
 /// Image size overrides shared by the subcommands.
@@ -175,13 +187,25 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
 }
 
 fn bench(args: &BenchArgs) -> Result<i32, Error> {
+    if let Some(path) = &args.pipeline_only {
+        let ctx = context::acquire()?;
+        println!("pipeline_secs {}", glint::bench::pipeline_only(path, &ctx)?);
+        return Ok(0);
+    }
+    if let Some(scenes) = &args.scenes {
+        return bench_scenes(args, scenes);
+    }
     for &n in &args.triangles {
         if !(1..=10_000_000).contains(&n) {
             return Err(Error::Usage(format!("--triangles must be between 1 and 10000000, not {n}")));
         }
     }
-    let options =
-        render_options(&SizeArgs { width: Some(args.width), height: Some(args.height), spp: None, max_depth: None })?;
+    let options = render_options(&SizeArgs {
+        width: Some(args.width.unwrap_or(640)),
+        height: Some(args.height.unwrap_or(480)),
+        spp: None,
+        max_depth: None,
+    })?;
     let (width, height) = (options.width.unwrap_or(640), options.height.unwrap_or(480));
     let ctx = if args.cpu { None } else { Some(context::acquire()?) };
     match &ctx {
@@ -226,6 +250,103 @@ fn bench(args: &BenchArgs) -> Result<i32, Error> {
         }
     };
     glint::bench::run(&args.triangles, width, height, ctx.as_ref(), &std::env::temp_dir(), &mut report)?;
+    Ok(0)
+}
+
+/// `glint bench --scenes`: the table (or JSON lines) of [`glint::bench::run_scenes`].
+fn bench_scenes(args: &BenchArgs, scenes: &[PathBuf]) -> Result<i32, Error> {
+    let paths: Vec<PathBuf> = if scenes.is_empty() {
+        let dir = Path::new("scenes");
+        let entries = std::fs::read_dir(dir).map_err(|e| {
+            Error::Usage(format!("--scenes with no file reads ./scenes, which cannot be read: {e}"))
+        })?;
+        let mut v: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        v.sort();
+        v
+    } else {
+        scenes.to_vec()
+    };
+    if !(1..=100).contains(&args.repeat) {
+        return Err(Error::Usage(format!("--repeat must be between 1 and 100, not {}", args.repeat)));
+    }
+    let options = render_options(&SizeArgs { width: args.width, height: args.height, spp: None, max_depth: None })?;
+    let size = (options.width, options.height);
+    let ctx = if args.cpu { None } else { Some(context::acquire()?) };
+    match &ctx {
+        Some(ctx) => eprintln!("GPU: {}", context::describe(&ctx.info)),
+        None => eprintln!("GPU: not measured (--cpu)"),
+    }
+    eprintln!("CPU: {} threads; 1 spp; {} frames per scene and path", rayon::current_num_threads(), args.repeat);
+    if !args.json {
+        println!(
+            "{:<16} {:>9} {:>5} {:>8} {:>9} {:>9} {:>9} {:>15} {:>9} {:>15} {:>9} {:>7}",
+            "scene",
+            "size",
+            "kinds",
+            "build s",
+            "cold s",
+            "warm s",
+            "pipe s",
+            "GPU trace s",
+            "GPU Mr/s",
+            "CPU trace s",
+            "CPU Mr/s",
+            "CPU/GPU"
+        );
+    }
+    let json = args.json;
+    let opt = |x: Option<f64>| x.map_or("null".to_owned(), |v| format!("{v}"));
+    let cell = |x: Option<f64>| x.map_or("-".to_owned(), |v| format!("{v:.3}"));
+    let range = |t: &glint::bench::Timing| format!("{:.3}-{:.3}", t.best(), t.worst());
+    let mut report = |r: &glint::bench::SceneRow| {
+        if json {
+            let timing = |t: &glint::bench::Timing| {
+                let secs: Vec<String> = t.secs.iter().map(|s| s.to_string()).collect();
+                format!(
+                    "{{\"secs\": [{}], \"primary\": {}, \"shadow\": {}, \"secondary\": {}, \"mrays_per_s\": {}}}",
+                    secs.join(", "),
+                    t.counts.primary,
+                    t.counts.shadow,
+                    t.counts.secondary,
+                    t.mrays_per_s()
+                )
+            };
+            println!(
+                "{{\"scene\": {:?}, \"width\": {}, \"height\": {}, \"kinds\": {}, \"build_secs\": {}, \"cold_pipeline_secs\": {}, \"warm_pipeline_secs\": {}, \"pipeline_secs\": {}, \"gpu\": {}, \"cpu\": {}}}",
+                r.scene,
+                r.size.0,
+                r.size.1,
+                r.kinds,
+                r.build_secs,
+                opt(r.cold_pipeline_secs),
+                opt(r.warm_pipeline_secs),
+                opt(r.pipeline_secs),
+                r.gpu.as_ref().map_or("null".to_owned(), timing),
+                timing(&r.cpu)
+            );
+        } else {
+            let speedup = r.gpu.as_ref().map_or("-".to_owned(), |g| format!("{:.2}", r.cpu.best() / g.best()));
+            println!(
+                "{:<16} {:>9} {:>5} {:>8.3} {:>9} {:>9} {:>9} {:>15} {:>9} {:>15} {:>9.2} {:>7}",
+                r.scene,
+                format!("{}x{}", r.size.0, r.size.1),
+                r.kinds,
+                r.build_secs,
+                cell(r.cold_pipeline_secs),
+                cell(r.warm_pipeline_secs),
+                cell(r.pipeline_secs),
+                r.gpu.as_ref().map_or("-".to_owned(), range),
+                r.gpu.as_ref().map_or("-".to_owned(), |g| format!("{:.2}", g.mrays_per_s())),
+                range(&r.cpu),
+                r.cpu.mrays_per_s(),
+                speedup
+            );
+        }
+    };
+    glint::bench::run_scenes(&paths, size, args.repeat, ctx.as_ref(), &mut report)?;
     Ok(0)
 }
 
