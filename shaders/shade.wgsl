@@ -14,32 +14,65 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
     return LightSample(lights[light].vector.xyz, T_FAR);
 }
 
-fn shade_local(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, v: vec3<f32>, mat: Material, counts: ptr<function, RayCounts>) -> vec3<f32> {
-    let color = mat.color.xyz;
-    var diffuse_sum = vec3<f32>(0.0);
-    var specular_sum = vec3<f32>(0.0);
-    for (var i = 0u; i < scene.num_lights; i++) {
-        let ls = light_direction(i, p);
-        let l = ls.l;
-        let n_dot_l = dot(ns, l);
-        if n_dot_l <= 0.0 {
-            continue;
-        }
-        // Cast the shadow ray; any hit before the light blocks it
-        let origin = offset_ray_origin(p, p_mag, n, l);
-        (*counts).shadow += 1u;
-        if any_hit(Ray(origin, l), ls.dist) {
-            continue;
-        }
-        // Accumulate the diffuse and specular terms
-        let radiance = lights[i].radiance.xyz;
-        diffuse_sum += radiance * n_dot_l;
-        let r = 2.0 * n_dot_l * ns - l;
-        let r_dot_v = dot(r, v);
-        if r_dot_v > 0.0 && mat.specular > 0.0 {
-            specular_sum += radiance * pow(r_dot_v, mat.shininess);
+// A surface being shaded while the shadow rays of its lights are traced:
+// where it is, its normals facing the ray that found it, that ray's
+// direction, its material, the weight and depth of that ray, the light
+// whose shadow ray is next, and the light's terms summed so far.
+struct Shading {
+    p: vec3<f32>,
+    p_mag: vec3<f32>,
+    n: vec3<f32>,
+    ns: vec3<f32>,
+    direction: vec3<f32>,
+    entering: bool,
+    material: u32,
+    weight: vec3<f32>,
+    depth: u32,
+    light: u32,
+    diffuse_sum: vec3<f32>,
+    specular_sum: vec3<f32>,
+}
+
+// The next light from sh.light on that the shading normal faces, with the
+// direction and distance to it.
+struct NextLight {
+    found: bool,
+    light: u32,
+    l: vec3<f32>,
+    dist: f32,
+}
+
+fn next_light(sh: Shading) -> NextLight {
+    for (var i = sh.light; i < scene.num_lights; i++) {
+        let ls = light_direction(i, sh.p);
+        if dot(sh.ns, ls.l) > 0.0 {
+            return NextLight(true, i, ls.l, ls.dist);
         }
     }
+    return NextLight(false, scene.num_lights, vec3<f32>(0.0), 0.0);
+}
+
+// Adds the diffuse and specular terms of light sh.light, whose shadow ray
+// reached it.
+fn shade_light(sh: ptr<function, Shading>) {
+    let mat = materials[(*sh).material];
+    let l = light_direction((*sh).light, (*sh).p).l;
+    let ns = (*sh).ns;
+    let n_dot_l = dot(ns, l);
+    let radiance = lights[(*sh).light].radiance.xyz;
+    (*sh).diffuse_sum += radiance * n_dot_l;
+    let r = 2.0 * n_dot_l * ns - l;
+    let r_dot_v = dot(r, -(*sh).direction);
+    if r_dot_v > 0.0 && mat.specular > 0.0 {
+        (*sh).specular_sum += radiance * pow(r_dot_v, mat.shininess);
+    }
+}
+
+// The local (Phong) colour once every light's terms are in:
+// (1 - kt) (ka c ambient + sum kd c I N.L) + sum ks I (R.V)^n.
+fn shade_finish(sh: Shading) -> vec3<f32> {
+    let mat = materials[sh.material];
+    let color = mat.color.xyz;
     let ambient = mat.ambient * color * scene.ambient_light.xyz;
-    return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * diffuse_sum) + mat.specular * specular_sum;
+    return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum;
 }

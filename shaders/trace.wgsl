@@ -14,29 +14,112 @@ struct PendingRay {
     depth: u32,
 }
 
+// The colour seen along a camera ray, counting the rays it spawns. One loop
+// traces every ray of the tree, path rays and shadow rays alike, through one
+// call of scene_hit: a driver that inlines every call (lavapipe) then holds
+// the intersection code once, not once per query.
 fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
     var stack: array<PendingRay, MAX_TRACE_DEPTH>;
     stack[0] = PendingRay(primary.origin, primary.direction, vec3<f32>(1.0), 1u);
     var sp = 1u;
     var color = vec3<f32>(0.0);
-    while sp > 0u {
-        sp -= 1u;
-        let entry = stack[sp];
-        let ray = Ray(entry.origin, entry.direction);
-        if entry.depth == 1u {
-            (*counts).primary += 1u;
+    var sh: Shading;
+    var shading = false;
+    loop {
+        // Choose the next ray: a shadow ray of the surface being shaded,
+        // else the next pending ray
+        var ray: Ray;
+        var t_max = T_FAR;
+        var shadow = false;
+        if shading {
+            let next = next_light(sh);
+            if next.found {
+                sh.light = next.light;
+                ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
+                t_max = next.dist;
+                shadow = true;
+                (*counts).shadow += 1u;
+            } else {
+                // The lights are done: the local colour, then the spawned rays
+                shading = false;
+                color += sh.weight * shade_finish(sh);
+                if sh.depth >= frame.max_depth {
+                    continue;
+                }
+                let mat = materials[sh.material];
+
+                // Spawn the refracted ray; on total internal reflection its
+                // weight goes to the reflected ray
+                var kr = mat.reflection;
+                let kt = mat.transparency;
+                if kt > 0.0 {
+                    let eta = select(mat.ior, 1.0 / mat.ior, sh.entering);
+                    // A shading normal may bend the ray back out of the
+                    // surface: then refract about the geometric normal instead
+                    var refraction = refract_dir(sh.direction, sh.ns, eta);
+                    if refraction.valid && dot(refraction.direction, sh.n) >= 0.0 {
+                        refraction = refract_dir(sh.direction, sh.n, eta);
+                    }
+                    if refraction.valid {
+                        let t = refraction.direction;
+                        let weight = sh.weight * kt;
+                        if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
+                            let origin = offset_ray_origin(sh.p, sh.p_mag, sh.n, t);
+                            stack[sp] = PendingRay(origin, normalize(t), weight, sh.depth + 1u);
+                            sp += 1u;
+                        }
+                    } else {
+                        kr += kt;
+                    }
+                }
+
+                // Spawn the reflected ray
+                if kr > 0.0 {
+                    let weight = sh.weight * kr;
+                    if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
+                        // Reflect about the shading normal, unless that sends
+                        // the ray below the geometric surface
+                        var r = reflect_dir(sh.direction, sh.ns);
+                        if dot(r, sh.n) <= 0.0 {
+                            r = reflect_dir(sh.direction, sh.n);
+                        }
+                        let origin = offset_ray_origin(sh.p, sh.p_mag, sh.n, r);
+                        stack[sp] = PendingRay(origin, r, weight, sh.depth + 1u);
+                        sp += 1u;
+                    }
+                }
+                continue;
+            }
+        } else if sp > 0u {
+            sp -= 1u;
+            let entry = stack[sp];
+            ray = Ray(entry.origin, entry.direction);
+            if entry.depth == 1u {
+                (*counts).primary += 1u;
+            } else {
+                (*counts).secondary += 1u;
+            }
+            sh.weight = entry.weight;
+            sh.depth = entry.depth;
         } else {
-            (*counts).secondary += 1u;
+            break;
         }
 
-        // Find the nearest surface; rays leaving the scene see the background
-        let hit = closest_hit(ray, T_FAR);
+        // Trace it: a shadow ray stops at any blocker before the light
+        let hit = scene_hit(ray, t_max, shadow);
+        if shadow {
+            if hit.prim == NO_PRIMITIVE {
+                shade_light(&sh);
+            }
+            sh.light += 1u;
+            continue;
+        }
+        // Rays leaving the scene see the background
         if hit.prim == NO_PRIMITIVE {
-            color += entry.weight * scene.background.xyz;
+            color += sh.weight * scene.background.xyz;
             continue;
         }
         let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
-        let mat = materials[hit_material(hit.prim, hit.tag)];
 
         // Face the normals against the ray; entering when the geometric one
         // already does. The geometric normal decides sides and offsets, the
@@ -44,52 +127,21 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         let entering = dot(surf.n, ray.direction) < 0.0;
         let n = select(-surf.n, surf.n, entering);
         let ns = select(surf.ns, -surf.ns, dot(surf.ns, n) < 0.0);
-        let v = -ray.direction;
-        color += entry.weight * shade_local(surf.p, surf.p_mag, n, ns, v, mat, counts);
-        if entry.depth >= frame.max_depth {
-            continue;
-        }
-
-        // Spawn the refracted ray; on total internal reflection its weight
-        // goes to the reflected ray
-        var kr = mat.reflection;
-        let kt = mat.transparency;
-        if kt > 0.0 {
-            let eta = select(mat.ior, 1.0 / mat.ior, entering);
-            // A shading normal may bend the ray back out of the surface:
-            // then refract about the geometric normal instead
-            var refraction = refract_dir(ray.direction, ns, eta);
-            if refraction.valid && dot(refraction.direction, n) >= 0.0 {
-                refraction = refract_dir(ray.direction, n, eta);
-            }
-            if refraction.valid {
-                let t = refraction.direction;
-                let weight = entry.weight * kt;
-                if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
-                    let origin = offset_ray_origin(surf.p, surf.p_mag, n, t);
-                    stack[sp] = PendingRay(origin, normalize(t), weight, entry.depth + 1u);
-                    sp += 1u;
-                }
-            } else {
-                kr += kt;
-            }
-        }
-
-        // Spawn the reflected ray
-        if kr > 0.0 {
-            let weight = entry.weight * kr;
-            if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
-                // Reflect about the shading normal, unless that sends the
-                // ray below the geometric surface
-                var r = reflect_dir(ray.direction, ns);
-                if dot(r, n) <= 0.0 {
-                    r = reflect_dir(ray.direction, n);
-                }
-                let origin = offset_ray_origin(surf.p, surf.p_mag, n, r);
-                stack[sp] = PendingRay(origin, r, weight, entry.depth + 1u);
-                sp += 1u;
-            }
-        }
+        sh = Shading(
+            surf.p,
+            surf.p_mag,
+            n,
+            ns,
+            ray.direction,
+            entering,
+            hit_material(hit.prim, hit.tag),
+            sh.weight,
+            sh.depth,
+            0u,
+            vec3<f32>(0.0),
+            vec3<f32>(0.0),
+        );
+        shading = true;
     }
     return color;
 }

@@ -257,9 +257,8 @@ fn bench(args: &BenchArgs) -> Result<i32, Error> {
 fn bench_scenes(args: &BenchArgs, scenes: &[PathBuf]) -> Result<i32, Error> {
     let paths: Vec<PathBuf> = if scenes.is_empty() {
         let dir = Path::new("scenes");
-        let entries = std::fs::read_dir(dir).map_err(|e| {
-            Error::Usage(format!("--scenes with no file reads ./scenes, which cannot be read: {e}"))
-        })?;
+        let entries = std::fs::read_dir(dir)
+            .map_err(|e| Error::Usage(format!("--scenes with no file reads ./scenes, which cannot be read: {e}")))?;
         let mut v: Vec<PathBuf> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "toml"))

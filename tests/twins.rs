@@ -114,8 +114,9 @@ const FIXED_TWINS: &[Twins] = &[
         state: &[SCENE],
         one_sided: &[
             ("hit_primitive", Side::Rust, "WGSL generates one hit_kind_<kind> per kind a scene holds instead"),
-            ("closest_hit", Side::Generated, "walks and loops over the kinds a scene holds"),
-            ("any_hit", Side::Generated, "walks and loops over the kinds a scene holds"),
+            ("scene_hit", Side::Generated, "walks and loops over the kinds a scene holds"),
+            ("closest_hit", Side::Generated, "over scene_hit, generated with it"),
+            ("any_hit", Side::Generated, "over scene_hit, generated with it"),
             ("intersect_mesh", Side::Generated, "emitted only for scenes with meshes"),
         ],
     },

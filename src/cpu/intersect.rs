@@ -56,55 +56,49 @@ pub fn hit_primitive(data: &SceneData, i: u32, ray: &Ray, closest: f32) -> Hit {
 }
 
 /// The nearest hit of `ray` in `(0, t_max)` over all top-level primitives,
-/// kind by kind in the order of the kind tags: the kind's BVH (see
-/// `bvh::traverse` for the order it visits, which the GPU's generated
-/// loops follow exactly), then its unbounded primitives in order. Of two
-/// hits at the same `t` the first found wins.
-pub fn closest_hit(data: &SceneData, ray: &Ray, t_max: f32) -> Hit {
+/// or with `any` the first hit found there (a shadow ray needs no more):
+/// kind by kind in the order of the kind tags, the kind's BVH (see
+/// `bvh::traverse` for the order it visits, which the GPU's generated walks
+/// follow exactly), then its unbounded primitives in order. Of two hits at
+/// the same `t` the first found wins.
+pub fn scene_hit(data: &SceneData, ray: &Ray, t_max: f32, any: bool) -> Hit {
     let mut best = Hit { t: t_max, prim: NO_PRIMITIVE, tag: 0 };
     let q = ray_box_query(ray.origin, ray.direction);
     for k in 0..=SHAPE_MESH {
         let (start, bounded, end, root) = kind_range(&data.scene, k);
         if bounded > start {
-            traverse(&data.bvh_nodes[root as usize..], &q, best.t, false, |item, closest| {
+            let found = traverse(&data.bvh_nodes[root as usize..], &q, best.t, any, |item, closest| {
                 let h = hit_primitive(data, start + item, ray, closest);
                 if h.t > 0.0 && h.t < closest {
                     best = h;
                 }
                 h.t
             });
+            if any && found.is_some() {
+                return best;
+            }
         }
         for i in bounded..end {
             let h = hit_primitive(data, i, ray, best.t);
             if h.t > 0.0 && h.t < best.t {
                 best = h;
+                if any {
+                    return best;
+                }
             }
         }
     }
     best
 }
 
+/// The nearest hit of `ray` in `(0, t_max)` (see [`scene_hit`]).
+pub fn closest_hit(data: &SceneData, ray: &Ray, t_max: f32) -> Hit {
+    scene_hit(data, ray, t_max, false)
+}
+
 /// Whether anything lies on `ray` in `(0, t_max)`: stops at the first hit.
 pub fn any_hit(data: &SceneData, ray: &Ray, t_max: f32) -> bool {
-    let q = ray_box_query(ray.origin, ray.direction);
-    for k in 0..=SHAPE_MESH {
-        let (start, bounded, end, root) = kind_range(&data.scene, k);
-        if bounded > start {
-            let hit = traverse(&data.bvh_nodes[root as usize..], &q, t_max, true, |item, closest| {
-                hit_primitive(data, start + item, ray, closest).t
-            });
-            if hit.is_some() {
-                return true;
-            }
-        }
-        for i in bounded..end {
-            let h = hit_primitive(data, i, ray, t_max);
-            if h.t > 0.0 && h.t < t_max {
-                return true;
-            }
-        }
-    }
-    false
+    scene_hit(data, ray, t_max, true).prim != NO_PRIMITIVE
 }
 
 /// The nearest triangle of mesh instance `inst` along `ray` before `t_max`:

@@ -1,11 +1,12 @@
-//! Phong shading with shadow rays. Twin: `shaders/shade.wgsl`.
+//! Phong shading, one light at a time as its shadow ray comes back (the
+//! shadow rays themselves are traced by `trace::trace_ray`). Twin:
+//! `shaders/shade.wgsl`.
 
 use glam::Vec3;
 
-use super::intersect::any_hit;
-use crate::math::{offset_ray_origin, Ray, T_FAR};
+use crate::math::T_FAR;
 use crate::scene::build::SceneData;
-use crate::shared::{LightRecord, MaterialRecord, RayCounts, LIGHT_POINT};
+use crate::shared::{LightRecord, LIGHT_POINT};
 
 /// Unit direction from `p` towards the light, and the distance to it
 /// (`T_FAR` for a directional light).
@@ -18,50 +19,73 @@ pub fn light_direction(light: &LightRecord, p: Vec3) -> (Vec3, f32) {
     (light.vector.truncate(), T_FAR)
 }
 
-/// The local (Phong) colour at a hit point:
-/// `(1 - kt) (ka c ambient + sum_l I_l kd c max(0, N.L)) + sum_l I_l ks max(0, R.V)^n`
-/// over the lights whose shadow ray reaches them.
-///
-/// `p` and `p_mag` come from the surface record; `n` is the unit geometric
-/// normal and `ns` the unit shading normal, both facing the incoming ray;
-/// `v` is the unit direction towards the viewer. Shadow rays leave from the
-/// side of the geometric surface the light is on; the terms use `ns`.
-#[allow(clippy::too_many_arguments)]
-pub fn shade_local(
-    data: &SceneData,
-    p: Vec3,
-    p_mag: Vec3,
-    n: Vec3,
-    ns: Vec3,
-    v: Vec3,
-    mat: &MaterialRecord,
-    counts: &mut RayCounts,
-) -> Vec3 {
-    let color = mat.color.truncate();
-    let mut diffuse_sum = Vec3::ZERO;
-    let mut specular_sum = Vec3::ZERO;
-    for i in 0..data.scene.num_lights {
-        let light = &data.lights[i as usize];
-        let (l, dist) = light_direction(light, p);
-        let n_dot_l = ns.dot(l);
-        if n_dot_l <= 0.0 {
-            continue;
-        }
-        // Cast the shadow ray; any hit before the light blocks it
-        let origin = offset_ray_origin(p, p_mag, n, l);
-        counts.shadow += 1;
-        if any_hit(data, &Ray::new(origin, l), dist) {
-            continue;
-        }
-        // Accumulate the diffuse and specular terms
-        let radiance = light.radiance.truncate();
-        diffuse_sum += radiance * n_dot_l;
-        let r = 2.0 * n_dot_l * ns - l;
-        let r_dot_v = r.dot(v);
-        if r_dot_v > 0.0 && mat.specular > 0.0 {
-            specular_sum += radiance * r_dot_v.powf(mat.shininess);
+/// A surface being shaded while the shadow rays of its lights are traced:
+/// where it is, its normals facing the ray that found it, that ray's
+/// direction, its material, the weight and depth of that ray, the light
+/// whose shadow ray is next, and the light's terms summed so far.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Shading {
+    /// Hit point (from the surface record).
+    pub p: Vec3,
+    /// Magnitude of the terms of `p` (see `math::offset_ray_origin`).
+    pub p_mag: Vec3,
+    /// Unit geometric normal facing the ray.
+    pub n: Vec3,
+    /// Unit shading normal, on the side of `n`.
+    pub ns: Vec3,
+    /// Direction of the ray that found the surface.
+    pub direction: Vec3,
+    /// Whether that ray enters the solid here.
+    pub entering: bool,
+    /// Index of the surface's material.
+    pub material: u32,
+    /// Weight of the ray that found the surface.
+    pub weight: Vec3,
+    /// Depth of that ray (the primary ray is 1).
+    pub depth: u32,
+    /// The light whose shadow ray is next.
+    pub light: u32,
+    /// Sum of the lights' diffuse terms so far.
+    pub diffuse_sum: Vec3,
+    /// Sum of the lights' specular terms so far.
+    pub specular_sum: Vec3,
+}
+
+/// The next light from `sh.light` on that the shading normal faces, with
+/// the unit direction and the distance to it.
+pub fn next_light(data: &SceneData, sh: &Shading) -> Option<(u32, Vec3, f32)> {
+    for i in sh.light..data.scene.num_lights {
+        let (l, dist) = light_direction(&data.lights[i as usize], sh.p);
+        if sh.ns.dot(l) > 0.0 {
+            return Some((i, l, dist));
         }
     }
+    None
+}
+
+/// Adds the diffuse and specular terms of light `sh.light`, whose shadow
+/// ray reached it.
+pub fn shade_light(data: &SceneData, sh: &mut Shading) {
+    let mat = &data.materials[sh.material as usize];
+    let light = &data.lights[sh.light as usize];
+    let l = light_direction(light, sh.p).0;
+    let ns = sh.ns;
+    let n_dot_l = ns.dot(l);
+    let radiance = light.radiance.truncate();
+    sh.diffuse_sum += radiance * n_dot_l;
+    let r = 2.0 * n_dot_l * ns - l;
+    let r_dot_v = r.dot(-sh.direction);
+    if r_dot_v > 0.0 && mat.specular > 0.0 {
+        sh.specular_sum += radiance * r_dot_v.powf(mat.shininess);
+    }
+}
+
+/// The local (Phong) colour once every light's terms are in:
+/// `(1 - kt) (ka c ambient + sum_l I_l kd c max(0, N.L)) + sum_l I_l ks max(0, R.V)^n`
+/// over the lights whose shadow ray reached them.
+pub fn shade_finish(data: &SceneData, sh: &Shading) -> Vec3 {
+    let mat = &data.materials[sh.material as usize];
+    let color = mat.color.truncate();
     let ambient = mat.ambient * color * data.scene.ambient_light.truncate();
-    (1.0 - mat.transparency) * (ambient + mat.diffuse * color * diffuse_sum) + mat.specular * specular_sum
+    (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum
 }

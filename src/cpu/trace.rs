@@ -4,8 +4,8 @@
 use glam::Vec3;
 
 use super::camera::camera_ray;
-use super::intersect::{closest_hit, hit_material, surface_at};
-use super::shade::shade_local;
+use super::intersect::{hit_material, scene_hit, surface_at};
+use super::shade::{next_light, shade_finish, shade_light, Shading};
 use crate::math::{max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
 use crate::sampling::sample_offset;
 use crate::scene::build::SceneData;
@@ -21,35 +21,119 @@ struct PendingRay {
     depth: u32,
 }
 
-/// The colour seen along a camera ray, counting the reflected and refracted
-/// rays it spawns.
+/// The colour seen along a camera ray, counting the rays it spawns.
 ///
-/// Each popped ray adds its weighted local colour and pushes at most two
-/// children one level deeper, so at most one sibling per level waits: a
-/// stack of `MAX_TRACE_DEPTH` entries holds any tree up to that depth.
+/// One loop traces every ray of the tree, path rays and shadow rays alike,
+/// through one call of `scene_hit` (the GPU twin then holds the
+/// intersection code once: drivers that inline every call would copy it per
+/// query). A path ray that hits starts the shading of its surface; the
+/// surface's shadow rays come next, one per light it faces; then its local
+/// colour is added and its reflected and refracted rays are pushed. Each
+/// pushes at most two children one level deeper, so at most one sibling
+/// per level waits: a stack of `MAX_TRACE_DEPTH` entries holds any tree up
+/// to that depth.
 pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &mut RayCounts) -> Vec3 {
     let mut stack = [PendingRay { ray: primary, weight: Vec3::ONE, depth: 1 }; MAX_TRACE_DEPTH as usize];
     let mut sp = 1usize;
     let mut color = Vec3::ZERO;
-    while sp > 0 {
-        sp -= 1;
-        let entry = stack[sp];
-        let ray = entry.ray;
-        if entry.depth == 1 {
-            counts.primary += 1;
+    let mut sh = Shading::default();
+    let mut shading = false;
+    loop {
+        // Choose the next ray: a shadow ray of the surface being shaded,
+        // else the next pending ray
+        let ray;
+        let mut t_max = T_FAR;
+        let mut shadow = false;
+        if shading {
+            if let Some((light, l, dist)) = next_light(data, &sh) {
+                sh.light = light;
+                ray = Ray::new(offset_ray_origin(sh.p, sh.p_mag, sh.n, l), l);
+                t_max = dist;
+                shadow = true;
+                counts.shadow += 1;
+            } else {
+                // The lights are done: the local colour, then the spawned rays
+                shading = false;
+                color += sh.weight * shade_finish(data, &sh);
+                if sh.depth >= frame.max_depth {
+                    continue;
+                }
+                let mat = &data.materials[sh.material as usize];
+
+                // Spawn the refracted ray; on total internal reflection its
+                // weight goes to the reflected ray
+                let mut kr = mat.reflection;
+                let kt = mat.transparency;
+                if kt > 0.0 {
+                    let eta = if sh.entering { 1.0 / mat.ior } else { mat.ior };
+                    // A shading normal may bend the ray back out of the
+                    // surface: then refract about the geometric normal instead
+                    let refracted = match refract_dir(sh.direction, sh.ns, eta) {
+                        Some(t) if t.dot(sh.n) >= 0.0 => refract_dir(sh.direction, sh.n, eta),
+                        other => other,
+                    };
+                    match refracted {
+                        Some(t) => {
+                            let weight = sh.weight * kt;
+                            if max_component(weight) >= data.scene.min_weight && sp < MAX_TRACE_DEPTH as usize {
+                                let origin = offset_ray_origin(sh.p, sh.p_mag, sh.n, t);
+                                let ray = Ray::new(origin, t.normalize());
+                                stack[sp] = PendingRay { ray, weight, depth: sh.depth + 1 };
+                                sp += 1;
+                            }
+                        }
+                        None => kr += kt,
+                    }
+                }
+
+                // Spawn the reflected ray
+                if kr > 0.0 {
+                    let weight = sh.weight * kr;
+                    if max_component(weight) >= data.scene.min_weight && sp < MAX_TRACE_DEPTH as usize {
+                        // Reflect about the shading normal, unless that sends
+                        // the ray below the geometric surface
+                        let mut r = reflect_dir(sh.direction, sh.ns);
+                        if r.dot(sh.n) <= 0.0 {
+                            r = reflect_dir(sh.direction, sh.n);
+                        }
+                        let origin = offset_ray_origin(sh.p, sh.p_mag, sh.n, r);
+                        stack[sp] = PendingRay { ray: Ray::new(origin, r), weight, depth: sh.depth + 1 };
+                        sp += 1;
+                    }
+                }
+                continue;
+            }
+        } else if sp > 0 {
+            sp -= 1;
+            let entry = stack[sp];
+            ray = entry.ray;
+            if entry.depth == 1 {
+                counts.primary += 1;
+            } else {
+                counts.secondary += 1;
+            }
+            sh.weight = entry.weight;
+            sh.depth = entry.depth;
         } else {
-            counts.secondary += 1;
+            break;
         }
 
-        // Find the nearest surface; rays leaving the scene see the background
-        let hit = closest_hit(data, &ray, T_FAR);
+        // Trace it: a shadow ray stops at any blocker before the light
+        let hit = scene_hit(data, &ray, t_max, shadow);
+        if shadow {
+            if hit.prim == NO_PRIMITIVE {
+                shade_light(data, &mut sh);
+            }
+            sh.light += 1;
+            continue;
+        }
+        // Rays leaving the scene see the background
         if hit.prim == NO_PRIMITIVE {
-            color += entry.weight * data.scene.background.truncate();
+            color += sh.weight * data.scene.background.truncate();
             continue;
         }
         let prim = &data.primitives[hit.prim as usize];
         let surf = surface_at(data, prim, &ray, hit.t, hit.tag);
-        let mat = &data.materials[hit_material(data, prim, hit.tag) as usize];
 
         // Face the normals against the ray; entering when the geometric one
         // already does. The geometric normal decides sides and offsets, the
@@ -57,52 +141,21 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
         let entering = surf.n.dot(ray.direction) < 0.0;
         let n = if entering { surf.n } else { -surf.n };
         let ns = if surf.ns.dot(n) < 0.0 { -surf.ns } else { surf.ns };
-        let v = -ray.direction;
-        color += entry.weight * shade_local(data, surf.p, surf.p_mag, n, ns, v, mat, counts);
-        if entry.depth >= frame.max_depth {
-            continue;
-        }
-
-        // Spawn the refracted ray; on total internal reflection its weight
-        // goes to the reflected ray
-        let mut kr = mat.reflection;
-        let kt = mat.transparency;
-        if kt > 0.0 {
-            let eta = if entering { 1.0 / mat.ior } else { mat.ior };
-            // A shading normal may bend the ray back out of the surface:
-            // then refract about the geometric normal instead
-            let refracted = match refract_dir(ray.direction, ns, eta) {
-                Some(t) if t.dot(n) >= 0.0 => refract_dir(ray.direction, n, eta),
-                other => other,
-            };
-            match refracted {
-                Some(t) => {
-                    let weight = entry.weight * kt;
-                    if max_component(weight) >= data.scene.min_weight && sp < MAX_TRACE_DEPTH as usize {
-                        let origin = offset_ray_origin(surf.p, surf.p_mag, n, t);
-                        stack[sp] = PendingRay { ray: Ray::new(origin, t.normalize()), weight, depth: entry.depth + 1 };
-                        sp += 1;
-                    }
-                }
-                None => kr += kt,
-            }
-        }
-
-        // Spawn the reflected ray
-        if kr > 0.0 {
-            let weight = entry.weight * kr;
-            if max_component(weight) >= data.scene.min_weight && sp < MAX_TRACE_DEPTH as usize {
-                // Reflect about the shading normal, unless that sends the
-                // ray below the geometric surface
-                let mut r = reflect_dir(ray.direction, ns);
-                if r.dot(n) <= 0.0 {
-                    r = reflect_dir(ray.direction, n);
-                }
-                let origin = offset_ray_origin(surf.p, surf.p_mag, n, r);
-                stack[sp] = PendingRay { ray: Ray::new(origin, r), weight, depth: entry.depth + 1 };
-                sp += 1;
-            }
-        }
+        sh = Shading {
+            p: surf.p,
+            p_mag: surf.p_mag,
+            n,
+            ns,
+            direction: ray.direction,
+            entering,
+            material: hit_material(data, prim, hit.tag),
+            weight: sh.weight,
+            depth: sh.depth,
+            light: 0,
+            diffuse_sum: Vec3::ZERO,
+            specular_sum: Vec3::ZERO,
+        };
+        shading = true;
     }
     color
 }

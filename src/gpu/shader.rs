@@ -199,8 +199,9 @@ const INTERSECT_MESH: Template = template!("intersect_mesh.wgsl");
 const INTERSECT_MESH_LEAF: Template = template!("intersect_mesh_leaf.wgsl");
 const CLOSEST_HIT: Template = template!("closest_hit.wgsl");
 const ANY_HIT: Template = template!("any_hit.wgsl");
-const KIND_BLOCK: Template = template!("kind_block.wgsl");
-const KIND_TEST: Template = template!("kind_test.wgsl");
+const SCENE_HIT: Template = template!("scene_hit.wgsl");
+const KIND_LOOP: Template = template!("kind_loop.wgsl");
+const BVH_STEP: Template = template!("bvh_step.wgsl");
 const CSG_LEAF_HITS: Template = template!("csg_leaf_hits.wgsl");
 const CSG_LEAF_HITS_NONE: Template = template!("csg_leaf_hits_none.wgsl");
 const KIND_BRANCH: Template = template!("kind_branch.wgsl");
@@ -220,8 +221,9 @@ const TEMPLATES: &[Template] = &[
     INTERSECT_MESH_LEAF,
     CLOSEST_HIT,
     ANY_HIT,
-    KIND_BLOCK,
-    KIND_TEST,
+    SCENE_HIT,
+    KIND_LOOP,
+    BVH_STEP,
     CSG_LEAF_HITS,
     CSG_LEAF_HITS_NONE,
     KIND_BRANCH,
@@ -290,10 +292,12 @@ fn fill(template: Template, values: &[(&str, &str)]) -> String {
 }
 
 /// The generated code that depends on the shape kinds, for the kinds in
-/// `kinds` only: `closest_hit` and `any_hit` with, per kind, the walk of its
-/// BVH (only for the kinds in `walked`, those that have one) and a loop
-/// over its other primitives (twins of `cpu::intersect`, which visits the
-/// primitives in the same order), the mesh walk, and the dispatch of
+/// `kinds` only: `scene_hit` (with `closest_hit` and `any_hit` over it)
+/// with, per kind, one loop over its primitives in the order of the walk
+/// of its BVH (only for the kinds in `walked`, those that have one), then
+/// its other primitives (twins of `cpu::intersect`, which visits the
+/// primitives in the same order), each kind's intersection called at one
+/// place, the mesh walk, and the dispatch of
 /// `shape_surface` and `shading_normal`. A kind the scene lacks is left out
 /// altogether (its functions stay, unused): drivers that run every branch
 /// under a mask, lavapipe among them, would otherwise run each shape's code
@@ -328,35 +332,29 @@ pub fn dispatch(kinds: &[u32], walked: &[u32]) -> String {
     // its BVH, then its unbounded primitives
     let tested: Vec<u32> = simple.iter().map(|k| k.tag).chain(compound.iter().map(|k| k.0)).collect();
     let at = |field: &str, k: u32| format!("scene.{field}[{}].{}", k / 4, ["x", "y", "z", "w"][(k % 4) as usize]);
-    let kind_blocks = |closest: &str, on_hit: &str| -> String {
-        let block = |k: u32| {
-            let kind = k.to_string();
-            let test = |prim: &str| {
-                fill(KIND_TEST, &[("kind", &kind), ("prim", prim), ("closest", closest), ("on_hit", on_hit)])
-            };
-            let walk = if walked.contains(&k) {
-                bvh_walk(0, "root", closest, Some("bounded <= start"), &test("start + item"))
-            } else {
-                String::new()
-            };
-            let end =
-                if (k as usize) + 1 < KIND_SLOTS { at("kind_start", k + 1) } else { "scene.num_primitives".to_owned() };
-            fill(
-                KIND_BLOCK,
-                &[
-                    ("start", &at("kind_start", k)),
-                    ("bounded", &at("kind_bounded", k)),
-                    ("end", &end),
-                    ("root", &at("kind_bvh", k)),
-                    ("walk", &walk),
-                    ("test", &test("i")),
-                ],
-            )
-        };
-        tested.iter().map(|&k| block(k)).collect()
+    let kind_loop = |k: u32| {
+        let end =
+            if (k as usize) + 1 < KIND_SLOTS { at("kind_start", k + 1) } else { "scene.num_primitives".to_owned() };
+        // A kind the program walks for no scene gets no walk at all
+        let walking = if walked.contains(&k) { "bounded > start" } else { "false" };
+        let step = if walked.contains(&k) { fill(BVH_STEP, &[]) } else { String::new() };
+        fill(
+            KIND_LOOP,
+            &[
+                ("kind", &k.to_string()),
+                ("start", &at("kind_start", k)),
+                ("bounded", &at("kind_bounded", k)),
+                ("end", &end),
+                ("root", &at("kind_bvh", k)),
+                ("walking", walking),
+                ("step", &step),
+            ],
+        )
     };
-    functions.push(fill(CLOSEST_HIT, &[("kind_blocks", &kind_blocks("best.t", "best = h;"))]));
-    functions.push(fill(ANY_HIT, &[("kind_blocks", &kind_blocks("t_max", "return true;"))]));
+    let kind_loops: String = tested.iter().map(|&k| kind_loop(k)).collect();
+    functions.push(fill(SCENE_HIT, &[("kind_loops", &kind_loops)]));
+    functions.push(fill(CLOSEST_HIT, &[]));
+    functions.push(fill(ANY_HIT, &[]));
 
     // The leaves of CSG trees, dispatched on their kind
     functions.push(if has(SHAPE_CSG) {

@@ -2151,34 +2151,67 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
     return LightSample(lights[light].vector.xyz, T_FAR);
 }
 
-fn shade_local(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, v: vec3<f32>, mat: Material, counts: ptr<function, RayCounts>) -> vec3<f32> {
-    let color = mat.color.xyz;
-    var diffuse_sum = vec3<f32>(0.0);
-    var specular_sum = vec3<f32>(0.0);
-    for (var i = 0u; i < scene.num_lights; i++) {
-        let ls = light_direction(i, p);
-        let l = ls.l;
-        let n_dot_l = dot(ns, l);
-        if n_dot_l <= 0.0 {
-            continue;
-        }
-        // Cast the shadow ray; any hit before the light blocks it
-        let origin = offset_ray_origin(p, p_mag, n, l);
-        (*counts).shadow += 1u;
-        if any_hit(Ray(origin, l), ls.dist) {
-            continue;
-        }
-        // Accumulate the diffuse and specular terms
-        let radiance = lights[i].radiance.xyz;
-        diffuse_sum += radiance * n_dot_l;
-        let r = 2.0 * n_dot_l * ns - l;
-        let r_dot_v = dot(r, v);
-        if r_dot_v > 0.0 && mat.specular > 0.0 {
-            specular_sum += radiance * pow(r_dot_v, mat.shininess);
+// A surface being shaded while the shadow rays of its lights are traced:
+// where it is, its normals facing the ray that found it, that ray's
+// direction, its material, the weight and depth of that ray, the light
+// whose shadow ray is next, and the light's terms summed so far.
+struct Shading {
+    p: vec3<f32>,
+    p_mag: vec3<f32>,
+    n: vec3<f32>,
+    ns: vec3<f32>,
+    direction: vec3<f32>,
+    entering: bool,
+    material: u32,
+    weight: vec3<f32>,
+    depth: u32,
+    light: u32,
+    diffuse_sum: vec3<f32>,
+    specular_sum: vec3<f32>,
+}
+
+// The next light from sh.light on that the shading normal faces, with the
+// direction and distance to it.
+struct NextLight {
+    found: bool,
+    light: u32,
+    l: vec3<f32>,
+    dist: f32,
+}
+
+fn next_light(sh: Shading) -> NextLight {
+    for (var i = sh.light; i < scene.num_lights; i++) {
+        let ls = light_direction(i, sh.p);
+        if dot(sh.ns, ls.l) > 0.0 {
+            return NextLight(true, i, ls.l, ls.dist);
         }
     }
+    return NextLight(false, scene.num_lights, vec3<f32>(0.0), 0.0);
+}
+
+// Adds the diffuse and specular terms of light sh.light, whose shadow ray
+// reached it.
+fn shade_light(sh: ptr<function, Shading>) {
+    let mat = materials[(*sh).material];
+    let l = light_direction((*sh).light, (*sh).p).l;
+    let ns = (*sh).ns;
+    let n_dot_l = dot(ns, l);
+    let radiance = lights[(*sh).light].radiance.xyz;
+    (*sh).diffuse_sum += radiance * n_dot_l;
+    let r = 2.0 * n_dot_l * ns - l;
+    let r_dot_v = dot(r, -(*sh).direction);
+    if r_dot_v > 0.0 && mat.specular > 0.0 {
+        (*sh).specular_sum += radiance * pow(r_dot_v, mat.shininess);
+    }
+}
+
+// The local (Phong) colour once every light's terms are in:
+// (1 - kt) (ka c ambient + sum kd c I N.L) + sum ks I (R.V)^n.
+fn shade_finish(sh: Shading) -> vec3<f32> {
+    let mat = materials[sh.material];
+    let color = mat.color.xyz;
     let ambient = mat.ambient * color * scene.ambient_light.xyz;
-    return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * diffuse_sum) + mat.specular * specular_sum;
+    return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum;
 }
 
 // ---- shaders/trace.wgsl ----
@@ -2198,29 +2231,112 @@ struct PendingRay {
     depth: u32,
 }
 
+// The colour seen along a camera ray, counting the rays it spawns. One loop
+// traces every ray of the tree, path rays and shadow rays alike, through one
+// call of scene_hit: a driver that inlines every call (lavapipe) then holds
+// the intersection code once, not once per query.
 fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
     var stack: array<PendingRay, MAX_TRACE_DEPTH>;
     stack[0] = PendingRay(primary.origin, primary.direction, vec3<f32>(1.0), 1u);
     var sp = 1u;
     var color = vec3<f32>(0.0);
-    while sp > 0u {
-        sp -= 1u;
-        let entry = stack[sp];
-        let ray = Ray(entry.origin, entry.direction);
-        if entry.depth == 1u {
-            (*counts).primary += 1u;
+    var sh: Shading;
+    var shading = false;
+    loop {
+        // Choose the next ray: a shadow ray of the surface being shaded,
+        // else the next pending ray
+        var ray: Ray;
+        var t_max = T_FAR;
+        var shadow = false;
+        if shading {
+            let next = next_light(sh);
+            if next.found {
+                sh.light = next.light;
+                ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
+                t_max = next.dist;
+                shadow = true;
+                (*counts).shadow += 1u;
+            } else {
+                // The lights are done: the local colour, then the spawned rays
+                shading = false;
+                color += sh.weight * shade_finish(sh);
+                if sh.depth >= frame.max_depth {
+                    continue;
+                }
+                let mat = materials[sh.material];
+
+                // Spawn the refracted ray; on total internal reflection its
+                // weight goes to the reflected ray
+                var kr = mat.reflection;
+                let kt = mat.transparency;
+                if kt > 0.0 {
+                    let eta = select(mat.ior, 1.0 / mat.ior, sh.entering);
+                    // A shading normal may bend the ray back out of the
+                    // surface: then refract about the geometric normal instead
+                    var refraction = refract_dir(sh.direction, sh.ns, eta);
+                    if refraction.valid && dot(refraction.direction, sh.n) >= 0.0 {
+                        refraction = refract_dir(sh.direction, sh.n, eta);
+                    }
+                    if refraction.valid {
+                        let t = refraction.direction;
+                        let weight = sh.weight * kt;
+                        if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
+                            let origin = offset_ray_origin(sh.p, sh.p_mag, sh.n, t);
+                            stack[sp] = PendingRay(origin, normalize(t), weight, sh.depth + 1u);
+                            sp += 1u;
+                        }
+                    } else {
+                        kr += kt;
+                    }
+                }
+
+                // Spawn the reflected ray
+                if kr > 0.0 {
+                    let weight = sh.weight * kr;
+                    if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
+                        // Reflect about the shading normal, unless that sends
+                        // the ray below the geometric surface
+                        var r = reflect_dir(sh.direction, sh.ns);
+                        if dot(r, sh.n) <= 0.0 {
+                            r = reflect_dir(sh.direction, sh.n);
+                        }
+                        let origin = offset_ray_origin(sh.p, sh.p_mag, sh.n, r);
+                        stack[sp] = PendingRay(origin, r, weight, sh.depth + 1u);
+                        sp += 1u;
+                    }
+                }
+                continue;
+            }
+        } else if sp > 0u {
+            sp -= 1u;
+            let entry = stack[sp];
+            ray = Ray(entry.origin, entry.direction);
+            if entry.depth == 1u {
+                (*counts).primary += 1u;
+            } else {
+                (*counts).secondary += 1u;
+            }
+            sh.weight = entry.weight;
+            sh.depth = entry.depth;
         } else {
-            (*counts).secondary += 1u;
+            break;
         }
 
-        // Find the nearest surface; rays leaving the scene see the background
-        let hit = closest_hit(ray, T_FAR);
+        // Trace it: a shadow ray stops at any blocker before the light
+        let hit = scene_hit(ray, t_max, shadow);
+        if shadow {
+            if hit.prim == NO_PRIMITIVE {
+                shade_light(&sh);
+            }
+            sh.light += 1u;
+            continue;
+        }
+        // Rays leaving the scene see the background
         if hit.prim == NO_PRIMITIVE {
-            color += entry.weight * scene.background.xyz;
+            color += sh.weight * scene.background.xyz;
             continue;
         }
         let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
-        let mat = materials[hit_material(hit.prim, hit.tag)];
 
         // Face the normals against the ray; entering when the geometric one
         // already does. The geometric normal decides sides and offsets, the
@@ -2228,52 +2344,21 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         let entering = dot(surf.n, ray.direction) < 0.0;
         let n = select(-surf.n, surf.n, entering);
         let ns = select(surf.ns, -surf.ns, dot(surf.ns, n) < 0.0);
-        let v = -ray.direction;
-        color += entry.weight * shade_local(surf.p, surf.p_mag, n, ns, v, mat, counts);
-        if entry.depth >= frame.max_depth {
-            continue;
-        }
-
-        // Spawn the refracted ray; on total internal reflection its weight
-        // goes to the reflected ray
-        var kr = mat.reflection;
-        let kt = mat.transparency;
-        if kt > 0.0 {
-            let eta = select(mat.ior, 1.0 / mat.ior, entering);
-            // A shading normal may bend the ray back out of the surface:
-            // then refract about the geometric normal instead
-            var refraction = refract_dir(ray.direction, ns, eta);
-            if refraction.valid && dot(refraction.direction, n) >= 0.0 {
-                refraction = refract_dir(ray.direction, n, eta);
-            }
-            if refraction.valid {
-                let t = refraction.direction;
-                let weight = entry.weight * kt;
-                if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
-                    let origin = offset_ray_origin(surf.p, surf.p_mag, n, t);
-                    stack[sp] = PendingRay(origin, normalize(t), weight, entry.depth + 1u);
-                    sp += 1u;
-                }
-            } else {
-                kr += kt;
-            }
-        }
-
-        // Spawn the reflected ray
-        if kr > 0.0 {
-            let weight = entry.weight * kr;
-            if max_component(weight) >= scene.min_weight && sp < MAX_TRACE_DEPTH {
-                // Reflect about the shading normal, unless that sends the
-                // ray below the geometric surface
-                var r = reflect_dir(ray.direction, ns);
-                if dot(r, n) <= 0.0 {
-                    r = reflect_dir(ray.direction, n);
-                }
-                let origin = offset_ray_origin(surf.p, surf.p_mag, n, r);
-                stack[sp] = PendingRay(origin, r, weight, entry.depth + 1u);
-                sp += 1u;
-            }
-        }
+        sh = Shading(
+            surf.p,
+            surf.p_mag,
+            n,
+            ns,
+            ray.direction,
+            entering,
+            hit_material(hit.prim, hit.tag),
+            sh.weight,
+            sh.depth,
+            0u,
+            vec3<f32>(0.0),
+            vec3<f32>(0.0),
+        );
+        shading = true;
     }
     return color;
 }
@@ -2418,7 +2503,7 @@ fn hit_kind_12(i: u32, ray: Ray, closest: f32) -> Hit {
     return intersect_csg(i, ray);
 }
 
-fn closest_hit(ray: Ray, t_max: f32) -> Hit {
+fn scene_hit(ray: Ray, t_max: f32, any: bool) -> Hit {
     var best = Hit(t_max, NO_PRIMITIVE, 0u);
     let q = ray_box_query(ray.origin, ray.direction);
     var stack: array<u32, BVH_STACK_SIZE>;
@@ -2429,12 +2514,35 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
         let bounded = scene.kind_bounded[0].x;
         let end = scene.kind_start[0].y;
         let root = scene.kind_bvh[0].x;
-        stack_len = 0u;
-        current = 0u;
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_0(i, ray, best.t);
-            if h.t > 0.0 && h.t < best.t {
-                best = h;
+        if start < end {
+            stack_len = 0u;
+            current = 0u;
+            var walking = false;
+            // The current leaf's items still to test, then the unbounded ones
+            var item = 0u;
+            var leaf_end = 0u;
+            var plain = bounded;
+            loop {
+                var i = 0u;
+                if item < leaf_end {
+                    i = start + item;
+                    item++;
+                } else if walking {
+                    continue;
+                } else if plain < end {
+                    i = plain;
+                    plain++;
+                } else {
+                    break;
+                }
+                // A later primitive wins only if strictly nearer
+                let h = hit_kind_0(i, ray, best.t);
+                if h.t > 0.0 && h.t < best.t {
+                    best = h;
+                    if any {
+                        return best;
+                    }
+                }
             }
         }
     }
@@ -2443,12 +2551,35 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
         let bounded = scene.kind_bounded[0].y;
         let end = scene.kind_start[0].z;
         let root = scene.kind_bvh[0].y;
-        stack_len = 0u;
-        current = 0u;
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_1(i, ray, best.t);
-            if h.t > 0.0 && h.t < best.t {
-                best = h;
+        if start < end {
+            stack_len = 0u;
+            current = 0u;
+            var walking = false;
+            // The current leaf's items still to test, then the unbounded ones
+            var item = 0u;
+            var leaf_end = 0u;
+            var plain = bounded;
+            loop {
+                var i = 0u;
+                if item < leaf_end {
+                    i = start + item;
+                    item++;
+                } else if walking {
+                    continue;
+                } else if plain < end {
+                    i = plain;
+                    plain++;
+                } else {
+                    break;
+                }
+                // A later primitive wins only if strictly nearer
+                let h = hit_kind_1(i, ray, best.t);
+                if h.t > 0.0 && h.t < best.t {
+                    best = h;
+                    if any {
+                        return best;
+                    }
+                }
             }
         }
     }
@@ -2457,12 +2588,35 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
         let bounded = scene.kind_bounded[0].z;
         let end = scene.kind_start[0].w;
         let root = scene.kind_bvh[0].z;
-        stack_len = 0u;
-        current = 0u;
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_2(i, ray, best.t);
-            if h.t > 0.0 && h.t < best.t {
-                best = h;
+        if start < end {
+            stack_len = 0u;
+            current = 0u;
+            var walking = false;
+            // The current leaf's items still to test, then the unbounded ones
+            var item = 0u;
+            var leaf_end = 0u;
+            var plain = bounded;
+            loop {
+                var i = 0u;
+                if item < leaf_end {
+                    i = start + item;
+                    item++;
+                } else if walking {
+                    continue;
+                } else if plain < end {
+                    i = plain;
+                    plain++;
+                } else {
+                    break;
+                }
+                // A later primitive wins only if strictly nearer
+                let h = hit_kind_2(i, ray, best.t);
+                if h.t > 0.0 && h.t < best.t {
+                    best = h;
+                    if any {
+                        return best;
+                    }
+                }
             }
         }
     }
@@ -2471,12 +2625,35 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
         let bounded = scene.kind_bounded[1].x;
         let end = scene.kind_start[1].y;
         let root = scene.kind_bvh[1].x;
-        stack_len = 0u;
-        current = 0u;
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_4(i, ray, best.t);
-            if h.t > 0.0 && h.t < best.t {
-                best = h;
+        if start < end {
+            stack_len = 0u;
+            current = 0u;
+            var walking = false;
+            // The current leaf's items still to test, then the unbounded ones
+            var item = 0u;
+            var leaf_end = 0u;
+            var plain = bounded;
+            loop {
+                var i = 0u;
+                if item < leaf_end {
+                    i = start + item;
+                    item++;
+                } else if walking {
+                    continue;
+                } else if plain < end {
+                    i = plain;
+                    plain++;
+                } else {
+                    break;
+                }
+                // A later primitive wins only if strictly nearer
+                let h = hit_kind_4(i, ray, best.t);
+                if h.t > 0.0 && h.t < best.t {
+                    best = h;
+                    if any {
+                        return best;
+                    }
+                }
             }
         }
     }
@@ -2485,166 +2662,74 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
         let bounded = scene.kind_bounded[3].x;
         let end = scene.kind_start[3].y;
         let root = scene.kind_bvh[3].x;
-        stack_len = 0u;
-        current = 0u;
-        loop {
-            if bounded <= start {
-                break;
-            }
-            let node = bvh_nodes[root + current];
-            // Visit the node if the ray enters its box before the closest hit
-            if ray_box(q, node.bounds_min, node.bounds_max, best.t) < best.t {
-                if bvh_is_leaf(node) {
-                    // Test the leaf's items in order; a later one wins only if strictly nearer
-                    for (var j = 0u; j < bvh_count(node); j++) {
-                        let item = node.offset + j;
-                        let h = hit_kind_12(start + item, ray, best.t);
-                        if h.t > 0.0 && h.t < best.t {
-                            best = h;
+        if start < end {
+            stack_len = 0u;
+            current = 0u;
+            var walking = bounded > start;
+            // The current leaf's items still to test, then the unbounded ones
+            var item = 0u;
+            var leaf_end = 0u;
+            var plain = bounded;
+            loop {
+                var i = 0u;
+                if item < leaf_end {
+                    i = start + item;
+                    item++;
+                } else if walking {
+                    let node = bvh_nodes[root + current];
+                    var resume = true;
+                    if ray_box(q, node.bounds_min, node.bounds_max, best.t) < best.t {
+                        if bvh_is_leaf(node) {
+                            item = node.offset;
+                            leaf_end = node.offset + bvh_count(node);
+                        } else if stack_len < BVH_STACK_SIZE {
+                            // Go to the near child, pushing the far one
+                            if bvh_dir_is_neg(q, bvh_axis(node)) {
+                                stack[stack_len] = current + 1u;
+                                current = node.offset;
+                            } else {
+                                stack[stack_len] = node.offset;
+                                current = current + 1u;
+                            }
+                            stack_len++;
+                            resume = false;
                         }
                     }
-                } else if stack_len < BVH_STACK_SIZE {
-                    // Go to the near child, pushing the far one
-                    if bvh_dir_is_neg(q, bvh_axis(node)) {
-                        stack[stack_len] = current + 1u;
-                        current = node.offset;
-                    } else {
-                        stack[stack_len] = node.offset;
-                        current = current + 1u;
+                    if resume {
+                        if stack_len == 0u {
+                            walking = false;
+                        } else {
+                            stack_len--;
+                            current = stack[stack_len];
+                        }
                     }
-                    stack_len++;
                     continue;
+                } else if plain < end {
+                    i = plain;
+                    plain++;
+                } else {
+                    break;
                 }
-            }
-            // Resume at the most recently pushed far child
-            if stack_len == 0u {
-                break;
-            }
-            stack_len--;
-            current = stack[stack_len];
-        }
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_12(i, ray, best.t);
-            if h.t > 0.0 && h.t < best.t {
-                best = h;
+                // A later primitive wins only if strictly nearer
+                let h = hit_kind_12(i, ray, best.t);
+                if h.t > 0.0 && h.t < best.t {
+                    best = h;
+                    if any {
+                        return best;
+                    }
+                }
             }
         }
     }
     return best;
 }
 
+fn closest_hit(ray: Ray, t_max: f32) -> Hit {
+    return scene_hit(ray, t_max, false);
+}
+
 fn any_hit(ray: Ray, t_max: f32) -> bool {
-    let q = ray_box_query(ray.origin, ray.direction);
-    var stack: array<u32, BVH_STACK_SIZE>;
-    var stack_len = 0u;
-    var current = 0u;
-    {
-        let start = scene.kind_start[0].x;
-        let bounded = scene.kind_bounded[0].x;
-        let end = scene.kind_start[0].y;
-        let root = scene.kind_bvh[0].x;
-        stack_len = 0u;
-        current = 0u;
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_0(i, ray, t_max);
-            if h.t > 0.0 && h.t < t_max {
-                return true;
-            }
-        }
-    }
-    {
-        let start = scene.kind_start[0].y;
-        let bounded = scene.kind_bounded[0].y;
-        let end = scene.kind_start[0].z;
-        let root = scene.kind_bvh[0].y;
-        stack_len = 0u;
-        current = 0u;
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_1(i, ray, t_max);
-            if h.t > 0.0 && h.t < t_max {
-                return true;
-            }
-        }
-    }
-    {
-        let start = scene.kind_start[0].z;
-        let bounded = scene.kind_bounded[0].z;
-        let end = scene.kind_start[0].w;
-        let root = scene.kind_bvh[0].z;
-        stack_len = 0u;
-        current = 0u;
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_2(i, ray, t_max);
-            if h.t > 0.0 && h.t < t_max {
-                return true;
-            }
-        }
-    }
-    {
-        let start = scene.kind_start[1].x;
-        let bounded = scene.kind_bounded[1].x;
-        let end = scene.kind_start[1].y;
-        let root = scene.kind_bvh[1].x;
-        stack_len = 0u;
-        current = 0u;
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_4(i, ray, t_max);
-            if h.t > 0.0 && h.t < t_max {
-                return true;
-            }
-        }
-    }
-    {
-        let start = scene.kind_start[3].x;
-        let bounded = scene.kind_bounded[3].x;
-        let end = scene.kind_start[3].y;
-        let root = scene.kind_bvh[3].x;
-        stack_len = 0u;
-        current = 0u;
-        loop {
-            if bounded <= start {
-                break;
-            }
-            let node = bvh_nodes[root + current];
-            // Visit the node if the ray enters its box before the closest hit
-            if ray_box(q, node.bounds_min, node.bounds_max, t_max) < t_max {
-                if bvh_is_leaf(node) {
-                    // Test the leaf's items in order; a later one wins only if strictly nearer
-                    for (var j = 0u; j < bvh_count(node); j++) {
-                        let item = node.offset + j;
-                        let h = hit_kind_12(start + item, ray, t_max);
-                        if h.t > 0.0 && h.t < t_max {
-                            return true;
-                        }
-                    }
-                } else if stack_len < BVH_STACK_SIZE {
-                    // Go to the near child, pushing the far one
-                    if bvh_dir_is_neg(q, bvh_axis(node)) {
-                        stack[stack_len] = current + 1u;
-                        current = node.offset;
-                    } else {
-                        stack[stack_len] = node.offset;
-                        current = current + 1u;
-                    }
-                    stack_len++;
-                    continue;
-                }
-            }
-            // Resume at the most recently pushed far child
-            if stack_len == 0u {
-                break;
-            }
-            stack_len--;
-            current = stack[stack_len];
-        }
-        for (var i = bounded; i < end; i++) {
-            let h = hit_kind_12(i, ray, t_max);
-            if h.t > 0.0 && h.t < t_max {
-                return true;
-            }
-        }
-    }
-    return false;
+    return scene_hit(ray, t_max, true).prim != NO_PRIMITIVE;
 }
 
 fn csg_leaf_hits(prim: u32, ray: Ray) -> HitList {
