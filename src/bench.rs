@@ -67,11 +67,11 @@ pub fn run(
         // Write the mesh as OBJ, then load it as a scene would
         let mesh = uv_sphere_with_triangles(n, 0.04);
         let obj = scratch.join(format!("glint-bench-{}-{n}.obj", std::process::id()));
-        write_obj(&mesh, &obj).map_err(|e| Error::Io(format!("{}: {e}", obj.display())))?;
+        write_obj(&mesh, &obj).map_err(|e| Error::io(format!("{}: {e}", obj.display()), e))?;
         let start = Instant::now();
         let loaded = crate::mesh::load(&obj);
         let load_secs = start.elapsed().as_secs_f64();
-        let loaded = loaded.map_err(|e| Error::Io(e.to_string()));
+        let loaded = loaded.map_err(|e| Error::io(e.to_string(), e));
         let triangles = loaded.as_ref().map_or(0, |m| m.triangles.len());
 
         // Time the BVH build on its own

@@ -177,7 +177,7 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
 fn bench(args: &BenchArgs) -> Result<i32, Error> {
     for &n in &args.triangles {
         if !(1..=10_000_000).contains(&n) {
-            return Err(Error::Usage(format!("--triangles must be between 1 and 10000000, not {n}")));
+            return Err(Error::usage(format!("--triangles must be between 1 and 10000000, not {n}")));
         }
     }
     let options =
@@ -232,7 +232,7 @@ fn bench(args: &BenchArgs) -> Result<i32, Error> {
 /// Checks the flags and turns them into render options.
 pub fn render_options(size: &SizeArgs) -> Result<RenderOptions, Error> {
     let check = |v: Option<u32>, flag: &str, max: u32| match v {
-        Some(x) if x < 1 || x > max => Err(Error::Usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
+        Some(x) if x < 1 || x > max => Err(Error::usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
         _ => Ok(v),
     };
     Ok(RenderOptions {
@@ -255,11 +255,11 @@ pub fn default_output(scene: &Path) -> PathBuf {
 fn check_png_path(path: &Path) -> Result<(), Error> {
     let ok = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if !ok {
-        return Err(Error::Usage(format!("{}: output must be a .png file", path.display())));
+        return Err(Error::usage(format!("{}: output must be a .png file", path.display())));
     }
     match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => {
-            Err(Error::Usage(format!("{}: folder {} does not exist", path.display(), dir.display())))
+            Err(Error::usage(format!("{}: folder {} does not exist", path.display(), dir.display())))
         }
         _ => Ok(()),
     }
@@ -454,7 +454,7 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
 
 fn view(args: ViewArgs) -> Result<i32, Error> {
     let check = |v: Option<u32>, flag: &str, max: u32| match v {
-        Some(x) if x < 1 || x > max => Err(Error::Usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
+        Some(x) if x < 1 || x > max => Err(Error::usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
         _ => Ok(v),
     };
     check(args.width, "width", MAX_IMAGE_SIDE)?;

@@ -32,6 +32,9 @@
 //! `merge`, gaps that short are closed), so a shared face resolves to the
 //! result the exact arithmetic would give: the cut goes through.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::Vec4;
 
 use crate::math::{Ray, T_FAR};

@@ -2,6 +2,16 @@
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The error that caused another (an I/O, image, TOML, mesh, wgpu or
+/// windowing error), kept so that [`std::error::Error::source`] reaches it.
+/// What users read is the one line of the holder's message, which mostly
+/// quotes the cause's text already.
+pub type Cause = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// A [`Cause`] that can be shared, for the errors that are `Clone`.
+pub type SharedCause = Arc<dyn std::error::Error + Send + Sync + 'static>;
 
 /// Everything that can stop a glint command.
 #[derive(Debug, thiserror::Error)]
@@ -9,37 +19,85 @@ pub enum Error {
     /// A scene file that cannot be read, parsed or validated.
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// A bad command-line value (zero image size, unknown output format...).
-    #[error("{0}")]
-    Usage(String),
+    /// A bad command-line value (zero image size, unknown output format...),
+    /// or a window that cannot open (with the windowing error behind it).
+    #[error("{message}")]
+    Usage {
+        /// What is wrong, on one line.
+        message: String,
+        /// The error behind it, if any.
+        #[source]
+        source: Option<Cause>,
+    },
     /// No Vulkan adapter, when the GPU path was demanded with `--gpu`.
     #[error("{0}")]
     NoAdapter(String),
     /// A scene that validates but does not fit the device (buffer limits).
     #[error("{0}")]
     DeviceLimits(String),
-    /// A wgpu error: device lost, out of memory, shader failure.
-    #[error("GPU error: {0}")]
-    Gpu(String),
-    /// An I/O failure writing output.
-    #[error("{0}")]
-    Io(String),
+    /// A wgpu error: device lost, out of memory, shader failure (with
+    /// wgpu's or the windowing system's error behind it, if any).
+    #[error("GPU error: {message}")]
+    Gpu {
+        /// What failed, on one line.
+        message: String,
+        /// The error behind it, if any.
+        #[source]
+        source: Option<Cause>,
+    },
+    /// An I/O failure writing output (the I/O, image or mesh error behind it).
+    #[error("{message}")]
+    Io {
+        /// What could not be written or read, on one line.
+        message: String,
+        /// The error behind it.
+        #[source]
+        source: Cause,
+    },
 }
 
 impl Error {
+    /// A usage error of glint's own.
+    pub fn usage(message: impl Into<String>) -> Self {
+        Error::Usage { message: message.into(), source: None }
+    }
+
+    /// A usage error caused by `source`.
+    pub fn usage_caused(message: impl Into<String>, source: impl Into<Cause>) -> Self {
+        Error::Usage { message: message.into(), source: Some(source.into()) }
+    }
+
+    /// A GPU error found by glint itself.
+    pub fn gpu(message: impl Into<String>) -> Self {
+        Error::Gpu { message: message.into(), source: None }
+    }
+
+    /// A GPU error caused by `source`.
+    pub fn gpu_caused(message: impl Into<String>, source: impl Into<Cause>) -> Self {
+        Error::Gpu { message: message.into(), source: Some(source.into()) }
+    }
+
+    /// An I/O error caused by `source`.
+    pub fn io(message: impl Into<String>, source: impl Into<Cause>) -> Self {
+        Error::Io { message: message.into(), source: source.into() }
+    }
+
     /// The process exit code: 2 for bad input (scene, flags, a demanded
     /// device that does not exist), 1 for failures of the machine.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Scene(_) | Error::Usage(_) | Error::NoAdapter(_) | Error::DeviceLimits(_) => 2,
-            Error::Gpu(_) | Error::Io(_) => 1,
+            Error::Scene(_) | Error::Usage { .. } | Error::NoAdapter(_) | Error::DeviceLimits(_) => 2,
+            Error::Gpu { .. } | Error::Io { .. } => 1,
         }
     }
 }
 
 /// A problem in a scene file, located by line and column where the input
 /// has them. Displays as `file:line:col: message` on one line.
-#[derive(Debug, Clone, PartialEq, Eq)]
+///
+/// Two scene errors are equal when they say the same thing at the same
+/// place: the cause's text is part of the message.
+#[derive(Debug, Clone)]
 pub struct SceneError {
     /// The scene file.
     pub path: PathBuf,
@@ -47,14 +105,35 @@ pub struct SceneError {
     pub location: Option<(usize, usize)>,
     /// What is wrong and, where it helps, what to write instead.
     pub message: String,
+    /// The error behind it (reading the file, the TOML parser, a mesh
+    /// file), if any; see [`SceneError::caused_by`].
+    pub source: Option<SharedCause>,
 }
 
 impl SceneError {
     /// An error at byte offset `offset` of `source`, or with no location.
     pub fn at(path: &Path, source: &str, offset: Option<usize>, message: impl Into<String>) -> Self {
-        Self { path: path.to_path_buf(), location: offset.map(|o| line_column(source, o)), message: message.into() }
+        Self {
+            path: path.to_path_buf(),
+            location: offset.map(|o| line_column(source, o)),
+            message: message.into(),
+            source: None,
+        }
+    }
+
+    /// The same error, caused by `cause` (whose text the message includes).
+    pub fn caused_by(self, cause: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Self { source: Some(Arc::new(cause)), ..self }
     }
 }
+
+impl PartialEq for SceneError {
+    fn eq(&self, other: &Self) -> bool {
+        (&self.path, self.location, &self.message) == (&other.path, other.location, &other.message)
+    }
+}
+
+impl Eq for SceneError {}
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -65,7 +144,11 @@ impl fmt::Display for SceneError {
     }
 }
 
-impl std::error::Error for SceneError {}
+impl std::error::Error for SceneError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.source.as_deref().map(|e| e as _)
+    }
+}
 
 /// 1-based line and column (in characters) of byte offset `offset`.
 pub fn line_column(source: &str, offset: usize) -> (usize, usize) {
@@ -90,5 +173,24 @@ mod tests {
         assert_eq!(line_column(s, 0), (1, 1));
         assert_eq!(line_column(s, 6), (2, 1));
         assert_eq!(line_column(s, 9), (2, 4));
+    }
+
+    #[test]
+    fn wrapped_errors_keep_their_cause() {
+        use std::error::Error as _;
+        let missing = std::fs::read("/nonexistent/glint/out.png").unwrap_err();
+        let text = format!("cannot write out.png: {missing}");
+        let e = Error::io(text.clone(), missing);
+        assert_eq!(e.to_string(), text, "the message is what users read");
+        let cause = e.source().expect("an I/O error keeps its cause");
+        assert_eq!(cause.downcast_ref::<std::io::Error>().map(|e| e.kind()), Some(std::io::ErrorKind::NotFound));
+
+        let missing = std::fs::read("/nonexistent/glint/scene.toml").unwrap_err();
+        let e = SceneError::at(Path::new("scene.toml"), "", None, format!("cannot read scene file: {missing}"))
+            .caused_by(missing);
+        assert!(e.source().is_some_and(|c| c.is::<std::io::Error>()));
+        // Error::Scene is transparent: its source is the scene error's
+        assert!(Error::from(e).source().is_some_and(|c| c.is::<std::io::Error>()));
+        assert!(Error::usage("--spp must be between 1 and 65536, not 0").source().is_none());
     }
 }

@@ -31,7 +31,13 @@ impl Image {
         let mut out = Vec::with_capacity(self.pixels.len() * 4);
         for p in &self.pixels {
             for &c in &p[..3] {
-                out.push((linear_to_srgb(c) * 255.0 + 0.5) as u8);
+                // Round to the nearest of 0..=255: linear_to_srgb clamps to [0, 1]
+                #[expect(
+                    clippy::cast_possible_truncation,
+                    reason = "the value is in [0.5, 255.5] (0 for NaN): its floor is a u8"
+                )]
+                let byte = (linear_to_srgb(c) * 255.0 + 0.5) as u8;
+                out.push(byte);
             }
             out.push(255);
         }
@@ -48,16 +54,16 @@ impl Image {
 
 /// Writes RGBA8 bytes as a PNG, atomically (see [`Image::save_png`]).
 pub fn save_rgba8_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), Error> {
-    let file_name = path.file_name().ok_or_else(|| Error::Usage(format!("{}: not a file name", path.display())))?;
+    let file_name = path.file_name().ok_or_else(|| Error::usage(format!("{}: not a file name", path.display())))?;
     let mut tmp_name = std::ffi::OsString::from(".");
     tmp_name.push(file_name);
     tmp_name.push(format!(".{}.tmp", std::process::id()));
     let tmp = path.with_file_name(tmp_name);
     let result =
         image::save_buffer_with_format(&tmp, rgba, width, height, image::ColorType::Rgba8, image::ImageFormat::Png)
-            .map_err(|e| Error::Io(format!("cannot write {}: {e}", path.display())))
+            .map_err(|e| Error::io(format!("cannot write {}: {e}", path.display()), e))
             .and_then(|_| {
-                std::fs::rename(&tmp, path).map_err(|e| Error::Io(format!("cannot write {}: {e}", path.display())))
+                std::fs::rename(&tmp, path).map_err(|e| Error::io(format!("cannot write {}: {e}", path.display()), e))
             });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);

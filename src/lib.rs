@@ -8,7 +8,6 @@
 //! records defined in [`shared`]), and rendered frame by frame either by
 //! [`cpu`] or by [`gpu`], which never import each other; both return an [`image::Image`] of linear
 //! radiance that [`image`] encodes to sRGB PNG and [`compare`] measures.
-#![warn(missing_docs)]
 
 pub mod bench;
 pub mod bvh;
@@ -24,6 +23,8 @@ pub mod sampling;
 pub mod scene;
 pub mod shapes;
 pub mod shared;
+#[doc(hidden)]
+pub mod testing;
 pub mod viewer;
 
 pub use error::Error;

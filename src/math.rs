@@ -184,6 +184,7 @@ mod tests {
     #[test]
     fn quadratic_matches_f64_on_ordinary_coefficients() {
         for &(a, h, c) in &[(1.0, -3.0, 2.0), (2.0, 0.5, -4.0), (0.25, 1.0, 0.5)] {
+            #[expect(clippy::cast_possible_truncation, reason = "the f32 routine gets the coefficients rounded once")]
             let (t0, t1) = solve_quadratic(a as f32, h as f32, c as f32).unwrap();
             let (r0, r1) = roots_f64(a, h, c).unwrap();
             assert!((t0 as f64 - r0).abs() <= 1e-6 * r0.abs().max(1.0), "{t0} vs {r0}");

@@ -68,6 +68,10 @@ mod tests {
             for s in 0..spp {
                 let (u, v) = sample_offset(11, 5, s, spp);
                 assert!((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v));
+                #[expect(
+                    clippy::cast_possible_truncation,
+                    reason = "u, v in [0, 1): the cell indices are below nx, ny"
+                )]
                 let cell = ((u * nx as f32) as u32, (v * ny as f32) as u32);
                 assert!(seen.insert(cell), "two samples in cell {cell:?} for spp {spp}");
             }

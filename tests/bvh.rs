@@ -8,32 +8,16 @@ mod common;
 use glam::Vec3;
 use glint::cpu::intersect::{any_hit, closest_hit, hit_primitive};
 use glint::math::{Ray, T_FAR};
-use glint::sampling::{hash_to_unit, pcg_hash};
 use glint::scene::build::SceneData;
 use glint::shared::{Hit, NO_PRIMITIVE};
-
-/// A seeded stream of numbers in [0, 1).
-struct Rng(u32);
-
-impl Rng {
-    fn unit(&mut self) -> f32 {
-        self.0 = pcg_hash(self.0);
-        hash_to_unit(self.0)
-    }
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn point(&mut self, s: f32) -> [f32; 3] {
-        [self.range(-s, s), self.range(-s, s), self.range(-s, s)]
-    }
-}
+use glint::testing::Rng;
 
 /// A random scene of `n` objects of many kinds in a cube of side 20.
 fn random_scene(seed: u32, n: usize) -> String {
     let mut r = Rng(seed);
     let mut s = String::from("[camera]\nposition = [0, 0, 30]\n");
     let place = |r: &mut Rng| {
-        let [x, y, z] = r.point(10.0);
+        let [x, y, z] = r.in_cube(10.0).to_array();
         format!(
             "transform = [{{ scale = [{}, {}, {}] }}, {{ rotate_x = {} }}, {{ rotate_y = {} }}, {{ translate = [{x}, {y}, {z}] }}]\n",
             r.range(0.2, 1.2),
@@ -51,7 +35,7 @@ fn random_scene(seed: u32, n: usize) -> String {
             2 => s.push_str("type = \"torus\"\nminor_radius = 0.3\n"),
             3 => s.push_str("type = \"cylinder\"\n"),
             4 => {
-                let [a, b, c] = [r.point(10.0), r.point(10.0), r.point(10.0)];
+                let [a, b, c] = [r.in_cube(10.0), r.in_cube(10.0), r.in_cube(10.0)].map(|p| p.to_array());
                 s.push_str(&format!("type = \"triangle\"\nvertices = [{a:?}, {b:?}, {c:?}]\n"));
                 continue;
             }
@@ -88,8 +72,8 @@ fn random_rays(seed: u32, n: usize) -> Vec<Ray> {
     let mut r = Rng(seed);
     (0..n)
         .map(|_| {
-            let o = Vec3::from(r.point(16.0));
-            let target = Vec3::from(r.point(10.0));
+            let o = r.in_cube(16.0);
+            let target = r.in_cube(10.0);
             Ray::new(o, (target - o).normalize())
         })
         .collect()

@@ -3,21 +3,15 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
+
+use glint::testing::Scratch;
 
 fn glint() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_glint"));
     c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
     c
-}
-
-/// A fresh empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("glint-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn stderr(o: &Output) -> String {
@@ -48,7 +42,7 @@ material = "red"
 /// checks the error: exit code 2, one line naming `file:line:col`, no
 /// panic, and no output file.
 fn expect_scene_error(name: &str, source: &str, line_col: &str, needle: &str) {
-    let dir = scratch(name);
+    let dir = Scratch::new(&format!("cli-{name}"));
     let scene = dir.join("bad.toml");
     std::fs::write(&scene, source).unwrap();
     let out = dir.join("out.png");
@@ -115,7 +109,7 @@ fn open_errors_name_the_file() {
 
 #[test]
 fn bad_flags_exit_with_code_2() {
-    let dir = scratch("flags");
+    let dir = Scratch::new("cli-flags");
     let scene = dir.join("good.toml");
     std::fs::write(&scene, GOOD).unwrap();
     for args in [
@@ -138,7 +132,7 @@ fn bad_flags_exit_with_code_2() {
 
 #[test]
 fn render_writes_the_scene_stem_png_in_the_current_folder() {
-    let dir = scratch("default-output");
+    let dir = Scratch::new("cli-default-output");
     let scene = dir.join("ball.toml");
     std::fs::write(&scene, GOOD).unwrap();
     let o = glint().args(["render", "--cpu", "--stats"]).arg(&scene).current_dir(&dir).output().unwrap();
@@ -163,7 +157,7 @@ fn gpu_render_and_compare_json() {
     if common::gpu().is_none() {
         return;
     }
-    let dir = scratch("compare");
+    let dir = Scratch::new("cli-compare");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/shadows.toml");
     let o = glint()
         .args(["render", "--gpu", "--stats", "--width", "64", "--height", "48", "-o"])
@@ -192,7 +186,7 @@ fn gpu_render_and_compare_json() {
 
 #[test]
 fn missing_adapter_falls_back_to_cpu_unless_gpu_is_demanded() {
-    let dir = scratch("no-adapter");
+    let dir = Scratch::new("cli-no-adapter");
     let scene = dir.join("ball.toml");
     std::fs::write(&scene, GOOD).unwrap();
     let o = glint()

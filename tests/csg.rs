@@ -13,6 +13,7 @@ use glint::math::{refract_dir, Ray, T_FAR};
 use glint::scene::build::SceneData;
 use glint::scene::CsgNode;
 use glint::shared::NO_PRIMITIVE;
+use glint::testing::Scratch;
 
 const CAMERA: &str = "[camera]\nposition = [0, 0, 10]\n";
 
@@ -109,7 +110,7 @@ fn box_minus_sphere_gives_the_closed_form_dimple() {
     for (x, y) in [(0.3f64, 0.0f64), (0.2, -0.35), (-0.45, 0.1)] {
         let z = 1.0 - (0.36 - x * x - y * y).sqrt();
         let n = -(DVec3::new(x, y, z) - DVec3::Z);
-        cases.push(expect(&data, Ray::new(Vec3::new(x as f32, y as f32, 5.0), down), Some((5.0 - z, n))));
+        cases.push(expect(&data, Ray::new(DVec3::new(x, y, 5.0).as_vec3(), down), Some((5.0 - z, n))));
     }
     // Outside the dimple the box face stands
     cases.push(expect(&data, Ray::new(Vec3::new(0.7, 0.2, 5.0), down), Some((4.0, DVec3::Z))));
@@ -131,7 +132,7 @@ fn two_spheres_intersected_give_the_closed_form_lens() {
     for x in [0.0f64, 0.5, -0.8] {
         let z = -1.1 + (1.96 - x * x).sqrt();
         let n = DVec3::new(x, 0.0, z + 1.1);
-        cases.push(expect(&data, Ray::new(Vec3::new(x as f32, 0.0, 5.0), down), Some((5.0 - z, n))));
+        cases.push(expect(&data, Ray::new(DVec3::new(x, 0.0, 5.0).as_vec3(), down), Some((5.0 - z, n))));
     }
     // From inside, the back face, owned by the sphere in front
     cases.push(expect(&data, Ray::new(Vec3::ZERO, down), Some((0.3, -DVec3::Z))));
@@ -148,7 +149,7 @@ fn the_lens_refracts_twice_as_snell_says() {
     let data = scene_data(LENS);
     for h in [0.2f64, 0.45, 0.7] {
         // Renderer: hit, refract about the normal, hit from inside, refract
-        let ray = Ray::new(Vec3::new(h as f32, 0.0, 5.0), Vec3::new(0.0, 0.0, -1.0));
+        let ray = Ray::new(DVec3::new(h, 0.0, 5.0).as_vec3(), Vec3::new(0.0, 0.0, -1.0));
         let (t1, n1) = cpu_hit(&data, &ray).expect("front face");
         let p1 = ray.origin + t1 * ray.direction;
         let d1 = refract_dir(ray.direction, n1, 1.0 / 1.5).expect("enters").normalize();
@@ -311,8 +312,7 @@ type = "box"
 
 /// Runs `glint render` on a scene body; returns (exit code, stderr).
 fn render_error(body: &str) -> (i32, String) {
-    let dir = std::env::temp_dir().join(format!("glint-csg-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("csg");
     let path = dir.join(format!("s{}.toml", body.len()));
     std::fs::write(&path, format!("{CAMERA}{body}")).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_glint"))

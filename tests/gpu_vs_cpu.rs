@@ -4,8 +4,10 @@
 mod common;
 
 use common::{build, gpu, parse, render_cpu, render_gpu, shipped_scenes};
+use glam::DVec3;
 use glint::compare::{compare, MAX_FRAC_OVER, MAX_MEAN_ABS_DIFF};
 use glint::scene::Scene;
+use glint::testing::{pinhole_ray, unit_sphere};
 
 /// Renders every shipped scene at `width x height` with `spp` on both paths
 /// and holds the difference to the project's tolerances.
@@ -88,20 +90,12 @@ fn ray_counts_agree_between_paths() {
 /// directional light of intensity 0.5 travelling along -z, colour 0.6,
 /// kd 1, no ambient. Returns `None` within a hair of the silhouette.
 fn analytic_radiance(x: u32, y: u32, size: u32) -> Option<f64> {
-    let half = (15f64).to_radians().tan();
-    let u = (2.0 * (x as f64 + 0.5) / size as f64 - 1.0) * half;
-    let v = (1.0 - 2.0 * (y as f64 + 0.5) / size as f64) * half;
-    let o = glam::DVec3::new(0.0, 0.0, 5.0);
-    let d = glam::DVec3::new(u, v, -1.0).normalize();
-    let h = o.dot(d);
-    let disc = h * h - (o.dot(o) - 1.0);
+    let (o, d) = pinhole_ray(DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, 30.0, size, x, y);
+    let (disc, t) = unit_sphere(o, d);
     if disc.abs() < 1e-3 {
         return None;
     }
-    if disc < 0.0 {
-        return Some(0.0);
-    }
-    let t = -h - disc.sqrt();
+    let Some(t) = t else { return Some(0.0) };
     let n = o + t * d;
     Some(0.6 * 0.5 * n.z.max(0.0))
 }

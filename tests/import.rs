@@ -7,16 +7,10 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use glint::mesh::{self, generate, Mesh};
+use glint::testing::Scratch;
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes").join(name)
-}
-
-/// A fresh directory for this test's temporary files.
-fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("glint-import-{}-{test}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Writes a file as a new one: overwriting in place (truncation) makes ext4
@@ -29,7 +23,8 @@ fn rewrite(path: &Path, contents: &[u8]) {
 
 /// Writes `contents` to `name` in a temporary directory and loads it.
 fn load_bytes(test: &str, name: &str, contents: &[u8]) -> Result<Mesh, mesh::MeshError> {
-    let path = temp_dir(test).join(name);
+    let dir = Scratch::new(&format!("import-{test}"));
+    let path = dir.join(name);
     rewrite(&path, contents);
     mesh::load(&path)
 }
@@ -191,7 +186,7 @@ fn load_edited_gltf(
     edit: impl Fn(String) -> String,
     bin_edit: impl Fn(&mut Vec<u8>),
 ) -> Result<Mesh, mesh::MeshError> {
-    let dir = temp_dir(test);
+    let dir = Scratch::new(&format!("import-{test}"));
     let mut bin = std::fs::read(data("hierarchy.bin")).unwrap();
     bin_edit(&mut bin);
     rewrite(&dir.join("hierarchy.bin"), &bin);
@@ -372,7 +367,7 @@ impl Rng {
     }
 
     fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        usize::try_from(self.next() % n.max(1) as u64).unwrap()
     }
 }
 
@@ -384,7 +379,7 @@ fn mutate(rng: &mut Rng, bytes: &[u8]) -> (Vec<u8>, String) {
     if !digits.is_empty() && rng.below(3) == 0 {
         // Numbers in text formats: indices, counts and lengths that no longer agree
         let at = digits[rng.below(digits.len())];
-        out[at] = b'0' + rng.below(10) as u8;
+        out[at] = b'0' + u8::try_from(rng.below(10)).unwrap();
         let change = format!("digit at byte {at} = {}", out[at] as char);
         return (out, change);
     }
@@ -397,7 +392,7 @@ fn mutate(rng: &mut Rng, bytes: &[u8]) -> (Vec<u8>, String) {
     for _ in 0..1 + rng.below(4) {
         let at = rng.below(out.len());
         const SPECIAL: &[u8] = b"0-9 \n/.e\xff\x00\x7f\x80";
-        let value = if rng.below(2) == 0 { SPECIAL[rng.below(SPECIAL.len())] } else { rng.next() as u8 };
+        let value = if rng.below(2) == 0 { SPECIAL[rng.below(SPECIAL.len())] } else { rng.next().to_le_bytes()[0] };
         out[at] = value;
         changes.push(format!("byte {at} = {value:#04x}"));
     }
@@ -406,7 +401,7 @@ fn mutate(rng: &mut Rng, bytes: &[u8]) -> (Vec<u8>, String) {
 
 #[test]
 fn mutated_files_never_panic() {
-    let dir = temp_dir("fuzz");
+    let dir = Scratch::new("import-fuzz");
     // Companion files travel along so the mutated file still finds them
     for name in ["cube.obj", "cube.mtl", "hierarchy.gltf", "hierarchy.bin"] {
         rewrite(&dir.join(name), &std::fs::read(data(name)).unwrap());
@@ -539,7 +534,8 @@ fn height_field_faces_up() {
 #[test]
 fn written_obj_loads_back() {
     let m = generate::torus(24, 10, 1.0, 0.3);
-    let path = temp_dir("write").join("torus.obj");
+    let dir = Scratch::new("import-write");
+    let path = dir.join("torus.obj");
     generate::write_obj(&m, &path).unwrap();
     let loaded = mesh::load(&path).unwrap();
     assert_eq!(loaded.triangles.len(), m.triangles.len());
@@ -575,7 +571,8 @@ fn bench_generate_and_load() {
         let generated = start.elapsed();
         println!("uv_sphere {n:>8}: {} triangles in {:.1} ms", m.triangles.len(), generated.as_secs_f64() * 1e3);
         if n == 1_000_000 {
-            let path = temp_dir("bench").join("sphere.obj");
+            let dir = Scratch::new("import-bench");
+            let path = dir.join("sphere.obj");
             generate::write_obj(&m, &path).unwrap();
             let size = std::fs::metadata(&path).unwrap().len();
             let (start, cpu_start) = (std::time::Instant::now(), process_cpu_seconds());
@@ -606,9 +603,9 @@ fn bench_generate_and_load() {
             }
             for t in &m.triangles {
                 ply.push(3);
-                t.iter().for_each(|&i| ply.extend_from_slice(&(i as i32).to_le_bytes()));
+                t.iter().for_each(|&i| ply.extend_from_slice(&i32::try_from(i).unwrap().to_le_bytes()));
             }
-            let path = temp_dir("bench").join("sphere.ply");
+            let path = dir.join("sphere.ply");
             rewrite(&path, &ply);
             let (start, cpu_start) = (std::time::Instant::now(), process_cpu_seconds());
             let loaded = mesh::load(&path).unwrap();
@@ -627,8 +624,7 @@ fn bench_generate_and_load() {
 /// line and exit code 2, naming the mesh file.
 #[test]
 fn scenes_with_bad_meshes_are_refused_at_their_file_key() {
-    let dir = std::env::temp_dir().join(format!("glint-import-scene-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("import-scene");
     std::fs::write(dir.join("broken.obj"), "v 0 0 0\nv 1 0 0\nf 1 2 7\n").unwrap();
     for (file, words) in [("nothing.obj", "nothing.obj"), ("broken.obj", "refers to vertex 7")] {
         let scene = dir.join("s.toml");

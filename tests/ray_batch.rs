@@ -6,8 +6,8 @@ mod common;
 
 use glam::Vec3;
 use glint::math::Ray;
-use glint::sampling::{hash_to_unit, pcg_hash};
 use glint::shared::NO_PRIMITIVE;
+use glint::testing::Rng;
 
 /// Every primitive kind, placed with non-uniform scales and rotations.
 const SCENE: &str = r#"
@@ -81,11 +81,8 @@ fn gpu_and_cpu_agree_ray_by_ray() {
     let scene = common::parse(SCENE);
     let (data, _) = common::build(&scene, 64, 64, 1);
     // Seeded rays from a ring of origins towards points spread over the scene
-    let mut state = 7u32;
-    let mut next = || {
-        state = pcg_hash(state);
-        hash_to_unit(state) * 2.0 - 1.0
-    };
+    let mut rng = Rng(7);
+    let mut next = || rng.range(-1.0, 1.0);
     let rays: Vec<Ray> = (0..100_000)
         .map(|_| {
             let origin = Vec3::new(next() * 8.0, next() * 6.0, 9.0 + next() * 3.0);

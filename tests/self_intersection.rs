@@ -8,6 +8,7 @@ mod common;
 use glam::DVec3;
 use glint::image::Image;
 use glint::scene::Scene;
+use glint::testing::{pinhole_ray, unit_sphere};
 
 /// Scene scales and offsets: tiny, unit and huge scenes, each also moved
 /// far from the world origin relative to its size.
@@ -24,18 +25,6 @@ const SIZE: u32 = 96;
 
 fn v(p: [f64; 3]) -> String {
     format!("[{}, {}, {}]", p[0], p[1], p[2])
-}
-
-/// A camera ray in f64 through the centre of pixel (x, y), as the renderer
-/// builds it.
-fn camera_ray(pos: DVec3, look_at: DVec3, fov: f64, x: u32, y: u32) -> (DVec3, DVec3) {
-    let forward = (look_at - pos).normalize();
-    let right = forward.cross(DVec3::Y).normalize();
-    let up = right.cross(forward);
-    let half = (fov.to_radians() / 2.0).tan();
-    let u = (2.0 * (x as f64 + 0.5) / SIZE as f64 - 1.0) * half;
-    let w = (1.0 - 2.0 * (y as f64 + 0.5) / SIZE as f64) * half;
-    (pos, (forward + u * right + w * up).normalize())
 }
 
 /// Renders on the CPU and, when there is one, the GPU.
@@ -73,18 +62,13 @@ impl SphereView {
     /// The f64 unit normal where pixel (x, y) sees the sphere, or `None` for
     /// a miss and for rays within a hair of the silhouette.
     fn normal(&self, x: u32, y: u32) -> Option<Option<DVec3>> {
-        let (o, d) = camera_ray(self.eye, self.centre, 35.0, x, y);
+        let (o, d) = pinhole_ray(self.eye, self.centre, 35.0, SIZE, x, y);
         let oc = (o - self.centre) / self.radius;
-        let h = oc.dot(d);
-        let disc = h * h - (oc.dot(oc) - 1.0);
+        let (disc, t) = unit_sphere(oc, d);
         if disc.abs() < 2e-3 {
             return None;
         }
-        if disc < 0.0 {
-            return Some(None);
-        }
-        let t = -h - disc.sqrt();
-        Some(Some(oc + t * d))
+        Some(t.map(|t| oc + t * d))
     }
 }
 

@@ -41,6 +41,7 @@
 use glam::{DVec3, Vec4};
 use glint::shapes::superellipsoid::intersect_superellipsoid;
 use glint::shapes::{tag_kind, HitList, HIT_ENTER, HIT_LEAVE, MAX_SHAPE_HITS};
+use glint::testing::unit_cube_chord;
 use rayon::prelude::*;
 
 /// Rays within this much of tangency, radially or along the ray, are not compared.
@@ -100,22 +101,8 @@ fn golden_min(h: impl Fn(f64) -> f64, mut a: f64, mut b: f64, iterations: usize)
 fn reference(o: DVec3, d: DVec3, e: f64, n: f64, steps: usize) -> Reference {
     let mut r = Reference { crossings: Vec::new(), tangent: false };
     // Clip to the box
-    let (mut t_near, mut t_far) = (f64::NEG_INFINITY, f64::INFINITY);
-    for i in 0..3 {
-        if d[i] == 0.0 {
-            if o[i].abs() > 1.0 {
-                return r;
-            }
-        } else {
-            let (a, b) = ((-1.0 - o[i]) / d[i], (1.0 - o[i]) / d[i]);
-            t_near = t_near.max(a.min(b));
-            t_far = t_far.min(a.max(b));
-        }
-    }
+    let Some((t_near, t_far)) = unit_cube_chord(o, d) else { return r };
     let t0 = t_near.max(0.0);
-    if t_far <= t0 {
-        return r;
-    }
     // Sample the chord, adding the plane crossings
     // Sample F - 1, which has the signs and extrema of g but one power less
     let g = |t: f64| implicit(o + t * d, e, n);

@@ -23,10 +23,11 @@
 
 mod common;
 
-use glam::{DVec3, Vec3, Vec4};
+use glam::{DVec3, DVec4, Vec3};
 use glint::math::Ray;
 use glint::shapes::torus::intersect_torus;
 use glint::shared::NO_PRIMITIVE;
+use glint::testing::{torus_sd, Rng};
 use rayon::prelude::*;
 
 /// Rays closer than this to a change of topology (see the module doc) may go
@@ -41,12 +42,6 @@ const T_TOL: f64 = 2e-4;
 
 /// The grid is 320 x 320 rays.
 const N: usize = 320;
-
-/// Signed distance from `p` to the torus (R, r): 1-Lipschitz, exact.
-fn sd(p: DVec3, big_r: f64, r: f64) -> f64 {
-    let rho = (p.x * p.x + p.z * p.z).sqrt();
-    ((rho - big_r).powi(2) + p.y * p.y).sqrt() - r
-}
 
 /// The f64 reference of one ray (for t > 0).
 struct Reference {
@@ -84,7 +79,7 @@ fn reference(o: DVec3, d: DVec3, big_r: f64, r: f64) -> Reference {
     if s0 >= h {
         return out;
     }
-    let at = |s: f64| sd(c + s * u, big_r, r);
+    let at = |s: f64| torus_sd(c + s * u, big_r, r);
     let (mut s, mut f) = (s0, at(s0));
     out.deepest = f;
     let mut falling: Option<bool> = None;
@@ -242,7 +237,7 @@ fn gpu_nearest(rays: &[(Vec3, Vec3)], big_r: f64, r: f64) -> Option<Vec<Option<O
 
 fn check(view: View, big_r: f64, r: f64) -> Tally {
     let scale = big_r + r;
-    let params = Vec4::new(big_r as f32, r as f32, 0.0, 0.0);
+    let params = DVec4::new(big_r, r, 0.0, 0.0).as_vec4();
     let (big_r, r) = (params.x as f64, params.y as f64);
     let rays = rays(view, big_r, r);
     let gpu = gpu_nearest(&rays, big_r, r);
@@ -388,14 +383,10 @@ fn from_ten_thousand_radii() {
 /// the agreement closer in is printed, to show where f32 gives out.
 #[test]
 fn tangent_rays_hit_or_miss_like_the_reference() {
-    use glint::sampling::{hash_to_unit, pcg_hash};
-    let mut state = 11u32;
-    let mut next = move || {
-        state = pcg_hash(state);
-        hash_to_unit(state) as f64
-    };
+    let mut rng = Rng(11);
+    let mut next = move || f64::from(rng.unit());
     for (label, r) in [("thin", 0.05), ("fat", 0.6)] {
-        let params = Vec4::new(1.0, r as f32, 0.0, 0.0);
+        let params = DVec4::new(1.0, r, 0.0, 0.0).as_vec4();
         let (big_r, r) = (1.0, params.y as f64);
         let scale = big_r + r;
         // Bins by decade of the distance x from a change of topology: bin k
@@ -413,12 +404,14 @@ fn tangent_rays_hit_or_miss_like_the_reference() {
                 let p = DVec3::new(phi.cos(), 0.0, phi.sin()) * big_r + n * r;
                 let w = DVec3::new(c - 0.5, e - 0.5, f - 0.5);
                 let tangent = (w - w.dot(n) * n).normalize();
+                #[expect(clippy::cast_possible_truncation, reason = "g in [0, 1): the floor of g 10^6 fits a u64")]
                 let side = if (g * 1e6) as u64 % 2 == 0 { 1.0 } else { -1.0 };
                 let offset = 10f64.powf(-8.0 + 6.0 * g) * scale * side;
                 let back = if far < 0.5 { 3.0 * scale } else { 1e4 * big_r };
                 let (o, d) = ((p + offset * n - back * tangent).as_vec3(), tangent.as_vec3());
                 let hits = intersect_torus(o, d, params);
                 let re = reference(o.as_dvec3(), d.as_dvec3(), big_r, r);
+                #[expect(clippy::cast_possible_truncation, reason = "`as` saturates, and the min takes it to 0..=9")]
                 let bin = ((-(re.extremum / scale).log10()).floor().max(0.0) as usize).min(9);
                 (bin, hits.count as usize == re.t.len(), re.extremum > MARGIN * scale)
             })

@@ -11,16 +11,13 @@
 mod common;
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use glint::compare;
-
-fn require() -> bool {
-    std::env::var("GLINT_REQUIRE_GPU").is_ok_and(|v| v == "1")
-}
+use glint::testing::{gpu_required, Scratch};
 
 fn glint() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_glint"));
@@ -28,20 +25,13 @@ fn glint() -> Command {
     c
 }
 
-/// A fresh empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("glint-view-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// The X display the viewer runs on; kills the Xvfb it started, if any.
 struct Display {
     name: String,
     server: Option<Child>,
-    /// Where the Xvfb it started keeps its screen as an XWD file.
-    fbdir: Option<PathBuf>,
+    /// Where the Xvfb it started keeps its screen as an XWD file (removed
+    /// after the server is killed).
+    fbdir: Option<Scratch>,
 }
 
 impl Drop for Display {
@@ -49,9 +39,6 @@ impl Drop for Display {
         if let Some(server) = &mut self.server {
             let _ = server.kill();
             let _ = server.wait();
-        }
-        if let Some(dir) = &self.fbdir {
-            let _ = std::fs::remove_dir_all(dir);
         }
     }
 }
@@ -69,14 +56,15 @@ fn screen_rgb(fbdir: &Path, width: u32, height: u32) -> Vec<u8> {
         for x in 0..width as usize {
             let b: [u8; 4] = pixels[y * bpl + 4 * x..y * bpl + 4 * x + 4].try_into().unwrap();
             let v = if little { u32::from_le_bytes(b) } else { u32::from_be_bytes(b) };
-            out.extend([(v >> 16) as u8, (v >> 8) as u8, v as u8]);
+            let [_, r, g, b] = v.to_be_bytes();
+            out.extend([r, g, b]);
         }
     }
     out
 }
 
 fn skip_or_fail(reason: &str) -> Option<Display> {
-    assert!(!require(), "GLINT_REQUIRE_GPU=1 but {reason}");
+    assert!(!gpu_required(), "GLINT_REQUIRE_GPU=1 but {reason}");
     eprintln!("SKIPPED: {reason} (set GLINT_REQUIRE_GPU=1 to make this a failure)");
     None
 }
@@ -88,10 +76,10 @@ fn display() -> Option<Display> {
     if let Some(d) = std::env::var("DISPLAY").ok().filter(|d| !d.is_empty()) {
         return Some(Display { name: d, server: None, fbdir: None });
     }
-    let fbdir = scratch(&format!("fb-{:?}", std::thread::current().id()).replace(['(', ')'], ""));
+    let fbdir = Scratch::new("view-fb");
     let spawned = Command::new("Xvfb")
         .args(["-displayfd", "1", "-screen", "0", "1024x768x24", "-nolisten", "tcp", "-fbdir"])
-        .arg(&fbdir)
+        .arg(fbdir.path())
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn();
@@ -169,7 +157,7 @@ fn wait_for(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
 #[test]
 fn screenshot_after_n_frames_equals_render_with_n_spp() {
     let Some(display) = display() else { return };
-    let dir = scratch("frames");
+    let dir = Scratch::new("view-frames");
     let scene = common::scenes_dir().join("showcase.toml");
     let shot = dir.join("view.png");
     let o = glint()
@@ -189,7 +177,6 @@ fn screenshot_after_n_frames_equals_render_with_n_spp() {
     // And it is the 16-sample image, not some other one
     let one = render(&scene, &dir.join("render1.png"), 160, 90, 1);
     assert!(compare::compare_srgb8(&png(&shot).2, &one.2).max_abs_diff > 8.0 / 255.0);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Replaces `path`'s contents atomically (write beside it, rename over),
@@ -235,7 +222,7 @@ fn expect_line(rx: &mpsc::Receiver<String>, needle: &str, seen: &mut Vec<String>
 #[test]
 fn an_edited_scene_is_reloaded_and_a_broken_one_keeps_the_window() {
     let Some(display) = display() else { return };
-    let dir = scratch("reload");
+    let dir = Scratch::new("view-reload");
     let original = std::fs::read_to_string(common::scenes_dir().join("showcase.toml")).unwrap();
     let red = "color = [0.85, 0.12, 0.1]";
     assert!(original.contains(red), "showcase.toml no longer has the red material");
@@ -283,17 +270,16 @@ fn an_edited_scene_is_reloaded_and_a_broken_one_keeps_the_window() {
     let before = render(&dir.join("original.toml"), &dir.join("original.png"), 96, 54, 4);
     let d = compare::compare_srgb8(&shot.2, &before.2);
     assert!(d.max_abs_diff > 0.3, "the edit (red to green) must show: {d:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn the_window_shows_the_image_the_png_stores() {
     let Some(display) = display() else { return };
-    let Some(fbdir) = display.fbdir.clone() else {
+    let Some(fbdir) = display.fbdir.as_ref().map(Scratch::path) else {
         eprintln!("SKIPPED: DISPLAY is set, so the screen cannot be read back (unset it to test the window)");
         return;
     };
-    let dir = scratch("window");
+    let dir = Scratch::new("view-window");
     let scene = common::scenes_dir().join("showcase.toml");
     // Waiting for a reload that never comes keeps the finished image up
     let mut child = glint()
@@ -310,7 +296,7 @@ fn the_window_shows_the_image_the_png_stores() {
     expect_line(&out, "view: converged at 16", &mut seen);
     // The frame that completed the pass is presented right after
     std::thread::sleep(Duration::from_millis(500));
-    let screen = screen_rgb(&fbdir, 160, 90);
+    let screen = screen_rgb(fbdir, 160, 90);
     let _ = child.kill();
     let _ = child.wait();
 
@@ -319,7 +305,6 @@ fn the_window_shows_the_image_the_png_stores() {
     let worst = screen.iter().zip(&rgb).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
     assert!(worst <= 1, "the window differs from the PNG by up to {worst}/255");
     assert!(distinct(&reference.2) > 50);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

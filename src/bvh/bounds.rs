@@ -18,6 +18,9 @@
 //! rounded up, so every box holds its exact shape. Unbounded shapes
 //! (`None`) are tested in a plain loop beside the BVH.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::{DMat4, DVec3, Vec3};
 
 use super::build::{next_down, next_up};

@@ -49,7 +49,9 @@ use bytemuck::Zeroable;
 use glam::Vec3;
 use rayon::join;
 
-use super::{Aabb, Bvh, BvhNode, BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE, SAH_INTERSECT_COST, SAH_TRAVERSAL_COST};
+use super::{
+    Aabb, Bvh, BvhNode, BVH_MAX_ITEMS, BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE, SAH_INTERSECT_COST, SAH_TRAVERSAL_COST,
+};
 
 /// Subtrees over more items than this are built with their sibling in
 /// parallel; below it the overhead of a task outweighs the work.
@@ -157,6 +159,10 @@ const EMPTY_BIN: Bin = Bin { count: 0, bounds: Aabb::EMPTY };
 /// Maps a centroid coordinate to its bin: `(c - lo) * scale`, clamped to the
 /// last bin (NaN goes to bin 0). The binning and the partition use this
 /// same function, so an item is always on the side its bin was counted on.
+#[expect(
+    clippy::cast_possible_truncation,
+    reason = "`as` saturates: NaN and rounding's small negatives go to bin 0, and the min takes the rest to the last bin"
+)]
 fn bin_of(c: f32, lo: f32, scale: f32, bins: usize) -> usize {
     (((c - lo) * scale) as usize).min(bins - 1)
 }
@@ -192,6 +198,7 @@ fn node_bounds(b: &Aabb) -> ([f32; 3], [f32; 3]) {
 /// The scratch node of a subtree root: its box, and whether it is a leaf
 /// with its first item or an interior node with its split axis and the
 /// scratch index of its right child. The dense copy renumbers the latter.
+#[expect(clippy::cast_possible_truncation, reason = "count <= BVH_MAX_LEAF_SIZE and axis < 3")]
 fn scratch_node(extent: &Extent, offset: u32, count: usize, axis: usize) -> BvhNode {
     let (bounds_min, bounds_max) = node_bounds(&extent.bounds);
     BvhNode { bounds_min, offset, bounds_max, count_axis: ((count as u32) << 2) | axis as u32 }
@@ -434,10 +441,13 @@ fn build_node(
     let (left_items, right_items) = items.split_at_mut(mid);
     // Write this node and build the two halves in their disjoint slices
     let right_slot = 2 * mid;
-    nodes[0] = scratch_node(&extent, base + right_slot as u32, 0, axis);
+    #[expect(
+        clippy::cast_possible_truncation,
+        reason = "item and scratch indices are below 2 BVH_MAX_ITEMS - 1 < 2^32 (checked by build_with)"
+    )]
+    let (right_first, right_base) = (first + mid as u32, base + right_slot as u32);
+    nodes[0] = scratch_node(&extent, right_base, 0, axis);
     let (left_nodes, right_nodes) = nodes[1..].split_at_mut(right_slot - 1);
-    let right_first = first + mid as u32;
-    let right_base = base + right_slot as u32;
     if count > PARALLEL_MIN_ITEMS {
         join(
             || build_node(left_items, left_extent, first, left_nodes, base + 1, depth + 1, options),
@@ -462,7 +472,12 @@ fn compact(scratch: &[BvhNode]) -> Vec<BvhNode> {
         nodes.push(node);
         if node.is_leaf() {
             next = pending.pop().map(|(right, parent)| {
-                nodes[parent].offset = nodes.len() as u32;
+                #[expect(
+                    clippy::cast_possible_truncation,
+                    reason = "at most 2 BVH_MAX_ITEMS - 1 < 2^32 nodes (checked by build_with)"
+                )]
+                let offset = nodes.len() as u32;
+                nodes[parent].offset = offset;
                 right
             });
         } else {
@@ -480,10 +495,16 @@ pub fn build(boxes: &[Aabb]) -> Bvh {
 }
 
 /// Builds the BVH of `boxes` with the given options (see the module docs).
+///
+/// # Panics
+/// With more than [`BVH_MAX_ITEMS`] boxes (the nodes and items are indexed
+/// by u32); the boxes and the scratch nodes would then take over 150 GiB.
 pub fn build_with(boxes: &[Aabb], options: &BvhOptions) -> Bvh {
     if boxes.is_empty() {
         return Bvh::default();
     }
+    assert!(boxes.len() <= BVH_MAX_ITEMS, "a BVH holds at most {BVH_MAX_ITEMS} items, not {}", boxes.len());
+    #[expect(clippy::cast_possible_truncation, reason = "i < BVH_MAX_ITEMS = 2^31, checked above")]
     let mut items: Vec<Item> =
         boxes.iter().enumerate().map(|(i, b)| Item { min: b.min, max: b.max, index: i as u32 }).collect();
     let extent = Extent::of(&items);
@@ -497,8 +518,10 @@ pub fn build_with(boxes: &[Aabb], options: &BvhOptions) -> Bvh {
 /// the input of [`build_benchmark`], shaped like a scanned mesh (small
 /// boxes of similar size on a closed surface, thin slivers near the poles).
 pub fn bumpy_sphere_boxes(n: usize) -> Vec<Aabb> {
+    #[expect(clippy::cast_possible_truncation, reason = "the square root of a usize / 4 fits a usize")]
     let rows = ((n as f64 / 4.0).sqrt().round() as usize).max(2);
     let cols = 2 * rows;
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the storage type; the point is computed in f64")]
     let vertex = |i: usize, j: usize| {
         let theta = std::f64::consts::PI * j as f64 / rows as f64;
         let phi = std::f64::consts::TAU * i as f64 / cols as f64;
@@ -603,7 +626,8 @@ pub fn build_benchmark(sizes: &[usize], options: &[BvhOptions], runs: usize) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bvh::testing::{random_boxes, Rng};
+    use crate::bvh::testing::random_boxes;
+    use crate::testing::Rng;
 
     /// Checks every structural invariant of `bvh` over `boxes`.
     fn check_invariants(bvh: &Bvh, boxes: &[Aabb], what: &str) {

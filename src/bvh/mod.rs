@@ -52,6 +52,10 @@ pub const BVH_MAX_LEAF_SIZE: usize = 4;
 /// most one pending far child per interior node on the current path.
 pub const BVH_STACK_SIZE: usize = 32;
 
+/// The most boxes one BVH is built over: its `2n - 1` nodes and its items
+/// are indexed by u32 (see [`build_with`]).
+pub const BVH_MAX_ITEMS: usize = 1 << 31;
+
 /// Cost of traversing one interior node in the surface area heuristic,
 /// relative to [`SAH_INTERSECT_COST`].
 pub const SAH_TRAVERSAL_COST: f32 = 1.0;
@@ -93,6 +97,7 @@ impl Bvh {
     /// box's area relative to the root's (the probability that a random ray
     /// through the root meets it). 0 for an empty BVH; when the root box has
     /// no area (every box on one line), each node is weighted 1.
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the cost's type; the sum is taken in f64 for accuracy")]
     pub fn sah_cost(&self) -> f32 {
         let Some(root) = self.nodes.first() else {
             return 0.0;
@@ -127,44 +132,14 @@ impl Bvh {
     }
 }
 
-/// Seeded random numbers and scenes shared by the BVH tests.
+/// Seeded scenes shared by the BVH tests (the random stream is
+/// [`crate::testing::Rng`], re-exported for the tests that name it here).
 #[cfg(test)]
 pub(crate) mod testing {
     use super::Aabb;
-    use crate::sampling::{hash_to_unit, pcg_hash};
     use glam::Vec3;
 
-    /// A PCG-hash stream.
-    pub struct Rng(pub u32);
-
-    impl Rng {
-        /// Uniform in [0, 1).
-        pub fn unit(&mut self) -> f32 {
-            self.0 = pcg_hash(self.0);
-            hash_to_unit(self.0)
-        }
-
-        /// Uniform in [lo, hi).
-        pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-            lo + (hi - lo) * self.unit()
-        }
-
-        /// Uniform in the cube [-s, s]^3.
-        pub fn in_cube(&mut self, s: f32) -> Vec3 {
-            Vec3::new(self.range(-s, s), self.range(-s, s), self.range(-s, s))
-        }
-
-        /// A uniform unit direction.
-        pub fn direction(&mut self) -> Vec3 {
-            loop {
-                let v = self.in_cube(1.0);
-                let l = v.length();
-                if l > 0.05 && l <= 1.0 {
-                    return v / l;
-                }
-            }
-        }
-    }
+    pub use crate::testing::Rng;
 
     /// `n` boxes: uniform in [-10, 10]^3 with sizes up to 1, or (with
     /// `clustered`) in a few tight clusters of varied sizes, a few of them
@@ -241,8 +216,8 @@ mod tests {
                 .unwrap_or_else(|| panic!("WGSL constant {name} missing"));
             module.global_expressions[c.init].clone()
         };
-        for (name, value) in
-            [("BVH_MAX_LEAF_SIZE", BVH_MAX_LEAF_SIZE as u32), ("BVH_STACK_SIZE", BVH_STACK_SIZE as u32)]
+        for (name, value) in [("BVH_MAX_LEAF_SIZE", BVH_MAX_LEAF_SIZE), ("BVH_STACK_SIZE", BVH_STACK_SIZE)]
+            .map(|(n, v)| (n, u32::try_from(v).unwrap()))
         {
             assert_eq!(constant(name), Expression::Literal(Literal::U32(value)), "{name}");
         }

@@ -185,9 +185,10 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bvh::testing::{random_boxes, Rng};
+    use crate::bvh::testing::random_boxes;
     use crate::bvh::{build, Aabb, Bvh};
     use crate::math::{NO_HIT, T_FAR};
+    use crate::testing::Rng;
 
     /// A ball, the item of the traversal tests.
     #[derive(Clone, Copy, Debug)]
@@ -233,8 +234,8 @@ mod tests {
             .map(|b| Ball { c: b.centroid(), r: (b.max - b.min).max_element() * 0.5 + 0.01 })
             .collect();
         for _ in 0..n / 10 {
-            let j = (rng.unit() * balls.len() as f32) as usize;
-            balls.push(balls[j.min(balls.len() - 1)]);
+            let j = rng.below(balls.len());
+            balls.push(balls[j]);
         }
         balls
     }
@@ -246,7 +247,7 @@ mod tests {
         for (i, b) in balls.iter().enumerate() {
             let t = ray_ball(b, o, d);
             if t > 0.0 && t < best.map_or(t_max, |h| h.t) {
-                best = Some(BvhHit { item: i as u32, t });
+                best = Some(BvhHit { item: u32::try_from(i).unwrap(), t });
             }
         }
         best
@@ -258,15 +259,15 @@ mod tests {
         let o = rng.in_cube(16.0);
         // Half the rays aim into the scene's middle, where most items are
         let mut d = if rng.unit() < 0.5 { (rng.in_cube(8.0) - o).normalize() } else { rng.direction() };
-        match (rng.unit() * 8.0) as u32 {
+        match rng.below(8) {
             0 => {
-                let axis = (rng.unit() * 3.0) as usize % 3;
+                let axis = rng.below(3);
                 let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
                 d = Vec3::splat(if rng.unit() < 0.5 { 0.0 } else { -0.0 });
                 d[axis] = sign;
             }
             1 => {
-                d[(rng.unit() * 3.0) as usize % 3] = if rng.unit() < 0.5 { 0.0 } else { -0.0 };
+                d[rng.below(3)] = if rng.unit() < 0.5 { 0.0 } else { -0.0 };
                 d = d.normalize();
             }
             _ => {}
@@ -288,7 +289,7 @@ mod tests {
                     let (o, mut d) = random_ray(&mut rng);
                     if rng.unit() < 0.5 {
                         // Aim at some ball, so that most rays hit something
-                        let b = balls[((rng.unit() * balls.len() as f32) as usize).min(balls.len() - 1)];
+                        let b = balls[rng.below(balls.len())];
                         d = (b.c + rng.in_cube(b.r) - o).normalize();
                     }
                     let t_max = if rng.unit() < 0.3 { rng.range(0.0, 20.0) } else { T_FAR };
@@ -594,7 +595,7 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
                 encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
             pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, &bind_group, &[]);
-            pass.dispatch_workgroups((rays.len() as u32).div_ceil(64), 1, 1);
+            pass.dispatch_workgroups(u32::try_from(rays.len()).unwrap().div_ceil(64), 1, 1);
         }
         encoder.copy_buffer_to_buffer(&hit_buf, 0, &readback, 0, size);
         ctx.queue.submit([encoder.finish()]);
@@ -607,20 +608,9 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
 
     #[test]
     fn wgsl_traversal_matches_the_reference_on_the_device() {
-        // GPU-test policy of tests/common: skip without an adapter unless GLINT_REQUIRE_GPU=1
-        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-        }
-        let ctx = match crate::gpu::context::acquire() {
-            Ok(ctx) => ctx,
-            Err(e) => {
-                assert!(
-                    std::env::var("GLINT_REQUIRE_GPU").map_or(true, |v| v != "1"),
-                    "GLINT_REQUIRE_GPU=1 but no GPU: {e}"
-                );
-                eprintln!("SKIPPED: no Vulkan adapter ({e})");
-                return;
-            }
+        let Some(ctx) = crate::testing::acquire_gpu() else {
+            eprintln!("SKIPPED: no Vulkan adapter (set GLINT_REQUIRE_GPU=1 to make this a failure)");
+            return;
         };
         let mut rng = Rng(41);
         let balls = random_balls(&mut rng, 2000, true);
@@ -632,7 +622,7 @@ fn traverse_balls(@builtin(global_invocation_id) id: vec3<u32>) {
         for i in 0..20_000 {
             let (o, mut d) = random_ray(&mut rng);
             if rng.unit() < 0.5 {
-                let b = sorted[((rng.unit() * sorted.len() as f32) as usize).min(sorted.len() - 1)];
+                let b = sorted[rng.below(sorted.len())];
                 d = (b.c + rng.in_cube(b.r) - o).normalize();
             }
             let t_max = if rng.unit() < 0.3 { rng.range(0.0, 20.0) } else { T_FAR };

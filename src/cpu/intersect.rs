@@ -114,6 +114,8 @@ pub fn intersect_mesh(data: &SceneData, inst: u32, ray: &Ray, t_max: f32) -> Hit
     let prim = &data.primitives[inst as usize];
     let (o, d) = object_ray(prim, ray);
     let q = ray_box_query(o, d);
+    // The mesh's first BVH node, a whole number stored as f32 (see scene::build)
+    #[expect(clippy::cast_possible_truncation, reason = "a whole, non-negative number: see above")]
     let root = prim.params.x as usize;
     let tri_base = prim.data_offset;
     let mut best = Hit { t: t_max, prim: NO_PRIMITIVE, tag: 0 };

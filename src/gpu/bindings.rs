@@ -32,7 +32,7 @@ pub fn entry_point_bindings(
         .entry_points
         .iter()
         .position(|e| e.name == entry_point)
-        .ok_or_else(|| Error::Gpu(format!("the program has no entry point `{entry_point}`")))?;
+        .ok_or_else(|| Error::gpu(format!("the program has no entry point `{entry_point}`")))?;
     let uses = info.get_entry_point(index);
     let mut bindings = Vec::new();
     for (handle, var) in module.global_variables.iter() {
@@ -46,10 +46,10 @@ pub fn entry_point_bindings(
             naga::AddressSpace::Storage { access } => {
                 wgpu::BufferBindingType::Storage { read_only: !access.contains(naga::StorageAccess::STORE) }
             }
-            other => return Err(Error::Gpu(format!("binding `{name}` is in address space {other:?}, not a buffer"))),
+            other => return Err(Error::gpu(format!("binding `{name}` is in address space {other:?}, not a buffer"))),
         };
         if rb.group != 0 {
-            return Err(Error::Gpu(format!("binding `{name}` is in group {}, not 0", rb.group)));
+            return Err(Error::gpu(format!("binding `{name}` is in group {}, not 0", rb.group)));
         }
         bindings.push(BufferBinding { name, binding: rb.binding, ty });
     }
@@ -75,7 +75,7 @@ pub fn bind_group(
     let mut entries = Vec::with_capacity(bindings.len());
     for b in bindings {
         let Some((_, buffer)) = buffers.iter().find(|(name, _)| *name == b.name) else {
-            return Err(Error::Gpu(format!("{label}: the program binds `{}`, which has no buffer", b.name)));
+            return Err(Error::gpu(format!("{label}: the program binds `{}`, which has no buffer", b.name)));
         };
         entries.push(wgpu::BindGroupEntry { binding: b.binding, resource: buffer.as_entire_binding() });
     }

@@ -83,7 +83,7 @@ pub fn acquire() -> Result<GpuContext, Error> {
         trace: wgpu::Trace::Off,
     };
     let (device, queue) = pollster::block_on(adapter.request_device(&desc))
-        .map_err(|e| Error::Gpu(format!("cannot open device on {}: {e}", infos[index].name)))?;
+        .map_err(|e| Error::gpu_caused(format!("cannot open device on {}: {e}", infos[index].name), e))?;
     Ok(GpuContext { device, queue, info: infos[index].clone() })
 }
 
@@ -119,8 +119,9 @@ pub fn acquire_for_window(
     let mut desc = wgpu::InstanceDescriptor::new_with_display_handle_from_env(display);
     desc.backends = backends();
     let instance = wgpu::Instance::new(desc);
-    let surface =
-        instance.create_surface(window).map_err(|e| Error::Gpu(format!("cannot create the window's surface: {e}")))?;
+    let surface = instance
+        .create_surface(window)
+        .map_err(|e| Error::gpu_caused(format!("cannot create the window's surface: {e}"), e))?;
     let adapters: Vec<_> = pollster::block_on(instance.enumerate_adapters(backends()))
         .into_iter()
         .filter(|a| a.is_surface_supported(&surface))
@@ -137,6 +138,6 @@ pub fn acquire_for_window(
         trace: wgpu::Trace::Off,
     };
     let (device, queue) = pollster::block_on(adapter.request_device(&desc))
-        .map_err(|e| Error::Gpu(format!("cannot open device on {}: {e}", infos[index].name)))?;
+        .map_err(|e| Error::gpu_caused(format!("cannot open device on {}: {e}", infos[index].name), e))?;
     Ok(WindowContext { gpu: GpuContext { device, queue, info: infos[index].clone() }, surface, adapter })
 }

@@ -36,7 +36,7 @@ impl RayBatch {
     pub fn for_kinds(device: &wgpu::Device, kinds: &[u32], walked: &[u32]) -> Result<Self, Error> {
         // Read the bindings from the program, then build it
         let source = shader::source_for(kinds, walked);
-        let (naga_module, info) = bindings::parse_program(&source).map_err(Error::Gpu)?;
+        let (naga_module, info) = bindings::parse_program(&source).map_err(Error::gpu)?;
         let bindings = bindings::entry_point_bindings(&naga_module, &info, RAY_BATCH_ENTRY_POINT)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -61,13 +61,14 @@ impl RayBatch {
             cache: None,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("building the ray-batch pipeline: {e}")));
+            return Err(Error::gpu_caused(format!("building the ray-batch pipeline: {e}"), e));
         }
         Ok(Self { pipeline, layout, bindings })
     }
 
     /// The nearest hit of each ray with the scene, on the GPU (one
-    /// dispatch: at most 64 * 65535 rays).
+    /// dispatch: at most 64 * 65535 rays on most devices; more is an
+    /// [`Error::DeviceLimits`]).
     pub fn intersect_rays(
         &self,
         device: &wgpu::Device,
@@ -78,6 +79,14 @@ impl RayBatch {
         if rays.is_empty() {
             return Ok(Vec::new());
         }
+        // One workgroup of 64 invocations per 64 rays, in one dispatch
+        let limit = device.limits().max_compute_workgroups_per_dimension;
+        let workgroups = u32::try_from(rays.len().div_ceil(64)).ok().filter(|&w| w <= limit).ok_or_else(|| {
+            Error::DeviceLimits(format!(
+                "a batch of {} rays needs more than the {limit} workgroups of 64 one dispatch may have on this device",
+                rays.len()
+            ))
+        })?;
         // Upload the scene records and the rays as (origin, direction) pairs
         let init = |label: &str, contents: &[u8], usage| {
             let zeros = [0u8; 256];
@@ -130,13 +139,13 @@ impl RayBatch {
                 .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("ray batch"), timestamp_writes: None });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bind_group, &[]);
-            pass.dispatch_workgroups((rays.len() as u32).div_ceil(64), 1, 1);
+            pass.dispatch_workgroups(workgroups, 1, 1);
         }
         encoder.copy_buffer_to_buffer(&hits, 0, &readback, 0, size);
         queue.submit([encoder.finish()]);
         map_read(device, &readback)?;
         let out = {
-            let view = readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+            let view = readback.slice(..).get_mapped_range().map_err(|e| Error::gpu_caused(e.to_string(), e))?;
             bytemuck::cast_slice::<u8, BatchHitRecord>(&view).to_vec()
         };
         readback.unmap();

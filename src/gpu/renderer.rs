@@ -56,10 +56,12 @@ pub(crate) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<(
     buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::gpu_caused(format!("waiting for the device: {e}"), e))?;
     rx.recv()
-        .map_err(|_| Error::Gpu("buffer mapping was dropped".into()))?
-        .map_err(|e| Error::Gpu(format!("cannot map readback buffer: {e}")))
+        .map_err(|e| Error::gpu_caused("buffer mapping was dropped", e))?
+        .map_err(|e| Error::gpu_caused(format!("cannot map readback buffer: {e}"), e))
 }
 
 impl GpuRenderer {
@@ -86,7 +88,7 @@ impl GpuRenderer {
     pub fn for_kinds(device: &wgpu::Device, queue: &wgpu::Queue, kinds: &[u32], walked: &[u32]) -> Result<Self, Error> {
         // Read the bindings from the program, then build it
         let source = shader::source_for(kinds, walked);
-        let (naga_module, info) = bindings::parse_program(&source).map_err(Error::Gpu)?;
+        let (naga_module, info) = bindings::parse_program(&source).map_err(Error::gpu)?;
         let bindings = bindings::entry_point_bindings(&naga_module, &info, shader::ENTRY_POINT)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -111,7 +113,7 @@ impl GpuRenderer {
             cache: None,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("building the render pipeline: {e}")));
+            return Err(Error::gpu_caused(format!("building the render pipeline: {e}"), e));
         }
         let renderer = Self { pipeline, bind_group_layout, bindings };
 
@@ -308,8 +310,11 @@ impl GpuRenderer {
         queue.submit([encoder.finish()]);
         map_read(device, &buffers.counters_readback)?;
         let c: RayCounterRecord = {
-            let view =
-                buffers.counters_readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+            let view = buffers
+                .counters_readback
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| Error::gpu_caused(e.to_string(), e))?;
             *bytemuck::from_bytes(&view)
         };
         buffers.counters_readback.unmap();
@@ -363,7 +368,7 @@ impl GpuRenderer {
                         .tile_readback
                         .slice(..used)
                         .get_mapped_range()
-                        .map_err(|e| Error::Gpu(format!("{e}")))?;
+                        .map_err(|e| Error::gpu_caused(e.to_string(), e))?;
                     let tile_data: &[[f32; 4]] = bytemuck::cast_slice(&view);
                     // Divide the sums by spp exactly as the CPU path does
                     for row in 0..frame.tile_height {

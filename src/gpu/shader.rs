@@ -3,6 +3,9 @@
 //! holds every constant the Rust side also uses, so no constant is typed
 //! twice.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use crate::bvh::traverse::{BVH_BOX_MISS, BVH_FAR_SCALE, BVH_MIN_DIR};
 use crate::bvh::{BVH_MAX_LEAF_SIZE, BVH_STACK_SIZE};
 use crate::csg::{

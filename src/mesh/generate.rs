@@ -99,6 +99,7 @@ pub fn uv_sphere(segments: u32, rings: u32, bump: f32) -> Mesh {
 /// allows), with twice as many segments as rings so cells are near square.
 pub fn uv_sphere_with_triangles(n: usize, bump: f32) -> Mesh {
     // Solve 2 * (2 r) * (r - 1) = n for the ring count r
+    #[expect(clippy::cast_possible_truncation, reason = "(1 + sqrt(1 + n)) / 2 < 2^31 for every usize n")]
     let rings = ((1.0 + (1.0 + n as f64).sqrt()) / 2.0).round().max(2.0) as u32;
     uv_sphere(2 * rings, rings, bump)
 }
@@ -208,6 +209,10 @@ fn value_noise(x: f32, z: f32, seed: u32) -> f32 {
         h ^= h >> 15;
         h as f32 / u32::MAX as f32 * 2.0 - 1.0
     };
+    #[expect(
+        clippy::cast_possible_truncation,
+        reason = "whole numbers (floors); one past i32 (no grid is that large) would saturate, which only changes the hash input"
+    )]
     let (i, k) = (x0 as i32, z0 as i32);
     let (u, v) = (fade(fx), fade(fz));
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;

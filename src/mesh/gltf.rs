@@ -25,7 +25,7 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DQuat, DVec3, Vec2, Vec3};
 
-use super::{warn, Mesh, MeshError, MeshMaterial};
+use super::{index_u32, vertex_base, warn, Mesh, MeshError, MeshMaterial};
 use crate::shared::Material;
 
 /// Extensions a file may require that glint understands.
@@ -34,12 +34,12 @@ const SUPPORTED_EXTENSIONS: [&str; 2] = ["KHR_materials_ior", "KHR_materials_tra
 /// Loads the glTF or GLB file at `path` (without the shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
     let error = |message: String| MeshError::new(path, message);
-    let bytes = std::fs::read(path).map_err(|e| error(format!("cannot read glTF file: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| error(format!("cannot read glTF file: {e}")).caused_by(e))?;
     let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice_without_validation(&bytes)
-        .map_err(|e| error(format!("cannot parse glTF: {}", one_line(&e.to_string()))))?;
+        .map_err(|e| error(format!("cannot parse glTF: {}", one_line(&e.to_string()))).caused_by(e))?;
     check_position_accessors(document.as_json()).map_err(error)?;
     let document = ::gltf::Document::from_json(document.into_json())
-        .map_err(|e| error(format!("invalid glTF: {}", one_line(&e.to_string()))))?;
+        .map_err(|e| error(format!("invalid glTF: {}", one_line(&e.to_string()))).caused_by(e))?;
     if let Some(extension) = document.extensions_required().find(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
         return Err(error(format!("unsupported required extension '{extension}'")));
     }
@@ -60,6 +60,7 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
                 buffer.index(),
                 one_line(&e.to_string())
             ))
+            .caused_by(e)
         })?;
         if data.len() < buffer.length() {
             return Err(error(format!(
@@ -197,7 +198,7 @@ impl Importer<'_> {
             let vertex_count = positions.len();
             let indices = match primitive.indices() {
                 Some(accessor) => self.read_indices(&accessor).map_err(|e| format!("{at}: {e}"))?,
-                None => (0..vertex_count as u32).collect(),
+                None => (0..index_u32(vertex_count, "vertices").map_err(|e| format!("{at}: {e}"))?).collect(),
             };
             if let Some(&bad) = indices.iter().find(|&&i| i as usize >= vertex_count) {
                 return Err(format!("{at}: index {bad} is out of range for its {vertex_count} vertices"));
@@ -224,7 +225,7 @@ impl Importer<'_> {
             }
 
             // Append, transformed to the mesh's space
-            let base = self.mesh.positions.len() as u32;
+            let base = vertex_base(self.mesh.positions.len(), vertex_count).map_err(|e| format!("{at}: {e}"))?;
             if self.mesh.normals.len() == base as usize {
                 if let Some(normals) = normals {
                     self.mesh.normals.extend(normals.iter().map(|&n| {
@@ -243,16 +244,19 @@ impl Importer<'_> {
                     .map(|&p| world_from_object.transform_point3(DVec3::from(p.map(|v| v as f64))).as_vec3()),
             );
             self.mesh.triangles.extend(triangles.iter().map(|t| t.map(|i| base + i)));
-            let material = match primitive.material().index() {
-                Some(index) => index as u32,
-                None => *self.default_material.get_or_insert_with(|| {
+            let material = match (primitive.material().index(), self.default_material) {
+                (Some(index), _) => index_u32(index, "materials").map_err(|e| format!("{at}: {e}"))?,
+                (None, Some(default)) => default,
+                (None, None) => {
                     self.mesh.materials.push(MeshMaterial {
                         name: "default".to_string(),
                         material: Material::default(),
                         texture: None,
                     });
-                    (self.mesh.materials.len() - 1) as u32
-                }),
+                    let default = index_u32(self.mesh.materials.len() - 1, "materials")?;
+                    self.default_material = Some(default);
+                    default
+                }
             };
             self.mesh.triangle_materials.resize(self.mesh.triangles.len(), material);
         }

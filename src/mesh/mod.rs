@@ -82,9 +82,11 @@ pub mod ply;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DVec3, Vec2, Vec3};
 
+use crate::error::SharedCause;
 use crate::shared::Material;
 
 /// An indexed triangle mesh in the object space of its file.
@@ -118,20 +120,39 @@ pub struct MeshMaterial {
 }
 
 /// A mesh file that cannot be imported.
-#[derive(Debug, Clone, PartialEq, Eq)]
+///
+/// Two mesh errors are equal when they say the same thing about the same
+/// file: the cause's text is part of the message.
+#[derive(Debug, Clone)]
 pub struct MeshError {
     /// The file.
     pub path: PathBuf,
     /// What is wrong and where, on one line.
     pub message: String,
+    /// The error behind it (reading the file, the glTF or OBJ parser), if
+    /// any; see [`MeshError::caused_by`].
+    pub source: Option<SharedCause>,
 }
 
 impl MeshError {
     /// An error about `path`.
     pub fn new(path: &Path, message: impl Into<String>) -> MeshError {
-        MeshError { path: path.to_path_buf(), message: message.into() }
+        MeshError { path: path.to_path_buf(), message: message.into(), source: None }
+    }
+
+    /// The same error, caused by `cause` (whose text the message includes).
+    pub fn caused_by(self, cause: impl std::error::Error + Send + Sync + 'static) -> MeshError {
+        MeshError { source: Some(Arc::new(cause)), ..self }
     }
 }
+
+impl PartialEq for MeshError {
+    fn eq(&self, other: &Self) -> bool {
+        (&self.path, &self.message) == (&other.path, &other.message)
+    }
+}
+
+impl Eq for MeshError {}
 
 impl fmt::Display for MeshError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -139,7 +160,25 @@ impl fmt::Display for MeshError {
     }
 }
 
-impl std::error::Error for MeshError {}
+impl std::error::Error for MeshError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.source.as_deref().map(|e| e as _)
+    }
+}
+
+/// `n` as the u32 index of one of a mesh's `what` (vertices, materials),
+/// which both renderers address with 32 bits: an error for a file with more.
+pub(crate) fn index_u32(n: usize, what: &str) -> Result<u32, String> {
+    u32::try_from(n).map_err(|_| format!("more than {} {what}: glint addresses a mesh's {what} with 32 bits", u32::MAX))
+}
+
+/// The index of the first of `adding` vertices appended to a mesh of
+/// `so_far`, when the mesh then still counts its vertices in a u32 (see
+/// [`index_u32`]).
+pub(crate) fn vertex_base(so_far: usize, adding: usize) -> Result<u32, String> {
+    index_u32(so_far.saturating_add(adding), "vertices")?;
+    index_u32(so_far, "vertices")
+}
 
 /// Prints a one-line warning about `path` on stderr.
 pub(crate) fn warn(path: &Path, message: &str) {

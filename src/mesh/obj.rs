@@ -25,13 +25,14 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use glam::{Vec2, Vec3};
 
-use super::{warn, Mesh, MeshError, MeshMaterial};
+use super::{index_u32, vertex_base, warn, Mesh, MeshError, MeshMaterial};
 use crate::shared::Material;
 
 /// Loads the OBJ file at `path` and the MTL files it names (without the
 /// shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
-    let text = std::fs::read(path).map_err(|e| MeshError::new(path, format!("cannot read OBJ file: {e}")))?;
+    let text =
+        std::fs::read(path).map_err(|e| MeshError::new(path, format!("cannot read OBJ file: {e}")).caused_by(e))?;
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let mtl_problems = RefCell::new(Vec::new());
     let directory = path.parent().unwrap_or(Path::new(""));
@@ -67,7 +68,8 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
     if result.is_ok() {
         checked.map_err(|message| MeshError::new(path, message))?;
     }
-    let (models, materials) = result.map_err(|e| MeshError::new(path, format!("line {}: {e}", reader.line())))?;
+    let (models, materials) =
+        result.map_err(|e| MeshError::new(path, format!("line {}: {e}", reader.line())).caused_by(e))?;
     for problem in mtl_problems.into_inner() {
         warn(path, &format!("{problem}; its materials get the default material"));
     }
@@ -75,19 +77,19 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
         Ok(materials) => materials.iter().map(convert_material).collect(),
         Err(_) => Vec::new(),
     };
-    Ok(assemble(models, materials))
+    assemble(models, materials).map_err(|message| MeshError::new(path, message))
 }
 
 /// Appends every tobj model into one mesh.
-fn assemble(models: Vec<tobj::Model>, mut materials: Vec<MeshMaterial>) -> Mesh {
+fn assemble(models: Vec<tobj::Model>, mut materials: Vec<MeshMaterial>) -> Result<Mesh, String> {
     let mut mesh = Mesh::default();
     let any_material = !materials.is_empty() || models.iter().any(|m| m.mesh.material_id.is_some());
     let loaded_materials = materials.len();
     let mut default_material = None;
     for model in models {
         let m = model.mesh;
-        let base = mesh.positions.len() as u32;
         let count = m.positions.len() / 3;
+        let base = vertex_base(mesh.positions.len(), count)?;
         mesh.positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
         // A model without normals or uvs leaves the arrays short: validation drops them
         if m.normals.len() == m.positions.len() && mesh.normals.len() == base as usize {
@@ -99,22 +101,25 @@ fn assemble(models: Vec<tobj::Model>, mut materials: Vec<MeshMaterial>) -> Mesh 
         mesh.triangles.extend(m.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
         if any_material {
             // Faces without a (known) material share one default material
-            let material = match m.material_id {
-                Some(id) if id < loaded_materials => id as u32,
-                _ => *default_material.get_or_insert_with(|| {
+            let material = match (m.material_id, default_material) {
+                (Some(id), _) if id < loaded_materials => index_u32(id, "materials")?,
+                (_, Some(default)) => default,
+                (_, None) => {
                     materials.push(MeshMaterial {
                         name: "default".to_string(),
                         material: Material::default(),
                         texture: None,
                     });
-                    (materials.len() - 1) as u32
-                }),
+                    let default = index_u32(materials.len() - 1, "materials")?;
+                    default_material = Some(default);
+                    default
+                }
             };
             mesh.triangle_materials.resize(mesh.triangles.len(), material);
         }
     }
     mesh.materials = materials;
-    mesh
+    Ok(mesh)
 }
 
 /// Maps an MTL material onto glint's Phong material (see the module docs of [`super`]).

@@ -24,7 +24,8 @@ use super::{Mesh, MeshError};
 
 /// Loads the PLY file at `path` (without the shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
-    let bytes = std::fs::read(path).map_err(|e| MeshError::new(path, format!("cannot read PLY file: {e}")))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| MeshError::new(path, format!("cannot read PLY file: {e}")).caused_by(e))?;
     parse(&bytes).map_err(|message| MeshError::new(path, message))
 }
 
@@ -390,7 +391,8 @@ fn parse_body(elements: &[Element], reader: &mut impl ValueReader, body_len: usi
         // header from exhausting memory: every item takes at least one byte
         // (binary) or one token and a separator (ASCII) per property
         let min_item_bytes = element.properties.len();
-        let reserve = (element.count.min((body_len / min_item_bytes) as u64)) as usize;
+        let most = body_len / min_item_bytes;
+        let reserve = usize::try_from(element.count).map_or(most, |count| count.min(most));
         let locate = |item: u64, property: &str, e: String| {
             format!("element '{}' item {item} of {}, property '{property}': {e}", element.name, element.count)
         };
@@ -412,6 +414,10 @@ fn parse_body(elements: &[Element], reader: &mut impl ValueReader, body_len: usi
                             }
                         }
                     }
+                    #[expect(
+                        clippy::cast_possible_truncation,
+                        reason = "f32 is the storage type (a double property rounds once)"
+                    )]
                     let v = |i: usize| values[i] as f32;
                     let [x, y, z] = layout.position;
                     mesh.positions.push(Vec3::new(v(x), v(y), v(z)));
@@ -450,7 +456,10 @@ fn parse_body(elements: &[Element], reader: &mut impl ValueReader, body_len: usi
                                              {vertex_count} vertices"
                                         ));
                                     }
-                                    polygon.push(index as u32);
+                                    // A whole number (the index type is an integer) below vertex_count <= u32::MAX
+                                    #[expect(clippy::cast_possible_truncation, reason = "exact: see above")]
+                                    let index = index as u32;
+                                    polygon.push(index);
                                 }
 
                                 // Fan-triangulate it
@@ -497,5 +506,9 @@ fn read_count(reader: &mut impl ValueReader, ty: Scalar) -> Result<u64, String> 
     if !(count >= 0.0 && count.fract() == 0.0) {
         return Err(format!("list count {count} is not a non-negative whole number"));
     }
-    Ok(count as u64)
+    // Exact for the integer count types; a float one past u64 saturates,
+    // and the list then runs past the end of the body (an error)
+    #[expect(clippy::cast_possible_truncation, reason = "a whole number; see above")]
+    let count = count as u64;
+    Ok(count)
 }

@@ -36,11 +36,21 @@ pub struct RenderOptions {
     pub max_depth: Option<u32>,
 }
 
+/// `n`, the length of one of the record lists being built (or an index
+/// into one), as the u32 both renderers index them with.
+///
+/// # Panics
+/// When a list outgrows u32, which takes more than 2^32 records of at least
+/// 16 bytes (over 64 GiB in one list): such a scene cannot be indexed.
+fn index(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or_else(|_| panic!("a scene's record lists are indexed by u32; this one has {n} entries"))
+}
+
 /// The GPU record of a placed primitive, appending its shape data.
 fn primitive(o: &Object, shape_data: &mut Vec<Vec4>) -> PrimitiveRecord {
     let object_from_world = o.world_from_object.inverse();
     let n = normal_from_object(&object_from_world).as_mat3();
-    let data_offset = shape_data.len() as u32;
+    let data_offset = index(shape_data.len());
     shape_data.extend(o.shape.data());
     PrimitiveRecord {
         object_from_world: object_from_world.as_mat4(),
@@ -80,7 +90,7 @@ fn csg_bounds(node: &CsgNode) -> Option<Aabb> {
 fn csg_postfix<'s>(node: &'s CsgNode, first_leaf: u32, leaves: &mut Vec<&'s Object>, ops: &mut Vec<(u32, u32)>) {
     match node {
         CsgNode::Leaf(o) => {
-            ops.push((CSG_LEAF, first_leaf + leaves.len() as u32));
+            ops.push((CSG_LEAF, first_leaf + index(leaves.len())));
             leaves.push(o);
         }
         CsgNode::Node { op, children } => {
@@ -186,13 +196,13 @@ impl SceneData {
             let bounds = object_bounds(&o.shape).map(|b| world_bounds(&b, &o.world_from_object));
             by_kind[o.shape.kind() as usize].push((primitive(o, &mut shape_data), bounds));
         }
-        let top_level = (scene.objects.len() + scene.csg.len() + scene.instances.len()) as u32;
+        let top_level = index(scene.objects.len() + scene.csg.len() + scene.instances.len());
         let mut leaves: Vec<&Object> = Vec::new();
         for tree in &scene.csg {
             // Each CSG root's program, with its leaves numbered after the roots
             let mut ops = Vec::new();
             csg_postfix(&tree.root, top_level, &mut leaves, &mut ops);
-            let data_offset = shape_data.len() as u32;
+            let data_offset = index(shape_data.len());
             program::encode(&ops, &mut shape_data);
             let root = PrimitiveRecord {
                 object_from_world: Mat4::IDENTITY,
@@ -218,9 +228,9 @@ impl SceneData {
             let boxes: Vec<Aabb> =
                 mesh.triangles.iter().map(|t| Aabb::from_points(&t.map(|i| mesh.positions[i as usize]))).collect();
             let bvh = Bvh::new(&boxes);
-            let node_base = bvh_nodes.len() as u32;
-            let tri_base = mesh_triangles.len() as u32;
-            let vertex_base = (mesh_vertices.len() / 2) as u32;
+            let node_base = index(bvh_nodes.len());
+            let tri_base = index(mesh_triangles.len());
+            let vertex_base = index(mesh_vertices.len() / 2);
             bvh_nodes.extend_from_slice(&bvh.nodes);
             for (i, p) in mesh.positions.iter().enumerate() {
                 let uv = mesh.uvs.get(i).copied().unwrap_or_default();
@@ -265,7 +275,7 @@ impl SceneData {
         let mut kind_bounded = [0u32; KIND_SLOTS];
         let mut kind_bvh = [0u32; KIND_SLOTS];
         for (k, records) in by_kind.iter().enumerate() {
-            kind_start[k] = primitives.len() as u32;
+            kind_start[k] = index(primitives.len());
             // A kind with only a few bounded primitives is cheaper to loop
             // over; CSG trees are dear enough that even one is worth its box
             // test (a mesh instance's walk starts with its mesh's box anyway)
@@ -275,10 +285,10 @@ impl SceneData {
                 records.iter().partition(|r| r.1.is_some() && !few);
             let boxes: Vec<Aabb> = bounded.iter().filter_map(|r| r.1).collect();
             let bvh = Bvh::new(&boxes);
-            kind_bvh[k] = bvh_nodes.len() as u32;
+            kind_bvh[k] = index(bvh_nodes.len());
             bvh_nodes.extend_from_slice(&bvh.nodes);
             primitives.extend(bvh.order.iter().map(|&i| bounded[i as usize].0));
-            kind_bounded[k] = primitives.len() as u32;
+            kind_bounded[k] = index(primitives.len());
             primitives.extend(unbounded.iter().map(|r| r.0));
         }
         let quads = |a: &[u32; KIND_SLOTS]| std::array::from_fn(|i| UVec4::from_slice(&a[4 * i..4 * i + 4]));
@@ -286,7 +296,7 @@ impl SceneData {
             background: scene.render.background.extend(0.0),
             ambient_light: scene.render.ambient_light.extend(0.0),
             num_primitives: top_level,
-            num_lights: scene.lights.len() as u32,
+            num_lights: index(scene.lights.len()),
             min_weight: scene.render.min_weight,
             _pad: 0,
             kind_start: quads(&kind_start),
@@ -347,7 +357,7 @@ impl SceneData {
     /// The kinds whose top-level primitives have a BVH (the others are
     /// tested in plain loops), sorted.
     pub fn walked_kinds(&self) -> Vec<u32> {
-        (0..KIND_SLOTS as u32)
+        (0..index(KIND_SLOTS))
             .filter(|&k| {
                 let (start, bounded, _, _) = kind_range(&self.scene, k);
                 bounded > start

@@ -174,11 +174,8 @@ impl Scene {
 
     /// Reads, parses and validates the scene file at `path`.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let source = std::fs::read_to_string(path).map_err(|e| SceneError {
-            path: path.to_path_buf(),
-            location: None,
-            message: format!("cannot read scene file: {e}"),
-        })?;
+        let source = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::at(path, "", None, format!("cannot read scene file: {e}")).caused_by(e))?;
         Scene::parse(path, &source)
     }
 
@@ -186,7 +183,7 @@ impl Scene {
     pub fn parse(path: &Path, source: &str) -> Result<Scene, SceneError> {
         let file: format::SceneFile = toml::from_str(source).map_err(|e| {
             let message = e.message().trim().replace('\n', " ");
-            SceneError::at(path, source, e.span().map(|s| s.start), message)
+            SceneError::at(path, source, e.span().map(|s| s.start), message).caused_by(e)
         })?;
         validate::validate(path, source, file)
     }

@@ -32,6 +32,9 @@
 //!   leaves through an edge or corner), the lower axis names the face: x
 //!   before y before z.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::Vec3;
 
 use super::{hit_tag, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};

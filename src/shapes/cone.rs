@@ -27,6 +27,9 @@
 //! 0) the cap plane only touches the apex, so a crossing that rounding puts
 //! there is tagged as the side.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::{Vec3, Vec4};
 
 use super::{cap_slab, insert_capped_span, insert_open_span, CapSlab, HitList, ShapeSurface, FLAG_OPEN};

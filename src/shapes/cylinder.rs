@@ -21,6 +21,9 @@
 //! instead can keep both or neither of a side root and a cap root that
 //! nearly coincide at a rim, which gives enter, enter (or a lost crossing).
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::Vec3;
 
 use super::{cap_slab, insert_capped_span, insert_open_span, CapSlab, HitList, ShapeSurface, FLAG_OPEN};

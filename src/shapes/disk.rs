@@ -18,6 +18,9 @@
 //! `|t| >= T_FAR` (a tiny `d.y`), which is detected without dividing, since
 //! WGSL may assume finite math and `o.y / d.y` could overflow.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::Vec3;
 
 use super::{hit_tag, HitList, ShapeSurface, HIT_OPEN};

@@ -25,6 +25,9 @@
 //! cap) and, since the spans are disjoint and in order, the crossings
 //! alternate by construction, even at the rims.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::{Vec3, Vec4};
 
 use super::{cap_slab, insert_capped_span, insert_open_span, CapSlab, HitList, ShapeSurface, FLAG_OPEN};

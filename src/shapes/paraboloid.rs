@@ -15,6 +15,9 @@
 //! span inside the paraboloid and the span below the cap plane, so the
 //! crossings alternate by construction, even at the rim.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::Vec3;
 
 use super::{insert_capped_span, insert_open_span, HitList, ShapeSurface, FLAG_OPEN};

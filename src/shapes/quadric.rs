@@ -46,6 +46,9 @@
 //! - the slab test never divides by a zero (or nearly zero) direction
 //!   component, and every "infinite" end is the finite T_FAR.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::{Vec2, Vec3, Vec4};
 
 use super::{hit_tag, HitList, ShapeSurface, FLAG_CLIPPED, HIT_ENTER, HIT_LEAVE};

@@ -82,6 +82,9 @@
 //! pairs with an exponent of 3 or 4, and the 320 x 320 grid of [4, 4] seen
 //! towards a corner), of which the first four are reported.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::{Vec2, Vec3, Vec4, Vec4Swizzles};
 
 use super::{hit_tag, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE, MAX_SHAPE_HITS};

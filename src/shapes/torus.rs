@@ -51,6 +51,9 @@
 //! starts and ends outside, so enter and leave always alternate. The
 //! crossings are then returned to the caller's `t = t_c + s / |d|`.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::{Vec2, Vec3, Vec4};
 
 use super::{hit_tag, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};

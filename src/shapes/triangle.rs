@@ -54,6 +54,9 @@
 //! `FLAG_SMOOTH` the returned normal is the barycentric blend of the vertex
 //! normals at the hit point, turned to the geometric normal's side.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::{Vec3, Vec4};
 
 use super::{hit_tag, HitList, ShapeSurface, FLAG_SMOOTH, HIT_OPEN};

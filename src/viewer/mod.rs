@@ -110,15 +110,16 @@ pub struct ViewOptions {
 }
 
 /// The one-line error for a machine without a display.
-fn no_display(e: &winit::error::EventLoopError) -> Error {
+fn no_display(e: winit::error::EventLoopError) -> Error {
     let set = |v: &str| std::env::var_os(v).is_some_and(|s| !s.is_empty());
     if !set("DISPLAY") && !set("WAYLAND_DISPLAY") && !set("WAYLAND_SOCKET") {
-        Error::Usage(
-            "glint view needs a display, and neither DISPLAY nor WAYLAND_DISPLAY is set (run it in a desktop session, or under Xvfb)".into(),
+        Error::usage_caused(
+            "glint view needs a display, and neither DISPLAY nor WAYLAND_DISPLAY is set (run it in a desktop session, or under Xvfb)",
+            e,
         )
     } else {
         let shown = std::env::var("DISPLAY").or_else(|_| std::env::var("WAYLAND_DISPLAY")).unwrap_or_default();
-        Error::Usage(format!("glint view cannot open a window on display {shown:?}: {e}"))
+        Error::usage_caused(format!("glint view cannot open a window on display {shown:?}: {e}"), e)
     }
 }
 
@@ -134,9 +135,9 @@ pub fn run(options: ViewOptions) -> Result<i32, Error> {
     if scene.meshes.iter().any(|m| m.file.is_some()) {
         watcher = Watcher::new(scene.files());
     }
-    let event_loop = EventLoop::new().map_err(|e| no_display(&e))?;
+    let event_loop = EventLoop::new().map_err(no_display)?;
     let mut app = App { options, scene: Some((scene, watcher)), viewer: None, outcome: Ok(0), started };
-    event_loop.run_app(&mut app).map_err(|e| Error::Gpu(format!("the window's event loop failed: {e}")))?;
+    event_loop.run_app(&mut app).map_err(|e| Error::gpu_caused(format!("the window's event loop failed: {e}"), e))?;
     app.outcome
 }
 
@@ -386,7 +387,7 @@ impl Viewer {
             if self.frames_drawn > 1 {
                 self.motion_secs.push(dt);
             }
-            if self.motion_secs.len() as u32 >= n {
+            if self.motion_secs.len() >= n as usize {
                 return Ok(self.finish_motion());
             }
             self.input.controller.camera = camera::orbit(&self.input.controller.camera, 0.02, 0.0);
@@ -498,17 +499,14 @@ mod tests {
 
     #[test]
     fn screenshots_never_overwrite() {
-        let dir = std::env::temp_dir().join(format!("glint-view-shot-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::testing::Scratch::new("view-shot");
         let scene = Path::new("scenes/showcase.toml");
-        let first = screenshot_path(scene, &dir);
+        let first = screenshot_path(scene, dir.path());
         assert_eq!(first, dir.join("showcase-view.png"));
         std::fs::write(&first, b"x").unwrap();
-        let second = screenshot_path(scene, &dir);
+        let second = screenshot_path(scene, dir.path());
         assert_eq!(second, dir.join("showcase-view-1.png"));
         std::fs::write(&second, b"x").unwrap();
-        assert_eq!(screenshot_path(scene, &dir), dir.join("showcase-view-2.png"));
-        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(screenshot_path(scene, dir.path()), dir.join("showcase-view-2.png"));
     }
 }

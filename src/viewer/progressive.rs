@@ -76,6 +76,7 @@ impl SampleOrder {
     }
 
     /// How many passes refine the image.
+    #[expect(clippy::cast_possible_truncation, reason = "the order is a permutation of 0..spp, spp a u32")]
     pub fn len(&self) -> u32 {
         self.order.len() as u32
     }
@@ -107,6 +108,7 @@ impl BandPlanner {
     /// so a pass always advances. Before any measurement, 8 rows.
     pub fn next_rows(&self, row: u32, height: u32, spent: f64) -> u32 {
         let left = height.saturating_sub(row);
+        #[expect(clippy::cast_possible_truncation, reason = "clamped to u32's range first (a NaN becomes 0)")]
         let rows = match self.secs_per_row {
             None => 8,
             Some(r) => ((self.budget_secs - spent) / r.max(1e-9)).floor().clamp(0.0, u32::MAX as f64) as u32,
@@ -153,7 +155,12 @@ pub fn next_divisor(d: u32, secs: f64, budget_secs: f64, width: u32, height: u32
     } else {
         d as f64
     };
-    (next as u32).clamp(1, most)
+    #[expect(
+        clippy::cast_possible_truncation,
+        reason = "a whole number of at most 2 d: `as` saturates, the clamp bounds it"
+    )]
+    let next = next as u32;
+    next.clamp(1, most)
 }
 
 /// The viewer's progress through the passes of its image.

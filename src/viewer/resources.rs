@@ -60,14 +60,16 @@ impl Resources {
             .with_title("glint view")
             .with_inner_size(winit::dpi::PhysicalSize::new(width, height));
         let window = Arc::new(
-            event_loop.create_window(attributes).map_err(|e| Error::Usage(format!("cannot open a window: {e}")))?,
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| Error::usage_caused(format!("cannot open a window: {e}"), e))?,
         );
         let gpu = context::acquire_for_window(Box::new(event_loop.owned_display_handle()), window.clone())?;
 
         // Configure the surface: a plain 8-bit format, no vsync wait
         let caps = gpu.surface.get_capabilities(&gpu.adapter);
-        let format = display::choose_format(&caps.formats)
-            .ok_or_else(|| Error::Gpu("the window's surface offers no format".into()))?;
+        let format =
+            display::choose_format(&caps.formats).ok_or_else(|| Error::gpu("the window's surface offers no format"))?;
         let inner = window.inner_size();
         let size = (inner.width.max(1), inner.height.max(1));
         let config = wgpu::SurfaceConfiguration {
@@ -185,7 +187,7 @@ impl Resources {
         self.device()
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
-            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))
+            .map_err(|e| Error::gpu_caused(format!("waiting for the device: {e}"), e))
     }
 
     /// Draws the sums (or the preview) of `progress` to the window; a frame
@@ -220,7 +222,7 @@ impl Resources {
     /// `progress`, as `gpu::renderer::render` divides them.
     pub(super) fn image(&self, progress: &Progress) -> Result<Image, Error> {
         if progress.passes == 0 {
-            return Err(Error::Usage("nothing to save yet: the first pass is still being traced".into()));
+            return Err(Error::usage("nothing to save yet: the first pass is still being traced"));
         }
         let (w, h) = progress.size;
         let bytes = w as u64 * h as u64 * 16;
@@ -236,7 +238,7 @@ impl Resources {
         map_read(self.device(), &readback)?;
         let mut pixels = Vec::with_capacity((w * h) as usize);
         {
-            let view = readback.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("{e}")))?;
+            let view = readback.slice(..).get_mapped_range().map_err(|e| Error::gpu_caused(e.to_string(), e))?;
             let sums: &[[f32; 4]] = bytemuck::cast_slice(&view);
             for y in 0..h {
                 let count = progress.passes + (y < progress.row) as u32;

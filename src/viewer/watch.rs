@@ -76,9 +76,7 @@ mod tests {
 
     #[test]
     fn edits_renames_and_removals_are_seen() {
-        let dir = std::env::temp_dir().join(format!("glint-watch-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::testing::Scratch::new("watch");
         let file = dir.join("scene.toml");
         std::fs::write(&file, "a = 1\n").unwrap();
         let mut w = Watcher::new(vec![file.clone()]);
@@ -110,6 +108,5 @@ mod tests {
         std::fs::write(&file, "a = 1000\n").unwrap();
         assert!(!w2.poll(now), "not due yet");
         assert!(w2.poll(Instant::now() + 2 * POLL_INTERVAL));
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

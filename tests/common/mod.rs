@@ -1,12 +1,14 @@
-//! Shared test set-up: one device and pipeline per test binary, and the
-//! GPU-test policy (skip with a message when there is no Vulkan adapter,
-//! fail instead when GLINT_REQUIRE_GPU=1, as CI sets it).
+//! Shared test set-up: one device and pipeline per test binary (acquired
+//! by the GPU-test policy of `glint::testing::acquire_gpu`: skip with a
+//! message when there is no Vulkan adapter, fail instead when
+//! GLINT_REQUIRE_GPU=1, as CI sets it), and scene helpers. Seeded random
+//! streams, scratch folders and f64 oracles are in `glint::testing`.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 
-use glint::gpu::context::{self, GpuContext};
+use glint::gpu::context::GpuContext;
 use glint::gpu::ray_batch::RayBatch;
 use glint::gpu::renderer::GpuRenderer;
 use glint::image::Image;
@@ -21,30 +23,11 @@ pub struct Gpu {
     pub ctx: GpuContext,
 }
 
-fn require_gpu() -> bool {
-    std::env::var("GLINT_REQUIRE_GPU").is_ok_and(|v| v == "1")
-}
-
 /// The shared GPU, or `None` (after printing why) when there is no adapter
 /// and the GPU is not required. Panics when it is required but missing.
 pub fn gpu() -> Option<&'static Gpu> {
     static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
-    let gpu = GPU.get_or_init(|| {
-        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-            // Silence Mesa's loader warning (see src/main.rs)
-            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-        }
-        match context::acquire() {
-            Ok(ctx) => {
-                eprintln!("GPU tests run on {}", context::describe(&ctx.info));
-                Some(Gpu { ctx })
-            }
-            Err(e) => {
-                assert!(!require_gpu(), "GLINT_REQUIRE_GPU=1 but no GPU: {e}");
-                None
-            }
-        }
-    });
+    let gpu = GPU.get_or_init(|| glint::testing::acquire_gpu().map(|ctx| Gpu { ctx }));
     if gpu.is_none() {
         eprintln!("SKIPPED: no Vulkan adapter (set GLINT_REQUIRE_GPU=1 to make this a failure)");
     }

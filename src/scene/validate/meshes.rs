@@ -54,19 +54,21 @@ pub(super) fn validate_mesh(
         }
         (None, Some(g)) => {
             let triangles = match &o.triangles {
-                Some(t) if (1..=MAX_GENERATED_TRIANGLES).contains(t.get_ref()) => *t.get_ref() as usize,
-                Some(t) => {
-                    return ctx.err(
-                        t.span(),
-                        format!(
-                            "{label}: triangles must be between 1 and {MAX_GENERATED_TRIANGLES}, not {}",
-                            t.get_ref()
-                        ),
-                    )
-                }
+                Some(t) => match usize::try_from(*t.get_ref()) {
+                    Ok(n) if (1..=MAX_GENERATED_TRIANGLES).contains(t.get_ref()) => n,
+                    _ => {
+                        return ctx.err(
+                            t.span(),
+                            format!(
+                                "{label}: triangles must be between 1 and {MAX_GENERATED_TRIANGLES}, not {}",
+                                t.get_ref()
+                            ),
+                        )
+                    }
+                },
                 None => 10_000,
             };
-            let bump = ctx.number(&o.bump, "bump", 0.0, 0.0, 0.5)? as f32;
+            let bump = ctx.number_f32(&o.bump, "bump", 0.0, 0.0, 0.5)?;
             if o.bump.is_some() && g.get_ref() != "sphere" {
                 return ctx.err(
                     o.bump.as_ref().map(|b| b.span()).unwrap_or(g.span()),
@@ -99,17 +101,17 @@ pub(super) fn validate_mesh(
             let (mesh, file) = match source {
                 MeshSource::File(path, span) => match crate::mesh::load(&path) {
                     Ok(m) => (m, Some(path)),
-                    Err(e) => return ctx.err(span, format!("{label}: {e}")),
+                    Err(e) => return ctx.err(span, format!("{label}: {e}")).map_err(|err| err.caused_by(e)),
                 },
                 MeshSource::Generated(kind, n, bump) => (generated_mesh(kind, n, bump), None),
             };
             if mesh.dropped_degenerate > 0 {
                 eprintln!("{label}: dropped {} degenerate triangles of {key}", mesh.dropped_degenerate);
             }
-            let material_base = mats.list.len() as u32;
+            let material_base = ctx.index(mats.list.len(), obj.span(), "materials")?;
             mats.list.extend(mesh.materials.iter().map(|m| m.material));
+            let i = ctx.index(placed.meshes.len(), obj.span(), "meshes")?;
             placed.meshes.push(SceneMesh { source: key.clone(), file, mesh: std::sync::Arc::new(mesh), material_base });
-            let i = (placed.meshes.len() - 1) as u32;
             placed.mesh_index.insert(key, i);
             i
         }
@@ -146,12 +148,17 @@ fn generated_mesh(kind: Generator, n: usize, bump: f32) -> crate::mesh::Mesh {
         Generator::Sphere => generate::uv_sphere_with_triangles(n, bump),
         Generator::Torus => {
             // 2 * major * minor triangles with major = 3 minor
+            #[expect(clippy::cast_possible_truncation, reason = "n <= MAX_GENERATED_TRIANGLES: the root is below 3000")]
             let minor = ((n as f64 / 6.0).sqrt().round() as u32).max(3);
             generate::torus(3 * minor, minor, 1.0, 0.35)
         }
         Generator::HeightField => {
             // 2 (k - 1)^2 triangles on a k x k grid
             // 2 k^2 triangles on k x k cells
+            #[expect(
+                clippy::cast_possible_truncation,
+                reason = "n <= MAX_GENERATED_TRIANGLES: the root is at most 5000"
+            )]
             let k = ((n as f64 / 2.0).sqrt().round() as u32).max(1);
             generate::height_field(k, 1)
         }

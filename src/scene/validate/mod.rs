@@ -41,6 +41,12 @@ impl Ctx<'_> {
         Err(SceneError::at(self.path, self.source, Some(span.start), message))
     }
 
+    /// `n` as a u32 record index, or an error at `span` when the scene
+    /// holds more `what` than a u32 counts.
+    fn index(&self, n: usize, span: std::ops::Range<usize>, what: &str) -> Result<u32, SceneError> {
+        u32::try_from(n).or_else(|_| self.err(span, format!("the scene has more {what} than glint can index (2^32)")))
+    }
+
     fn finite3(&self, v: &Spanned<[f64; 3]>, what: &str) -> Result<DVec3, SceneError> {
         let d = DVec3::from(*v.get_ref());
         if !d.is_finite() {
@@ -67,6 +73,21 @@ impl Ctx<'_> {
         }
         Ok(x)
     }
+
+    /// [`Ctx::number`] rounded once to the f32 the scene stores. The range
+    /// is checked on the value as written; one past f32's range (only an
+    /// unbounded key allows it) becomes infinite.
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the storage type; the range is checked in f64 first")]
+    fn number_f32(
+        &self,
+        v: &Option<Spanned<f64>>,
+        what: &str,
+        default: f64,
+        lo: f64,
+        hi: f64,
+    ) -> Result<f32, SceneError> {
+        self.number(v, what, default, lo, hi).map(|x| x as f32)
+    }
 }
 
 /// Validates a parsed scene file.
@@ -82,7 +103,7 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
     let mut by_name = HashMap::new();
     for (name, desc) in &file.material {
         let m = validate_material(&ctx, desc.get_ref())?;
-        by_name.insert(name.clone(), materials.len() as u32);
+        by_name.insert(name.clone(), ctx.index(materials.len(), desc.span(), "materials")?);
         materials.push(m);
     }
 

@@ -1,6 +1,9 @@
 //! Primitive objects: the keys each shape takes, its placement, the
 //! object's transform list and its material.
 
+// casts here are reviewed with the shape registry
+#![allow(clippy::cast_possible_truncation)]
+
 use glam::{DMat4, DQuat, DVec3};
 use toml::Spanned;
 

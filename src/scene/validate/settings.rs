@@ -53,10 +53,10 @@ pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, Sce
         match v {
             Some(s) => {
                 let x = *s.get_ref();
-                if x < 1 || x > MAX_IMAGE_SIDE as i64 {
-                    return ctx.err(s.span(), format!("{what} must be between 1 and {MAX_IMAGE_SIDE} pixels, not {x}"));
+                match u32::try_from(x) {
+                    Ok(side) if (1..=MAX_IMAGE_SIDE).contains(&side) => Ok(side),
+                    _ => ctx.err(s.span(), format!("{what} must be between 1 and {MAX_IMAGE_SIDE} pixels, not {x}")),
                 }
-                Ok(x as u32)
             }
             None => Ok(default),
         }
@@ -79,15 +79,17 @@ pub(super) fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSetti
     };
     if let Some(d) = &r.max_depth {
         let x = *d.get_ref();
-        if x < 1 || x > MAX_TRACE_DEPTH as i64 {
-            return ctx.err(
-                d.span(),
-                format!("render.max_depth must be between 1 and {MAX_TRACE_DEPTH} (the GPU ray stack holds {MAX_TRACE_DEPTH}), not {x}"),
-            );
+        match u32::try_from(x) {
+            Ok(depth) if (1..=MAX_TRACE_DEPTH).contains(&depth) => settings.max_depth = depth,
+            _ => {
+                return ctx.err(
+                    d.span(),
+                    format!("render.max_depth must be between 1 and {MAX_TRACE_DEPTH} (the GPU ray stack holds {MAX_TRACE_DEPTH}), not {x}"),
+                )
+            }
         }
-        settings.max_depth = x as u32;
     }
-    settings.min_weight = ctx.number(&r.min_weight, "render.min_weight", settings.min_weight as f64, 0.0, 1.0)? as f32;
+    settings.min_weight = ctx.number_f32(&r.min_weight, "render.min_weight", settings.min_weight as f64, 0.0, 1.0)?;
     if let Some(c) = &r.background {
         settings.background = ctx.color(c, "render.background")?;
     }
@@ -103,8 +105,8 @@ pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Li
         Some(c) => ctx.color(c, "light.color")?,
         None => Vec3::ONE,
     };
-    let intensity = ctx.number(&l.intensity, "light.intensity", 1.0, 0.0, f64::INFINITY)?;
-    let radiance = color * intensity as f32;
+    let intensity = ctx.number_f32(&l.intensity, "light.intensity", 1.0, 0.0, f64::INFINITY)?;
+    let radiance = color * intensity;
     let kind = match &l.kind {
         Some(k) => match k.get_ref().as_str() {
             "point" | "directional" => k.get_ref().as_str(),
@@ -156,12 +158,12 @@ pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material,
             Some(c) => ctx.color(c, "material color")?,
             None => d.color,
         },
-        ambient: ctx.number(&m.ambient, "ambient", d.ambient as f64, 0.0, inf)? as f32,
-        diffuse: ctx.number(&m.diffuse, "diffuse", d.diffuse as f64, 0.0, inf)? as f32,
-        specular: ctx.number(&m.specular, "specular", d.specular as f64, 0.0, inf)? as f32,
-        shininess: ctx.number(&m.shininess, "shininess", d.shininess as f64, 0.0, 1e6)? as f32,
-        reflection: ctx.number(&m.reflection, "reflection", d.reflection as f64, 0.0, 1.0)? as f32,
-        transparency: ctx.number(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)? as f32,
-        ior: ctx.number(&m.ior, "ior", d.ior as f64, 0.01, 100.0)? as f32,
+        ambient: ctx.number_f32(&m.ambient, "ambient", d.ambient as f64, 0.0, inf)?,
+        diffuse: ctx.number_f32(&m.diffuse, "diffuse", d.diffuse as f64, 0.0, inf)?,
+        specular: ctx.number_f32(&m.specular, "specular", d.specular as f64, 0.0, inf)?,
+        shininess: ctx.number_f32(&m.shininess, "shininess", d.shininess as f64, 0.0, 1e6)?,
+        reflection: ctx.number_f32(&m.reflection, "reflection", d.reflection as f64, 0.0, 1.0)?,
+        transparency: ctx.number_f32(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)?,
+        ior: ctx.number_f32(&m.ior, "ior", d.ior as f64, 0.01, 100.0)?,
     })
 }
