@@ -197,7 +197,7 @@ fn bench(args: &BenchArgs) -> Result<i32, Error> {
     }
     for &n in &args.triangles {
         if !(1..=10_000_000).contains(&n) {
-            return Err(Error::Usage(format!("--triangles must be between 1 and 10000000, not {n}")));
+            return Err(Error::usage(format!("--triangles must be between 1 and 10000000, not {n}")));
         }
     }
     let options = render_options(&SizeArgs {
@@ -258,7 +258,7 @@ fn bench_scenes(args: &BenchArgs, scenes: &[PathBuf]) -> Result<i32, Error> {
     let paths: Vec<PathBuf> = if scenes.is_empty() {
         let dir = Path::new("scenes");
         let entries = std::fs::read_dir(dir)
-            .map_err(|e| Error::Usage(format!("--scenes with no file reads ./scenes, which cannot be read: {e}")))?;
+            .map_err(|e| Error::usage(format!("--scenes with no file reads ./scenes, which cannot be read: {e}")))?;
         let mut v: Vec<PathBuf> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "toml"))
@@ -269,7 +269,7 @@ fn bench_scenes(args: &BenchArgs, scenes: &[PathBuf]) -> Result<i32, Error> {
         scenes.to_vec()
     };
     if !(1..=100).contains(&args.repeat) {
-        return Err(Error::Usage(format!("--repeat must be between 1 and 100, not {}", args.repeat)));
+        return Err(Error::usage(format!("--repeat must be between 1 and 100, not {}", args.repeat)));
     }
     let options = render_options(&SizeArgs { width: args.width, height: args.height, spp: None, max_depth: None })?;
     let size = (options.width, options.height);
@@ -352,7 +352,7 @@ fn bench_scenes(args: &BenchArgs, scenes: &[PathBuf]) -> Result<i32, Error> {
 /// Checks the flags and turns them into render options.
 pub fn render_options(size: &SizeArgs) -> Result<RenderOptions, Error> {
     let check = |v: Option<u32>, flag: &str, max: u32| match v {
-        Some(x) if x < 1 || x > max => Err(Error::Usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
+        Some(x) if x < 1 || x > max => Err(Error::usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
         _ => Ok(v),
     };
     Ok(RenderOptions {
@@ -375,11 +375,11 @@ pub fn default_output(scene: &Path) -> PathBuf {
 fn check_png_path(path: &Path) -> Result<(), Error> {
     let ok = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if !ok {
-        return Err(Error::Usage(format!("{}: output must be a .png file", path.display())));
+        return Err(Error::usage(format!("{}: output must be a .png file", path.display())));
     }
     match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => {
-            Err(Error::Usage(format!("{}: folder {} does not exist", path.display(), dir.display())))
+            Err(Error::usage(format!("{}: folder {} does not exist", path.display(), dir.display())))
         }
         _ => Ok(()),
     }
@@ -574,7 +574,7 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
 
 fn view(args: ViewArgs) -> Result<i32, Error> {
     let check = |v: Option<u32>, flag: &str, max: u32| match v {
-        Some(x) if x < 1 || x > max => Err(Error::Usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
+        Some(x) if x < 1 || x > max => Err(Error::usage(format!("--{flag} must be between 1 and {max}, not {x}"))),
         _ => Ok(v),
     };
     check(args.width, "width", MAX_IMAGE_SIDE)?;

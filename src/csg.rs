@@ -185,8 +185,8 @@ pub fn csg_combine(s: &mut CsgStack, a: usize, b: usize, op: u32) {
     while ia < na || ib < nb {
         // Take the next boundary of either list (a point is inside a list
         // after an even boundary)
-        let i_a = a * CSG_SLOTS + ia.min(CSG_SLOTS as u32 - 1) as usize;
-        let i_b = b * CSG_SLOTS + ib.min(CSG_SLOTS as u32 - 1) as usize;
+        let i_a = a * CSG_SLOTS + ia.min(CSG_LAST_SLOT) as usize;
+        let i_b = b * CSG_SLOTS + ib.min(CSG_LAST_SLOT) as usize;
         let from_a = ib >= nb || (ia < na && s.t[i_a] <= s.t[i_b]);
         let i;
         let mut tag;
@@ -251,9 +251,17 @@ pub fn csg_first_boundary(s: &CsgStack, list: usize) -> Hit {
     Hit { t: T_FAR, prim: NO_PRIMITIVE, tag: 0 }
 }
 
+/// The last slot of a list, as the WGSL twin clamps to it.
+#[expect(clippy::cast_possible_truncation, reason = "CSG_SLOTS is a small constant")]
+const CSG_LAST_SLOT: u32 = CSG_SLOTS as u32 - 1;
+
 /// Runs the postfix program of CSG root `root` (see [`program`]) on the
 /// stack of interval lists: the nearest surface of the tree along `ray`.
 /// `primitives` holds the tree's leaves and `shape_data` its program.
+#[expect(
+    clippy::cast_possible_truncation,
+    reason = "the program's words are whole numbers below 2^24, written as f32 by program::encode"
+)]
 pub fn intersect_csg(primitives: &[PrimitiveRecord], shape_data: &[Vec4], root: &PrimitiveRecord, ray: &Ray) -> Hit {
     let base = root.data_offset as usize;
     let n = shape_data[base].x as u32;
@@ -386,6 +394,10 @@ pub mod program {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
+)]
 mod tests {
     use super::*;
     use crate::shapes::hit_tag;

@@ -27,6 +27,8 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     // Foundations
     ("math",     &[], &[]),
     ("sampling", &[], &[]),
+    // Test support: seeded streams, scratch folders, f64 oracles
+    ("testing",  &["sampling"], &[]),
     ("error",    &[], &[]),
     ("image",    &["error"], &[]),
     // The records both renderers read
@@ -35,7 +37,7 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     // located errors); their tests draw seeded rays
     ("shapes",   &["shared", "math", "error"], &["sampling"]),
     // Aggregates of shapes
-    ("bvh",      &["shapes", "shared", "math", "sampling", "error"], &[]),
+    ("bvh",      &["shapes", "shared", "math", "sampling", "error"], &["testing"]),
     ("csg",      &["shapes", "shared", "math", "sampling", "error"], &[]),
     // Mesh importers and generators
     ("mesh",     &["shared", "math", "error"], &[]),
@@ -43,7 +45,7 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     ("scene",    &["shared", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling"], &[]),
     // The two renderers, which never import each other
     ("cpu",      &["scene", "shared", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling", "image"], &[]),
-    ("gpu",      &["scene", "shared", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling", "image"], &[]),
+    ("gpu",      &["scene", "shared", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling", "image", "testing"], &[]),
     // Image comparison
     ("compare",  &["image"], &[]),
     // The top: the viewer, the benchmark, the binary and the crate root

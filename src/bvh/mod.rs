@@ -52,6 +52,10 @@ pub const BVH_MAX_LEAF_SIZE: usize = 4;
 /// most one pending far child per interior node on the current path.
 pub const BVH_STACK_SIZE: usize = 32;
 
+/// The most boxes one BVH is built over: its `2n - 1` nodes and its items
+/// are indexed by u32 (see [`build_with`]).
+pub const BVH_MAX_ITEMS: usize = 1 << 31;
+
 /// Cost of traversing one interior node in the surface area heuristic,
 /// relative to [`SAH_INTERSECT_COST`].
 pub const SAH_TRAVERSAL_COST: f32 = 1.0;
@@ -93,6 +97,7 @@ impl Bvh {
     /// box's area relative to the root's (the probability that a random ray
     /// through the root meets it). 0 for an empty BVH; when the root box has
     /// no area (every box on one line), each node is weighted 1.
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the cost's type; the sum is taken in f64 for accuracy")]
     pub fn sah_cost(&self) -> f32 {
         let Some(root) = self.nodes.first() else {
             return 0.0;
@@ -133,40 +138,10 @@ impl Bvh {
 pub(crate) mod testing {
     use super::Aabb;
     use crate::math::NO_HIT;
-    use crate::sampling::{hash_to_unit, pcg_hash};
     use glam::Vec3;
 
-    /// A PCG-hash stream.
-    pub struct Rng(pub u32);
-
-    impl Rng {
-        /// Uniform in [0, 1).
-        pub fn unit(&mut self) -> f32 {
-            self.0 = pcg_hash(self.0);
-            hash_to_unit(self.0)
-        }
-
-        /// Uniform in [lo, hi).
-        pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-            lo + (hi - lo) * self.unit()
-        }
-
-        /// Uniform in the cube [-s, s]^3.
-        pub fn in_cube(&mut self, s: f32) -> Vec3 {
-            Vec3::new(self.range(-s, s), self.range(-s, s), self.range(-s, s))
-        }
-
-        /// A uniform unit direction.
-        pub fn direction(&mut self) -> Vec3 {
-            loop {
-                let v = self.in_cube(1.0);
-                let l = v.length();
-                if l > 0.05 && l <= 1.0 {
-                    return v / l;
-                }
-            }
-        }
-    }
+    /// The seeded random stream of the tests.
+    pub use crate::testing::Rng;
 
     /// `n` boxes: uniform in [-10, 10]^3 with sizes up to 1, or (with
     /// `clustered`) in a few tight clusters of varied sizes, a few of them
@@ -236,8 +211,8 @@ pub(crate) mod testing {
             .map(|b| Ball { c: b.centroid(), r: (b.max - b.min).max_element() * 0.5 + 0.01 })
             .collect();
         for _ in 0..n / 10 {
-            let j = (rng.unit() * balls.len() as f32) as usize;
-            balls.push(balls[j.min(balls.len() - 1)]);
+            let j = rng.below(balls.len());
+            balls.push(balls[j]);
         }
         balls
     }
@@ -248,15 +223,15 @@ pub(crate) mod testing {
         let o = rng.in_cube(16.0);
         // Half the rays aim into the scene's middle, where most items are
         let mut d = if rng.unit() < 0.5 { (rng.in_cube(8.0) - o).normalize() } else { rng.direction() };
-        match (rng.unit() * 8.0) as u32 {
+        match rng.below(8) {
             0 => {
-                let axis = (rng.unit() * 3.0) as usize % 3;
+                let axis = rng.below(3);
                 let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
                 d = Vec3::splat(if rng.unit() < 0.5 { 0.0 } else { -0.0 });
                 d[axis] = sign;
             }
             1 => {
-                d[(rng.unit() * 3.0) as usize % 3] = if rng.unit() < 0.5 { 0.0 } else { -0.0 };
+                d[rng.below(3)] = if rng.unit() < 0.5 { 0.0 } else { -0.0 };
                 d = d.normalize();
             }
             _ => {}

@@ -196,7 +196,7 @@ mod tests {
         for (i, b) in balls.iter().enumerate() {
             let t = ray_ball(b, o, d);
             if t > 0.0 && t < best.map_or(t_max, |h| h.t) {
-                best = Some(BvhHit { item: i as u32, t });
+                best = Some(BvhHit { item: u32::try_from(i).unwrap(), t });
             }
         }
         best
@@ -216,7 +216,7 @@ mod tests {
                     let (o, mut d) = random_ray(&mut rng);
                     if rng.unit() < 0.5 {
                         // Aim at some ball, so that most rays hit something
-                        let b = balls[((rng.unit() * balls.len() as f32) as usize).min(balls.len() - 1)];
+                        let b = balls[rng.below(balls.len())];
                         d = (b.c + rng.in_cube(b.r) - o).normalize();
                     }
                     let t_max = if rng.unit() < 0.3 { rng.range(0.0, 20.0) } else { T_FAR };

@@ -56,7 +56,9 @@ fn wgsl_constants_and_helpers_match_the_rust_twins() {
             .unwrap_or_else(|| panic!("WGSL constant {name} missing"));
         module.global_expressions[c.init].clone()
     };
-    for (name, value) in [("BVH_MAX_LEAF_SIZE", BVH_MAX_LEAF_SIZE as u32), ("BVH_STACK_SIZE", BVH_STACK_SIZE as u32)] {
+    for (name, value) in [("BVH_MAX_LEAF_SIZE", BVH_MAX_LEAF_SIZE), ("BVH_STACK_SIZE", BVH_STACK_SIZE)]
+        .map(|(n, v)| (n, u32::try_from(v).unwrap()))
+    {
         assert_eq!(constant(name), Expression::Literal(Literal::U32(value)), "{name}");
     }
     for (name, value) in
@@ -205,7 +207,7 @@ fn run_kernel(
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups((rays.len() as u32).div_ceil(64), 1, 1);
+        pass.dispatch_workgroups(u32::try_from(rays.len()).unwrap().div_ceil(64), 1, 1);
     }
     encoder.copy_buffer_to_buffer(&hit_buf, 0, &readback, 0, size);
     ctx.queue.submit([encoder.finish()]);
@@ -242,7 +244,7 @@ fn wgsl_traversal_matches_the_reference_on_the_device() {
     for i in 0..20_000 {
         let (o, mut d) = random_ray(&mut rng);
         if rng.unit() < 0.5 {
-            let b = sorted[((rng.unit() * sorted.len() as f32) as usize).min(sorted.len() - 1)];
+            let b = sorted[rng.below(sorted.len())];
             d = (b.c + rng.in_cube(b.r) - o).normalize();
         }
         let t_max = if rng.unit() < 0.3 { rng.range(0.0, 20.0) } else { T_FAR };

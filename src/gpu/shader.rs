@@ -66,6 +66,7 @@ fn f32_literal(x: f32) -> String {
 }
 
 /// The generated prelude: constants shared with the Rust code.
+#[expect(clippy::cast_possible_truncation, reason = "the sizes written into the prelude are all below 64")]
 pub fn prelude() -> String {
     let shape_tags: Vec<(&str, u32)> = SHAPES.iter().map(|s| (s.tag_name, s.tag)).collect();
     let u32s: &[(&str, u32)] = &[

@@ -81,6 +81,7 @@ pub fn intersect_box(o: Vec3, d: Vec3) -> HitList {
         let t_lo = box_plane_t(-1.0 - o_i, d_i);
         let t_hi = box_plane_t(1.0 - o_i, d_i);
         // Order them: moving towards +axis, the ray meets the -axis face first
+        #[expect(clippy::cast_possible_truncation, reason = "axis < 3")]
         let lo_part = 2 * axis as u32;
         let (t_near, near_part, t_far, far_part) =
             if d_i > 0.0 { (t_lo, lo_part, t_hi, lo_part + 1) } else { (t_hi, lo_part + 1, t_lo, lo_part) };
@@ -165,6 +166,10 @@ pub mod def {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
+)]
 mod tests {
     use super::*;
     use crate::shapes::{tag_kind, tag_part};

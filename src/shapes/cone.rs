@@ -185,6 +185,7 @@ pub mod def {
 
     /// The radii normalised so the larger is 1, placed on the segment from
     /// `base` to `cap` and scaled by the larger radius.
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the record's type; the values were checked in f64")]
     fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
         let (base, cap) = a.axis()?;
         let r0 = a.number("base_radius", 1.0, 0.0, f64::INFINITY)?;
@@ -200,6 +201,10 @@ pub mod def {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
+)]
 mod tests {
     use super::*;
     use crate::shapes::cylinder::capped_quadric_checks::{Cap, Figures, Subject};

@@ -530,6 +530,10 @@ pub(crate) mod capped_quadric_checks {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
+)]
 mod tests {
     use super::capped_quadric_checks::{Cap, Figures, Subject};
     use super::*;

@@ -173,6 +173,7 @@ pub mod def {
     }
 
     /// One or two `sheets`, clipped to |y| <= `height`.
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the record's type; the values were checked in f64")]
     fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
         let k = match a.integer("sheets")? {
             None => 1.0,
@@ -192,6 +193,10 @@ pub mod def {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
+)]
 mod tests {
     use super::*;
     use crate::shapes::cylinder::capped_quadric_checks::{Cap, Figures, Subject};

@@ -243,6 +243,7 @@ pub fn intersect_quadric(o: Vec3, d: Vec3, data: &[Vec4], flags: u32) -> HitList
             } else {
                 let t_lo = (lo[axis] - o[axis]) / d[axis];
                 let t_hi = (hi[axis] - o[axis]) / d[axis];
+                #[expect(clippy::cast_possible_truncation, reason = "axis < 3")]
                 let face_lo = 2 * axis as u32 + 1;
                 let mut t_in = t_lo;
                 let mut t_out = t_hi;
@@ -358,6 +359,7 @@ pub mod def {
     }
 
     /// Its ten `coefficients`, optionally clipped to `clip_min`..`clip_max`.
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the record's type; the values were checked in f64")]
     fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
         let label = a.label;
         let Some((c, span)) = a.numbers::<10>("coefficients")? else {
@@ -385,6 +387,10 @@ pub mod def {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
+)]
 mod tests {
     use super::*;
     use crate::shapes::{tag_kind, tag_part};

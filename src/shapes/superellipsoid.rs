@@ -366,6 +366,7 @@ pub fn intersect_superellipsoid(o: Vec3, d: Vec3, params: Vec4) -> HitList {
         let mid = p0 + (0.5 * (s_lo + s_hi)) * d;
         let signed_d = Vec3::select(mid.cmpge(Vec3::ZERO), d, -d);
         // March the piece in equal cells from sample b to sample c, graded towards ends on creases
+        #[expect(clippy::cast_possible_truncation, reason = "clamped to 2..=SUPERELLIPSOID_STEPS first")]
         let cells = ((s_hi - s_lo) * (SUPERELLIPSOID_STEPS / SUPERELLIPSOID_DIAGONAL))
             .ceil()
             .clamp(2.0, SUPERELLIPSOID_STEPS) as u32;
@@ -476,6 +477,7 @@ pub mod def {
     }
 
     /// Its two `exponents`, each between 0.1 and 4.
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the record's type; the values were checked in f64")]
     fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
         let [e, n] = match a.numbers::<2>("exponents")? {
             None => [1.0, 1.0],
@@ -491,6 +493,10 @@ pub mod def {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
+)]
 mod tests {
     use super::*;
     use crate::sampling::{hash_to_unit, pcg_hash};

@@ -299,6 +299,7 @@ pub mod def {
     }
 
     /// `major_radius` and `minor_radius`, the minor the smaller.
+    #[expect(clippy::cast_possible_truncation, reason = "f32 is the record's type; the values were checked in f64")]
     fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
         let major = a.positive("major_radius", 1.0)?;
         let minor = a.positive("minor_radius", 0.25)?;
@@ -311,6 +312,10 @@ pub mod def {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
+)]
 mod tests {
     use super::*;
     use crate::sampling::{hash_to_unit, pcg_hash};

@@ -114,8 +114,9 @@ pub(super) fn object_material(
             }
         },
         MaterialRef::Inline(desc) => {
+            let index = ctx.index(mats.list.len(), m.span(), "materials")?;
             mats.list.push(validate_material(ctx, desc)?);
-            Ok(Some((mats.list.len() - 1) as u32))
+            Ok(Some(index))
         }
     }
 }
