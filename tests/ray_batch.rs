@@ -73,6 +73,15 @@ transform = [{ scale = [0.8, 0.6, 0.7] }, { rotate_y = 30 }, { rotate_x = 15 }, 
 type = "triangle"
 vertices = [[3.2, -3.8, 0.2], [4.6, -3.6, -0.4], [3.9, -2.2, 0.1]]
 normals = [[0, 0, 1], [0.3, 0, 1], [0, 0.3, 1]]
+[[object]]
+type = "polygon"
+vertices = [[-3.6, 3, -0.1], [-1.8, 3.2, 0.24], [-1.9, 4.6, 0.08], [-3.5, 4.4, -0.22]]
+holes = [[[-3.1, 3.5, -0.05], [-2.4, 3.6, 0.08], [-2.7, 4.2, -0.04]]]
+transform = [{ scale = [1, 0.8, 1.3] }, { translate = [0, 0.9, 0] }]
+[[object]]
+type = "polygon"
+vertices = [[0, 0, 0], [1.6, 0, 0], [1.6, 1.3, 0], [0.8, 0.5, 0], [0, 1.3, 0]]
+transform = [{ rotate_x = 25 }, { rotate_y = -35 }, { translate = [1, 3, 0.2] }]
 "#;
 
 #[test]

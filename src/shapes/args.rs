@@ -47,6 +47,22 @@ fn as_number(v: &toml::Value) -> Option<f64> {
     }
 }
 
+/// A TOML point `[x, y, z]`.
+fn as_point(v: &toml::Value) -> Option<[f64; 3]> {
+    match v {
+        toml::Value::Array(c) => c.iter().map(as_number).collect::<Option<Vec<f64>>>()?.try_into().ok(),
+        _ => None,
+    }
+}
+
+/// A TOML array of points `[x, y, z]`, of any length.
+fn as_points(v: &toml::Value) -> Option<Vec<[f64; 3]>> {
+    match v {
+        toml::Value::Array(items) => items.iter().map(as_point).collect(),
+        _ => None,
+    }
+}
+
 impl ShapeArgs<'_> {
     /// The error `message` at `span`.
     pub fn err<T>(&self, span: Range<usize>, message: impl Into<String>) -> Result<T, SceneError> {
@@ -116,13 +132,31 @@ impl ShapeArgs<'_> {
     pub fn points<const N: usize>(&self, key: &str) -> Result<Located<[[f64; 3]; N]>, SceneError> {
         let Some(v) = self.get(key) else { return Ok(None) };
         let what = format!("an array of {N} points [x, y, z]");
-        let toml::Value::Array(items) = v.get_ref() else { return self.expected(key, v, &what) };
-        let point = |p: &toml::Value| match p {
-            toml::Value::Array(c) => c.iter().map(as_number).collect::<Option<Vec<f64>>>()?.try_into().ok(),
-            _ => None,
-        };
-        let points: Option<Vec<[f64; 3]>> = items.iter().map(point).collect();
-        match points.and_then(|p| <[[f64; 3]; N]>::try_from(p).ok()) {
+        let toml::Value::Array(_) = v.get_ref() else { return self.expected(key, v, &what) };
+        match as_points(v.get_ref()).and_then(|p| <[[f64; 3]; N]>::try_from(p).ok()) {
+            Some(a) => Ok(Some((a, v.span()))),
+            None => self.err(v.span(), format!("{}: `{key}` must be {what}", self.label)),
+        }
+    }
+
+    /// `key` as an array of points `[x, y, z]` of any length, if present.
+    pub fn point_list(&self, key: &str) -> Result<Located<Vec<[f64; 3]>>, SceneError> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let what = "an array of points [x, y, z]";
+        let toml::Value::Array(_) = v.get_ref() else { return self.expected(key, v, what) };
+        match as_points(v.get_ref()) {
+            Some(a) => Ok(Some((a, v.span()))),
+            None => self.err(v.span(), format!("{}: `{key}` must be {what}", self.label)),
+        }
+    }
+
+    /// `key` as an array of arrays of points `[x, y, z]`, each of any
+    /// length, if present.
+    pub fn point_lists(&self, key: &str) -> Result<Located<Vec<Vec<[f64; 3]>>>, SceneError> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let what = "an array of arrays of points [[x, y, z], ...]";
+        let toml::Value::Array(items) = v.get_ref() else { return self.expected(key, v, what) };
+        match items.iter().map(as_points).collect() {
             Some(a) => Ok(Some((a, v.span()))),
             None => self.err(v.span(), format!("{}: `{key}` must be {what}", self.label)),
         }

@@ -29,6 +29,7 @@ pub mod hyperboloid;
 pub mod mesh;
 pub mod paraboloid;
 pub mod plane;
+pub mod polygon;
 pub mod quadric;
 pub mod registry;
 pub mod sphere;
@@ -81,6 +82,8 @@ shape_registry! {
     SHAPE_SUPERELLIPSOID = 10 => superellipsoid,
     /// Kind tag of the triangle.
     SHAPE_TRIANGLE = 11 => triangle,
+    /// Kind tag of the planar polygon with holes in y = 0.
+    SHAPE_POLYGON = 12 => polygon,
 }
 
 // Each shape sits at the index of its tag

@@ -152,6 +152,8 @@ mod tests {
             "type = \"torus\"\nmajor_radius = 2\nminor_radius = 0.5",
             "type = \"superellipsoid\"\nexponents = [0.1, 4]",
             "type = \"triangle\"\nvertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\nnormals = [[0, 0, 1], [0, 0, 1], [0, 1, 1]]",
+            "type = \"polygon\"\nvertices = [[0, 0, 0], [2, 0, 0], [1, 1, 0]]",
+            "type = \"polygon\"\nvertices = [[0, 0, 0], [4, 0, 0], [4, 4, 4], [0, 4, 4]]\nholes = [[[1, 1, 1], [2, 1, 1], [2, 2, 2]], [[3, 2, 2], [3, 3, 3], [2, 3, 3]]]",
         ] {
             object(body).unwrap_or_else(|e| panic!("{body}: {e}"));
         }
@@ -185,9 +187,68 @@ mod tests {
             ),
             ("type = \"quadric\"", "t.toml:2:1", "needs `coefficients`"),
             ("type = \"sphere\"\nopen = true", "t.toml:4:8", "`open` is not a key of a sphere"),
+            ("type = \"polygon\"", "t.toml:2:1", "a polygon needs `vertices`"),
+            ("type = \"polygon\"\nvertices = [[0, 0, 0], [1, 0, 0]]", "t.toml:4:12", "`vertices` needs at least 3 points, not 2"),
+            (
+                "type = \"polygon\"\nvertices = [[0, 0, 0], [1, 0, 0], [0, 0, 1]]\nholes = [[[0.1, 0, 0.1], [0.2, 0, 0.1]]]",
+                "t.toml:5:9",
+                "`holes[0]` needs at least 3 points, not 2",
+            ),
+            ("type = \"polygon\"\nvertices = [[0, 0, 0], [1, 0, nan], [0, 0, 1]]", "t.toml:4:12", "vertices[1] must be finite"),
+            ("type = \"polygon\"\nvertices = [1, 2, 3]", "t.toml:4:12", "must be an array of points"),
+            ("type = \"polygon\"\nvertices = [[0, 0, 0], [1, 1, 1], [3, 3, 3]]", "t.toml:4:12", "`vertices` encloses no area"),
+            (
+                "type = \"polygon\"\nvertices = [[0, 0, 0], [2, 0, 0], [2, 0, 2], [0, 0, 2]]\nholes = [[[0.5, 0, 0.5], [1, 0, 1], [1.5, 0, 1.5]]]",
+                "t.toml:5:9",
+                "`holes[0]` encloses no area",
+            ),
+            ("type = \"disk\"\nholes = []", "t.toml:4:9", "`holes` is not a key of a disk"),
         ] {
             let e = object(body).expect_err(body);
             assert!(e.starts_with(located) && e.contains(needle), "{body}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_polygon_off_its_plane_names_the_worst_point_and_its_distance() {
+        // The outline lies in y = 0, so the fitted normal is +y through the mean
+        // of the seven points, which the lifted point raises by 0.7 / 7 = 0.1:
+        // the lifted point is 0.6 from the plane, every other one 0.1
+        let body = "type = \"polygon\"\nvertices = [[0, 0, 0], [4, 0, 0], [4, 0, 4], [0, 0, 4]]\n\
+                    holes = [[[1, 0, 1], [3, 0, 1], [2, 0.7, 3]]]";
+        let e = object(body).expect_err(body);
+        assert!(e.starts_with("t.toml:5:9"), "{e}");
+        assert!(e.contains("not planar: holes[0][2] is 6.000e-1 from the plane"), "{e}");
+        assert!(e.contains("more than the 5.7e-6 (1e-6 of its extent) allowed"), "{e}");
+        // An outline bent out of its plane by 1e-5 of its size is refused, by 1e-7 accepted
+        for (lift, ok) in [(2e-5, false), (2e-7, true)] {
+            let body = format!(
+                "type = \"polygon\"\nvertices = [[0, 0, 0], [1, 0, 0], [1, 0, 1], [0.5, {lift}, 1.5], [0, 0, 1]]"
+            );
+            match object(&body) {
+                Ok(_) => assert!(ok, "{body}: accepted"),
+                Err(e) => assert!(!ok && e.starts_with("t.toml:4:12") && e.contains("vertices[3] is"), "{body}: {e}"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_polygon_is_placed_on_its_plane() {
+        // A concave polygon in the tilted plane y = 0.5 x + 0.25 z + 1: the
+        // placement is rigid, its +y the plane's unit normal, and it maps the
+        // stored (x, z) back onto the points written
+        let points = [[0.0, 0.0], [2.0, 0.0], [1.0, 0.5], [2.0, 2.0], [0.0, 2.0]]
+            .map(|[x, z]: [f64; 2]| glam::DVec3::new(x, 0.5 * x + 0.25 * z + 1.0, z));
+        let list: Vec<String> = points.iter().map(|p| format!("[{}, {}, {}]", p.x, p.y, p.z)).collect();
+        let s = object(&format!("type = \"polygon\"\nvertices = [{}]", list.join(", "))).unwrap();
+        let (shape, m) = (&s.objects[0].shape, s.objects[0].world_from_object);
+        let normal = glam::DVec3::new(-0.5, 1.0, -0.25).normalize();
+        assert!(m.y_axis.truncate().dot(normal).abs() > 1.0 - 1e-12);
+        assert!((glam::DMat3::from_mat4(m).determinant() - 1.0).abs() < 1e-12);
+        assert_eq!(shape.params.x, 5.0);
+        for (e, p) in shape.data.iter().zip(points) {
+            let back = m.transform_point3(glam::DVec3::new(e.x as f64, 0.0, e.y as f64));
+            assert!((back - p).length() < 1e-6, "{back} vs {p}");
         }
     }
 }

@@ -11,6 +11,7 @@ const SHAPE_QUADRIC: u32 = 8u;
 const SHAPE_TORUS: u32 = 9u;
 const SHAPE_SUPERELLIPSOID: u32 = 10u;
 const SHAPE_TRIANGLE: u32 = 11u;
+const SHAPE_POLYGON: u32 = 12u;
 const FLAG_OPEN: u32 = 1u;
 const FLAG_CLIPPED: u32 = 2u;
 const FLAG_SMOOTH: u32 = 4u;
@@ -18,8 +19,8 @@ const HIT_LEAVE: u32 = 0u;
 const HIT_ENTER: u32 = 1u;
 const HIT_OPEN: u32 = 2u;
 const HIT_FLIP: u32 = 2147483648u;
-const SHAPE_CSG: u32 = 12u;
-const SHAPE_MESH: u32 = 13u;
+const SHAPE_CSG: u32 = 13u;
+const SHAPE_MESH: u32 = 14u;
 const FLAG_MESH_MATERIALS: u32 = 8u;
 const CSG_LEAF: u32 = 0u;
 const CSG_UNION: u32 = 1u;
@@ -1867,6 +1868,63 @@ fn triangle_blend_normal(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>,
     return select(n_s, -n_s, dot(n_s, n_g) < 0.0);
 }
 
+// ---- shaders/shapes/polygon.wgsl ----
+// A planar polygon, optionally with holes, in y = 0, normal +y: an open
+// surface, part 0. Its params.x edges are shape_data[data_offset + i] =
+// (a.x, a.z, b.x, b.z), every loop closed; inside by the even-odd rule, with a
+// half-open rule for points on edges and vertices. Twin: src/shapes/polygon.rs
+// (its module doc states the rule and why a shared edge or vertex is counted
+// exactly once).
+
+// 1 / T_FAR: -o.y / d.y stays within T_FAR exactly when |o.y| * POLYGON_INV_T_FAR < |d.y|,
+// a test that cannot overflow
+const POLYGON_INV_T_FAR: f32 = 1.0e-30;
+
+fn polygon_edge_crosses(e: vec4<f32>, x: f32, z: f32) -> bool {
+    // Keep edges with one end at or below z and the other above it (half-open in z)
+    let a_below = e.y <= z;
+    let b_below = e.w <= z;
+    if a_below == b_below {
+        return false;
+    }
+    // Orient the edge upward, so that every polygon sharing it computes the same value
+    let lo = select(e.zw, e.xy, a_below);
+    let hi = select(e.xy, e.zw, a_below);
+    // Count it when the point is strictly left of the upward edge (the crossing strictly right of x)
+    return (hi.x - lo.x) * (z - lo.y) - (hi.y - lo.y) * (x - lo.x) > 0.0;
+}
+
+fn intersect_polygon(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, data_offset: u32) -> HitList {
+    var hits: HitList;
+    // Skip rays parallel to the plane or crossing it beyond T_FAR (no division by a tiny d.y)
+    if abs(o.y) * POLYGON_INV_T_FAR >= abs(d.y) {
+        return hits;
+    }
+    // Intersect the plane y = 0, ahead of the origin
+    let t = -o.y / d.y;
+    if t <= 0.0 {
+        return hits;
+    }
+    let x = o.x + t * d.x;
+    let z = o.z + t * d.z;
+    // Count the edges the half-line from (x, z) towards +x crosses: inside when odd
+    let count = u32(params.x);
+    var inside = false;
+    for (var i = 0u; i < count; i += 1u) {
+        if polygon_edge_crosses(shape_data[data_offset + i], x, z) {
+            inside = !inside;
+        }
+    }
+    if inside {
+        hit_list_insert(&hits, t, hit_tag(0u, HIT_OPEN));
+    }
+    return hits;
+}
+
+fn polygon_surface(p: vec3<f32>) -> ShapeSurface {
+    return ShapeSurface(vec3<f32>(p.x, 0.0, p.z), vec3<f32>(0.0, 1.0, 0.0));
+}
+
 // ---- shaders/shapes/mesh.wgsl ----
 // The triangles of a mesh instance: the surface record of the one that is
 // hit. Twin: src/shapes/mesh.rs (its module doc describes the storage).
@@ -2527,10 +2585,24 @@ fn hit_kind_11(i: u32, ray: Ray, closest: f32) -> Hit {
 }
 
 fn hit_kind_12(i: u32, ray: Ray, closest: f32) -> Hit {
-    return intersect_csg(i, ray);
+    let od = object_ray(i, ray);
+    let o = od.o;
+    let d = od.d;
+    let params = primitives[i].params;
+    let flags = primitives[i].flags;
+    let data_offset = primitives[i].data_offset;
+    let hits = intersect_polygon(o, d, params, data_offset);
+    if hits.count > 0u {
+        return Hit(hits.t[0], i, hits.tag[0]);
+    }
+    return Hit(T_FAR, NO_PRIMITIVE, 0u);
 }
 
 fn hit_kind_13(i: u32, ray: Ray, closest: f32) -> Hit {
+    return intersect_csg(i, ray);
+}
+
+fn hit_kind_14(i: u32, ray: Ray, closest: f32) -> Hit {
     return intersect_mesh(i, ray, closest);
 }
 
@@ -3285,6 +3357,56 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
             }
         }
     }
+    {
+        let start = scene.kind_start[3].z;
+        let bounded = scene.kind_bounded[3].z;
+        let end = scene.kind_start[3].w;
+        let root = scene.kind_bvh[3].z;
+        stack_len = 0u;
+        current = 0u;
+        loop {
+            if bounded <= start {
+                break;
+            }
+            let node = bvh_nodes[root + current];
+            // Visit the node if the ray enters its box before the closest hit
+            if ray_box(q, node.bounds_min, node.bounds_max, best.t) < best.t {
+                if bvh_is_leaf(node) {
+                    // Test the leaf's items in order; a later one wins only if strictly nearer
+                    for (var j = 0u; j < bvh_count(node); j++) {
+                        let item = node.offset + j;
+                        let h = hit_kind_14(start + item, ray, best.t);
+                        if h.t > 0.0 && h.t < best.t {
+                            best = h;
+                        }
+                    }
+                } else if stack_len < BVH_STACK_SIZE {
+                    // Go to the near child, pushing the far one
+                    if bvh_dir_is_neg(q, bvh_axis(node)) {
+                        stack[stack_len] = current + 1u;
+                        current = node.offset;
+                    } else {
+                        stack[stack_len] = node.offset;
+                        current = current + 1u;
+                    }
+                    stack_len++;
+                    continue;
+                }
+            }
+            // Resume at the most recently pushed far child
+            if stack_len == 0u {
+                break;
+            }
+            stack_len--;
+            current = stack[stack_len];
+        }
+        for (var i = bounded; i < end; i++) {
+            let h = hit_kind_14(i, ray, best.t);
+            if h.t > 0.0 && h.t < best.t {
+                best = h;
+            }
+        }
+    }
     return best;
 }
 
@@ -3993,6 +4115,56 @@ fn any_hit(ray: Ray, t_max: f32) -> bool {
             }
         }
     }
+    {
+        let start = scene.kind_start[3].z;
+        let bounded = scene.kind_bounded[3].z;
+        let end = scene.kind_start[3].w;
+        let root = scene.kind_bvh[3].z;
+        stack_len = 0u;
+        current = 0u;
+        loop {
+            if bounded <= start {
+                break;
+            }
+            let node = bvh_nodes[root + current];
+            // Visit the node if the ray enters its box before the closest hit
+            if ray_box(q, node.bounds_min, node.bounds_max, t_max) < t_max {
+                if bvh_is_leaf(node) {
+                    // Test the leaf's items in order; a later one wins only if strictly nearer
+                    for (var j = 0u; j < bvh_count(node); j++) {
+                        let item = node.offset + j;
+                        let h = hit_kind_14(start + item, ray, t_max);
+                        if h.t > 0.0 && h.t < t_max {
+                            return true;
+                        }
+                    }
+                } else if stack_len < BVH_STACK_SIZE {
+                    // Go to the near child, pushing the far one
+                    if bvh_dir_is_neg(q, bvh_axis(node)) {
+                        stack[stack_len] = current + 1u;
+                        current = node.offset;
+                    } else {
+                        stack[stack_len] = node.offset;
+                        current = current + 1u;
+                    }
+                    stack_len++;
+                    continue;
+                }
+            }
+            // Resume at the most recently pushed far child
+            if stack_len == 0u {
+                break;
+            }
+            stack_len--;
+            current = stack[stack_len];
+        }
+        for (var i = bounded; i < end; i++) {
+            let h = hit_kind_14(i, ray, t_max);
+            if h.t > 0.0 && h.t < t_max {
+                return true;
+            }
+        }
+    }
     return false;
 }
 
@@ -4028,6 +4200,8 @@ fn csg_leaf_hits(prim: u32, ray: Ray) -> HitList {
         return intersect_superellipsoid(o, d, params);
     } else if kind == SHAPE_TRIANGLE {
         return intersect_triangle(o, d, data_offset);
+    } else if kind == SHAPE_POLYGON {
+        return intersect_polygon(o, d, params, data_offset);
     }
     var none: HitList;
     none.count = 0u;
@@ -4062,6 +4236,8 @@ fn shape_surface(prim: u32, p: vec3<f32>, part: u32) -> ShapeSurface {
         return superellipsoid_surface(p, params);
     } else if kind == SHAPE_TRIANGLE {
         return triangle_surface(p, data_offset);
+    } else if kind == SHAPE_POLYGON {
+        return polygon_surface(p);
     }
     if kind == SHAPE_MESH {
         return mesh_surface(p, part, data_offset);

@@ -11,6 +11,7 @@ const SHAPE_QUADRIC: u32 = 8u;
 const SHAPE_TORUS: u32 = 9u;
 const SHAPE_SUPERELLIPSOID: u32 = 10u;
 const SHAPE_TRIANGLE: u32 = 11u;
+const SHAPE_POLYGON: u32 = 12u;
 const FLAG_OPEN: u32 = 1u;
 const FLAG_CLIPPED: u32 = 2u;
 const FLAG_SMOOTH: u32 = 4u;
@@ -18,8 +19,8 @@ const HIT_LEAVE: u32 = 0u;
 const HIT_ENTER: u32 = 1u;
 const HIT_OPEN: u32 = 2u;
 const HIT_FLIP: u32 = 2147483648u;
-const SHAPE_CSG: u32 = 12u;
-const SHAPE_MESH: u32 = 13u;
+const SHAPE_CSG: u32 = 13u;
+const SHAPE_MESH: u32 = 14u;
 const FLAG_MESH_MATERIALS: u32 = 8u;
 const CSG_LEAF: u32 = 0u;
 const CSG_UNION: u32 = 1u;
@@ -1867,6 +1868,63 @@ fn triangle_blend_normal(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>,
     return select(n_s, -n_s, dot(n_s, n_g) < 0.0);
 }
 
+// ---- shaders/shapes/polygon.wgsl ----
+// A planar polygon, optionally with holes, in y = 0, normal +y: an open
+// surface, part 0. Its params.x edges are shape_data[data_offset + i] =
+// (a.x, a.z, b.x, b.z), every loop closed; inside by the even-odd rule, with a
+// half-open rule for points on edges and vertices. Twin: src/shapes/polygon.rs
+// (its module doc states the rule and why a shared edge or vertex is counted
+// exactly once).
+
+// 1 / T_FAR: -o.y / d.y stays within T_FAR exactly when |o.y| * POLYGON_INV_T_FAR < |d.y|,
+// a test that cannot overflow
+const POLYGON_INV_T_FAR: f32 = 1.0e-30;
+
+fn polygon_edge_crosses(e: vec4<f32>, x: f32, z: f32) -> bool {
+    // Keep edges with one end at or below z and the other above it (half-open in z)
+    let a_below = e.y <= z;
+    let b_below = e.w <= z;
+    if a_below == b_below {
+        return false;
+    }
+    // Orient the edge upward, so that every polygon sharing it computes the same value
+    let lo = select(e.zw, e.xy, a_below);
+    let hi = select(e.xy, e.zw, a_below);
+    // Count it when the point is strictly left of the upward edge (the crossing strictly right of x)
+    return (hi.x - lo.x) * (z - lo.y) - (hi.y - lo.y) * (x - lo.x) > 0.0;
+}
+
+fn intersect_polygon(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, data_offset: u32) -> HitList {
+    var hits: HitList;
+    // Skip rays parallel to the plane or crossing it beyond T_FAR (no division by a tiny d.y)
+    if abs(o.y) * POLYGON_INV_T_FAR >= abs(d.y) {
+        return hits;
+    }
+    // Intersect the plane y = 0, ahead of the origin
+    let t = -o.y / d.y;
+    if t <= 0.0 {
+        return hits;
+    }
+    let x = o.x + t * d.x;
+    let z = o.z + t * d.z;
+    // Count the edges the half-line from (x, z) towards +x crosses: inside when odd
+    let count = u32(params.x);
+    var inside = false;
+    for (var i = 0u; i < count; i += 1u) {
+        if polygon_edge_crosses(shape_data[data_offset + i], x, z) {
+            inside = !inside;
+        }
+    }
+    if inside {
+        hit_list_insert(&hits, t, hit_tag(0u, HIT_OPEN));
+    }
+    return hits;
+}
+
+fn polygon_surface(p: vec3<f32>) -> ShapeSurface {
+    return ShapeSurface(vec3<f32>(p.x, 0.0, p.z), vec3<f32>(0.0, 1.0, 0.0));
+}
+
 // ---- shaders/shapes/mesh.wgsl ----
 // The triangles of a mesh instance: the surface record of the one that is
 // hit. Twin: src/shapes/mesh.rs (its module doc describes the storage).
@@ -2414,7 +2472,7 @@ fn hit_kind_4(i: u32, ray: Ray, closest: f32) -> Hit {
     return Hit(T_FAR, NO_PRIMITIVE, 0u);
 }
 
-fn hit_kind_12(i: u32, ray: Ray, closest: f32) -> Hit {
+fn hit_kind_13(i: u32, ray: Ray, closest: f32) -> Hit {
     return intersect_csg(i, ray);
 }
 
@@ -2481,10 +2539,10 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
         }
     }
     {
-        let start = scene.kind_start[3].x;
-        let bounded = scene.kind_bounded[3].x;
-        let end = scene.kind_start[3].y;
-        let root = scene.kind_bvh[3].x;
+        let start = scene.kind_start[3].y;
+        let bounded = scene.kind_bounded[3].y;
+        let end = scene.kind_start[3].z;
+        let root = scene.kind_bvh[3].y;
         stack_len = 0u;
         current = 0u;
         loop {
@@ -2498,7 +2556,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
                     // Test the leaf's items in order; a later one wins only if strictly nearer
                     for (var j = 0u; j < bvh_count(node); j++) {
                         let item = node.offset + j;
-                        let h = hit_kind_12(start + item, ray, best.t);
+                        let h = hit_kind_13(start + item, ray, best.t);
                         if h.t > 0.0 && h.t < best.t {
                             best = h;
                         }
@@ -2524,7 +2582,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> Hit {
             current = stack[stack_len];
         }
         for (var i = bounded; i < end; i++) {
-            let h = hit_kind_12(i, ray, best.t);
+            let h = hit_kind_13(i, ray, best.t);
             if h.t > 0.0 && h.t < best.t {
                 best = h;
             }
@@ -2595,10 +2653,10 @@ fn any_hit(ray: Ray, t_max: f32) -> bool {
         }
     }
     {
-        let start = scene.kind_start[3].x;
-        let bounded = scene.kind_bounded[3].x;
-        let end = scene.kind_start[3].y;
-        let root = scene.kind_bvh[3].x;
+        let start = scene.kind_start[3].y;
+        let bounded = scene.kind_bounded[3].y;
+        let end = scene.kind_start[3].z;
+        let root = scene.kind_bvh[3].y;
         stack_len = 0u;
         current = 0u;
         loop {
@@ -2612,7 +2670,7 @@ fn any_hit(ray: Ray, t_max: f32) -> bool {
                     // Test the leaf's items in order; a later one wins only if strictly nearer
                     for (var j = 0u; j < bvh_count(node); j++) {
                         let item = node.offset + j;
-                        let h = hit_kind_12(start + item, ray, t_max);
+                        let h = hit_kind_13(start + item, ray, t_max);
                         if h.t > 0.0 && h.t < t_max {
                             return true;
                         }
@@ -2638,7 +2696,7 @@ fn any_hit(ray: Ray, t_max: f32) -> bool {
             current = stack[stack_len];
         }
         for (var i = bounded; i < end; i++) {
-            let h = hit_kind_12(i, ray, t_max);
+            let h = hit_kind_13(i, ray, t_max);
             if h.t > 0.0 && h.t < t_max {
                 return true;
             }
