@@ -207,7 +207,7 @@ pub mod def {
 )]
 mod tests {
     use super::*;
-    use crate::shapes::cylinder::capped_quadric_checks::{Cap, Figures, Subject};
+    use crate::shapes::cylinder::capped_quadric_checks::{capped_quadric_tests, Cap, Figures, Subject};
     #[allow(unused_imports)]
     use crate::shapes::{hit_tag, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
     use crate::shapes::{tag_kind, tag_part};
@@ -255,36 +255,7 @@ mod tests {
         all.enumerate().map(|(i, (r0, r1, open))| (i as u32, subject(r0, r1, open)))
     }
 
-    #[test]
-    fn matches_f64_on_seeded_random_rays() {
-        let mut fig = Figures::default();
-        for (i, s) in variants() {
-            fig.merge(s.compare_random_rays(101 + i, 20_000));
-        }
-        eprintln!(
-            "FIGURE cone: max_t_rel_err={:e} max_normal_err={:e} rays={}",
-            fig.max_t_rel_err, fig.max_normal_err, fig.rays
-        );
-    }
-
-    #[test]
-    fn crossings_alternate_from_outside_inside_and_at_rims() {
-        for (i, s) in variants() {
-            s.check_parity(201 + i, 10_000);
-        }
-    }
-
-    #[test]
-    fn normals_survive_non_uniform_scale_and_rotation() {
-        let mut fig = Figures::default();
-        for (i, s) in variants() {
-            fig.merge(s.check_transformed_normals(301 + i, 10_000));
-        }
-        eprintln!(
-            "FIGURE cone world_normals: max_t_rel_err={:e} max_normal_err={:e} rays={}",
-            fig.max_t_rel_err, fig.max_normal_err, fig.rays
-        );
-    }
+    capped_quadric_tests!("cone", variants(), seeds = (101, 201, 301), rays = (20_000, 10_000));
 
     #[test]
     fn rays_through_the_apex_are_finite_and_alternate() {

@@ -82,21 +82,6 @@ pub fn cylinder_surface(p: Vec3, part: u32) -> ShapeSurface {
     ShapeSurface { p: Vec3::new(x, p.y.clamp(0.0, 1.0), z), n: Vec3::new(x, 0.0, z) }
 }
 
-/// Checks shared by the tests of the capped quadrics (cylinder, cone,
-/// paraboloid, hyperboloid): an f64 reference that tests every root against
-/// the clip and every cap against its disk (the textbook method, independent
-/// of the span logic under test), compared ray by ray; parity and
-/// alternation from outside, from inside and at the rims; and world-space
-/// normals under a non-uniform scale and rotation, against the numerical
-/// gradient of the placed implicit function.
-///
-/// Margins: a ray is skipped when its side discriminant is within 1e-5
-/// (relative) of 0, a crossing meets its surface at |cos| < 1e-3, a side
-/// root lies within 1e-4 (object units) in height of a rim, a cap root within
-/// 1e-4 of its disk's edge, two crossings are within 1e-4 of each other in t
-/// (relative), a crossing is within 1e-2 of the origin (where the relative
-/// error of t is the absolute error of the origin over a tiny t), or the line passes
-/// within 0.02 of an apex (where the normal turns fast).
 /// The cylinder as the scene file and the registry know it: its keys and how
 /// they parse, its record, bounds and CSG capacity, the calls of its twins.
 pub mod def {
@@ -138,6 +123,21 @@ pub mod def {
     }
 }
 
+/// Checks shared by the tests of the capped quadrics (cylinder, cone,
+/// paraboloid, hyperboloid): an f64 reference that tests every root against
+/// the clip and every cap against its disk (the textbook method, independent
+/// of the span logic under test), compared ray by ray; parity and
+/// alternation from outside, from inside and at the rims; and world-space
+/// normals under a non-uniform scale and rotation, against the numerical
+/// gradient of the placed implicit function.
+///
+/// Margins: a ray is skipped when its side discriminant is within 1e-5
+/// (relative) of 0, a crossing meets its surface at |cos| < 1e-3, a side
+/// root lies within 1e-4 (object units) in height of a rim, a cap root within
+/// 1e-4 of its disk's edge, two crossings are within 1e-4 of each other in t
+/// (relative), a crossing is within 1e-2 of the origin (where the relative
+/// error of t is the absolute error of the origin over a tiny t), or the line passes
+/// within 0.02 of an apex (where the normal turns fast).
 #[cfg(test)]
 pub(crate) mod capped_quadric_checks {
     use glam::{DMat3, DMat4, DQuat, DVec3, Vec3};
@@ -527,6 +527,48 @@ pub(crate) mod capped_quadric_checks {
             fig
         }
     }
+
+    /// The three property tests every capped quadric runs, over
+    /// `$variants` (an iterator of `(index, Subject)`, evaluated once per
+    /// test): the f64 comparison on `$rays.0` seeded random rays, parity on
+    /// `$rays.1`, and world-space normals on `$rays.1`, each variant seeded
+    /// with its index plus `$seeds.0`, `.1` and `.2`. Each prints its figures
+    /// as `FIGURE $name ...`.
+    macro_rules! capped_quadric_tests {
+        ($name:literal, $variants:expr, seeds = ($s1:expr, $s2:expr, $s3:expr), rays = ($n1:expr, $n2:expr)) => {
+            #[test]
+            fn matches_f64_on_seeded_random_rays() {
+                let mut fig = Figures::default();
+                for (i, s) in $variants {
+                    fig.merge(s.compare_random_rays($s1 + i, $n1));
+                }
+                eprintln!(
+                    concat!("FIGURE ", $name, ": max_t_rel_err={:e} max_normal_err={:e} rays={}"),
+                    fig.max_t_rel_err, fig.max_normal_err, fig.rays
+                );
+            }
+
+            #[test]
+            fn crossings_alternate_from_outside_inside_and_at_rims() {
+                for (i, s) in $variants {
+                    s.check_parity($s2 + i, $n2);
+                }
+            }
+
+            #[test]
+            fn normals_survive_non_uniform_scale_and_rotation() {
+                let mut fig = Figures::default();
+                for (i, s) in $variants {
+                    fig.merge(s.check_transformed_normals($s3 + i, $n2));
+                }
+                eprintln!(
+                    concat!("FIGURE ", $name, " world_normals: max_t_rel_err={:e} max_normal_err={:e} rays={}"),
+                    fig.max_t_rel_err, fig.max_normal_err, fig.rays
+                );
+            }
+        };
+    }
+    pub(crate) use capped_quadric_tests;
 }
 
 #[cfg(test)]
@@ -535,7 +577,7 @@ pub(crate) mod capped_quadric_checks {
     reason = "test rays and parameters are rounded to the f32 the routines take; case indices are small"
 )]
 mod tests {
-    use super::capped_quadric_checks::{Cap, Figures, Subject};
+    use super::capped_quadric_checks::{capped_quadric_tests, Cap, Figures, Subject};
     use super::*;
     #[allow(unused_imports)]
     use crate::shapes::{hit_tag, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
@@ -565,36 +607,12 @@ mod tests {
         }
     }
 
-    #[test]
-    fn matches_f64_on_seeded_random_rays() {
-        let mut fig = Figures::default();
-        for (i, open) in [false, true].into_iter().enumerate() {
-            fig.merge(subject(open).compare_random_rays(11 + i as u32, 40_000));
-        }
-        eprintln!(
-            "FIGURE cylinder: max_t_rel_err={:e} max_normal_err={:e} rays={}",
-            fig.max_t_rel_err, fig.max_normal_err, fig.rays
-        );
-    }
-
-    #[test]
-    fn crossings_alternate_from_outside_inside_and_at_rims() {
-        for (i, open) in [false, true].into_iter().enumerate() {
-            subject(open).check_parity(21 + i as u32, 20_000);
-        }
-    }
-
-    #[test]
-    fn normals_survive_non_uniform_scale_and_rotation() {
-        let mut fig = Figures::default();
-        for (i, open) in [false, true].into_iter().enumerate() {
-            fig.merge(subject(open).check_transformed_normals(31 + i as u32, 20_000));
-        }
-        eprintln!(
-            "FIGURE cylinder world_normals: max_t_rel_err={:e} max_normal_err={:e} rays={}",
-            fig.max_t_rel_err, fig.max_normal_err, fig.rays
-        );
-    }
+    capped_quadric_tests!(
+        "cylinder",
+        [false, true].into_iter().enumerate().map(|(i, open)| (i as u32, subject(open))),
+        seeds = (11, 21, 31),
+        rays = (40_000, 20_000)
+    );
 
     #[test]
     fn closed_forms_and_rims() {

@@ -199,7 +199,7 @@ pub mod def {
 )]
 mod tests {
     use super::*;
-    use crate::shapes::cylinder::capped_quadric_checks::{Cap, Figures, Subject};
+    use crate::shapes::cylinder::capped_quadric_checks::{capped_quadric_tests, Cap, Figures, Subject};
     #[allow(unused_imports)]
     use crate::shapes::{hit_tag, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
     use crate::shapes::{tag_kind, tag_part};
@@ -240,36 +240,7 @@ mod tests {
         all.enumerate().map(|(i, (k, h, open))| (i as u32, subject(k, h, open)))
     }
 
-    #[test]
-    fn matches_f64_on_seeded_random_rays() {
-        let mut fig = Figures::default();
-        for (i, s) in variants() {
-            fig.merge(s.compare_random_rays(701 + i, 20_000));
-        }
-        eprintln!(
-            "FIGURE hyperboloid: max_t_rel_err={:e} max_normal_err={:e} rays={}",
-            fig.max_t_rel_err, fig.max_normal_err, fig.rays
-        );
-    }
-
-    #[test]
-    fn crossings_alternate_from_outside_inside_and_at_rims() {
-        for (i, s) in variants() {
-            s.check_parity(801 + i, 10_000);
-        }
-    }
-
-    #[test]
-    fn normals_survive_non_uniform_scale_and_rotation() {
-        let mut fig = Figures::default();
-        for (i, s) in variants() {
-            fig.merge(s.check_transformed_normals(901 + i, 10_000));
-        }
-        eprintln!(
-            "FIGURE hyperboloid world_normals: max_t_rel_err={:e} max_normal_err={:e} rays={}",
-            fig.max_t_rel_err, fig.max_normal_err, fig.rays
-        );
-    }
+    capped_quadric_tests!("hyperboloid", variants(), seeds = (701, 801, 901), rays = (20_000, 10_000));
 
     fn parts_and_kinds(h: &HitList) -> Vec<(u32, u32)> {
         (0..h.count as usize).map(|i| (tag_part(h.tag[i]), tag_kind(h.tag[i]))).collect()

@@ -135,7 +135,7 @@ pub mod def {
 )]
 mod tests {
     use super::*;
-    use crate::shapes::cylinder::capped_quadric_checks::{Cap, Figures, Subject};
+    use crate::shapes::cylinder::capped_quadric_checks::{capped_quadric_tests, Cap, Figures, Subject};
     use crate::shapes::tag_kind;
     #[allow(unused_imports)]
     use crate::shapes::{hit_tag, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
@@ -160,36 +160,12 @@ mod tests {
         }
     }
 
-    #[test]
-    fn matches_f64_on_seeded_random_rays() {
-        let mut fig = Figures::default();
-        for (i, open) in [false, true].into_iter().enumerate() {
-            fig.merge(subject(open).compare_random_rays(401 + i as u32, 40_000));
-        }
-        eprintln!(
-            "FIGURE paraboloid: max_t_rel_err={:e} max_normal_err={:e} rays={}",
-            fig.max_t_rel_err, fig.max_normal_err, fig.rays
-        );
-    }
-
-    #[test]
-    fn crossings_alternate_from_outside_inside_and_at_rims() {
-        for (i, open) in [false, true].into_iter().enumerate() {
-            subject(open).check_parity(501 + i as u32, 20_000);
-        }
-    }
-
-    #[test]
-    fn normals_survive_non_uniform_scale_and_rotation() {
-        let mut fig = Figures::default();
-        for (i, open) in [false, true].into_iter().enumerate() {
-            fig.merge(subject(open).check_transformed_normals(601 + i as u32, 20_000));
-        }
-        eprintln!(
-            "FIGURE paraboloid world_normals: max_t_rel_err={:e} max_normal_err={:e} rays={}",
-            fig.max_t_rel_err, fig.max_normal_err, fig.rays
-        );
-    }
+    capped_quadric_tests!(
+        "paraboloid",
+        [false, true].into_iter().enumerate().map(|(i, open)| (i as u32, subject(open))),
+        seeds = (401, 501, 601),
+        rays = (40_000, 20_000)
+    );
 
     #[test]
     fn closed_forms_vertical_rays_and_rim() {
