@@ -418,7 +418,14 @@ fn render_gpu(
     bar: &indicatif::ProgressBar,
 ) -> Result<(Image, RayCounts, f64, f64), Error> {
     let t = Instant::now();
-    let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, data)?;
+    // The driver compiles the program of a new combination of shape kinds
+    // from nothing (seconds on lavapipe); a spinner says so on a terminal
+    let spinner = indicatif::ProgressBar::new_spinner();
+    spinner.set_message("compiling shaders (first run for these shape kinds)");
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, data);
+    spinner.finish_and_clear();
+    let renderer = renderer?;
     let pipeline_secs = t.elapsed().as_secs_f64();
     let out = renderer.render(&ctx.device, &ctx.queue, data, frame, &|done, total| {
         bar.set_length(total as u64);
