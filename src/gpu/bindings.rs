@@ -59,7 +59,28 @@ pub fn entry_point_bindings(
 
 /// The compute-stage layout entries of `bindings`.
 pub fn layout_entries(bindings: &[BufferBinding]) -> Vec<wgpu::BindGroupLayoutEntry> {
-    bindings.iter().map(|b| super::compute_buffer_entry(b.binding, b.ty)).collect()
+    stage_layout_entries(bindings, wgpu::ShaderStages::COMPUTE)
+}
+
+/// The layout entries of `bindings`, visible to `stages`.
+pub fn stage_layout_entries(bindings: &[BufferBinding], stages: wgpu::ShaderStages) -> Vec<wgpu::BindGroupLayoutEntry> {
+    bindings
+        .iter()
+        .map(|b| wgpu::BindGroupLayoutEntry {
+            binding: b.binding,
+            visibility: stages,
+            ty: wgpu::BindingType::Buffer { ty: b.ty, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        })
+        .collect()
+}
+
+/// The bindings of `entry_point` in the WGSL `source`, for a program
+/// built into the binary (the viewer's passes): such a program is valid by
+/// the tests, so a failure here is a bug and panics with naga's report.
+pub fn fixed_program_bindings(source: &str, entry_point: &str) -> Vec<BufferBinding> {
+    let (module, info) = parse_program(source).unwrap_or_else(|e| panic!("a built-in program is invalid: {e}"));
+    entry_point_bindings(&module, &info, entry_point).unwrap_or_else(|e| panic!("a built-in program: {e}"))
 }
 
 /// The bind group of `bindings`, each bound to the buffer given under its

@@ -14,14 +14,3 @@ pub mod shader;
 
 #[cfg(test)]
 mod bvh_tests;
-
-/// A compute-stage buffer binding of type `ty` at `binding`, for bind group
-/// layouts.
-pub(crate) fn compute_buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
-        count: None,
-    }
-}

@@ -10,7 +10,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::compute_buffer_entry;
+use crate::gpu::bindings::{self, BufferBinding};
 
 /// The accumulate shader's source.
 pub const ACCUMULATE_WGSL: &str = include_str!("../../shaders/viewer/accumulate.wgsl");
@@ -38,6 +38,7 @@ const _: () = assert!(std::mem::size_of::<GpuBand>() == 16);
 pub struct AccumulatePass {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    bindings: Vec<BufferBinding>,
     uniform: wgpu::Buffer,
 }
 
@@ -48,13 +49,10 @@ impl AccumulatePass {
             label: Some("glint accumulate"),
             source: wgpu::ShaderSource::Wgsl(ACCUMULATE_WGSL.into()),
         });
+        let bindings = bindings::fixed_program_bindings(ACCUMULATE_WGSL, "add_band");
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glint accumulate"),
-            entries: &[
-                compute_buffer_entry(0, wgpu::BufferBindingType::Uniform),
-                compute_buffer_entry(1, wgpu::BufferBindingType::Storage { read_only: true }),
-                compute_buffer_entry(2, wgpu::BufferBindingType::Storage { read_only: false }),
-            ],
+            entries: &bindings::layout_entries(&bindings),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("glint accumulate"),
@@ -75,20 +73,15 @@ impl AccumulatePass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Self { pipeline, layout, uniform }
+        Self { pipeline, layout, bindings, uniform }
     }
 
     /// A bind group reading `tile` and adding into `sums`.
     pub fn bind(&self, device: &wgpu::Device, tile: &wgpu::Buffer, sums: &wgpu::Buffer) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("glint accumulate"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.uniform.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: tile.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: sums.as_entire_binding() },
-            ],
-        })
+        let buffers = [("band", &self.uniform), ("tile", tile), ("sums", sums)];
+        // Every binding of the built-in program is named above
+        bindings::bind_group(device, "glint accumulate", &self.layout, &self.bindings, &buffers)
+            .unwrap_or_else(|e| panic!("{e}"))
     }
 
     /// Adds the tile's first `band.count` pixels into the sums from

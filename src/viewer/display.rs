@@ -10,6 +10,8 @@
 //! (`encode_srgb = 0`). The image is scaled to the surface by nearest pixel.
 
 use bytemuck::{Pod, Zeroable};
+
+use crate::gpu::bindings::{self, BufferBinding};
 use glam::{UVec2, Vec2};
 
 /// The display shader's source.
@@ -41,22 +43,10 @@ const _: () = assert!(std::mem::size_of::<GpuDisplay>() == 48);
 pub struct DisplayPass {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    bindings: Vec<BufferBinding>,
     uniform: wgpu::Buffer,
     /// Whether the shader encodes sRGB for this surface format.
     pub encode_srgb: bool,
-}
-
-fn storage_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
 }
 
 impl DisplayPass {
@@ -66,22 +56,10 @@ impl DisplayPass {
             label: Some("glint display"),
             source: wgpu::ShaderSource::Wgsl(DISPLAY_WGSL.into()),
         });
+        let bindings = bindings::fixed_program_bindings(DISPLAY_WGSL, "fs_main");
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("glint display"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                storage_entry(1),
-                storage_entry(2),
-            ],
+            entries: &bindings::stage_layout_entries(&bindings, wgpu::ShaderStages::FRAGMENT),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("glint display"),
@@ -115,20 +93,15 @@ impl DisplayPass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Self { pipeline, layout, uniform, encode_srgb: !format.is_srgb() }
+        Self { pipeline, layout, bindings, uniform, encode_srgb: !format.is_srgb() }
     }
 
     /// A bind group over the accumulation and preview buffers.
     pub fn bind(&self, device: &wgpu::Device, sums: &wgpu::Buffer, preview: &wgpu::Buffer) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("glint display"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.uniform.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: sums.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: preview.as_entire_binding() },
-            ],
-        })
+        let buffers = [("display", &self.uniform), ("sums", sums), ("preview", preview)];
+        // Every binding of the built-in program is named above
+        bindings::bind_group(device, "glint display", &self.layout, &self.bindings, &buffers)
+            .unwrap_or_else(|e| panic!("{e}"))
     }
 
     /// Records the pass that draws into `target` with `uniform`.
