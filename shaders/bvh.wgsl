@@ -6,7 +6,7 @@
 // The walk itself is generated (WGSL has no closures) by
 // src/gpu/shader.rs::bvh_walk, step for step as src/bvh/traverse.rs::traverse.
 
-// One flattened node, 32 bytes (GpuBvhNode). Interior: left child = this
+// One flattened node, 32 bytes (`shared::BvhNode`). Interior: left child = this
 // index + 1, right child = offset, count_axis = split axis (count 0). Leaf:
 // items offset .. offset + (count_axis >> 2). Indices are relative to the
 // BVH's own first node and first item.

@@ -227,7 +227,7 @@ fn offset_ray_origin(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, w: vec3<f32>)
 // The walk itself is generated (WGSL has no closures) by
 // src/gpu/shader.rs::bvh_walk, step for step as src/bvh/traverse.rs::traverse.
 
-// One flattened node, 32 bytes (GpuBvhNode). Interior: left child = this
+// One flattened node, 32 bytes (`shared::BvhNode`). Interior: left child = this
 // index + 1, right child = offset, count_axis = split axis (count 0). Leaf:
 // items offset .. offset + (count_axis >> 2). Indices are relative to the
 // BVH's own first node and first item.
