@@ -35,7 +35,7 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     ("shared",   &["math"], &[]),
     // One file per primitive, each parsing its own scene keys (with
     // located errors); their tests draw seeded rays
-    ("shapes",   &["shared", "math", "error"], &["sampling"]),
+    ("shapes",   &["shared", "math", "error"], &["sampling", "testing"]),
     // Aggregates of shapes
     ("bvh",      &["shapes", "shared", "math", "sampling", "error"], &["testing"]),
     ("csg",      &["shapes", "shared", "math", "sampling", "error"], &[]),

@@ -501,6 +501,7 @@ mod tests {
     use super::*;
     use crate::sampling::{hash_to_unit, pcg_hash};
     use crate::shapes::tag_kind;
+    use crate::testing::unit_cube_chord;
     use glam::{DMat4, DQuat, DVec3};
 
     /// Rays whose reference has an extremum of g within this of zero (a
@@ -547,30 +548,13 @@ mod tests {
         feature: f64,
     }
 
-    /// The box chord [t0, t1] of the ray in f64, t0 >= 0.
-    fn chord64(o: DVec3, d: DVec3) -> Option<(f64, f64)> {
-        let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
-        for i in 0..3 {
-            if d[i] == 0.0 {
-                if o[i].abs() > 1.0 {
-                    return None;
-                }
-            } else {
-                let (a, b) = ((-1.0 - o[i]) / d[i], (1.0 - o[i]) / d[i]);
-                t0 = t0.max(a.min(b));
-                t1 = t1.min(a.max(b));
-            }
-        }
-        (t1 > t0.max(0.0)).then_some((t0, t1))
-    }
-
     /// The reference: `samples` equal steps along the chord plus the
     /// crossings of the coordinate planes, bisection of every change of
     /// side, and a golden-section search around every sampled local
     /// extremum (adding the pair of crossings it finds past zero).
     fn reference(o: DVec3, d: DVec3, e: f64, n: f64, samples: usize) -> Reference {
         let mut r = Reference { crossings: Vec::new(), feature: f64::INFINITY };
-        let Some((t_near, t1)) = chord64(o, d) else { return r };
+        let Some((t_near, t1)) = unit_cube_chord(o, d) else { return r };
         let t0 = t_near.max(0.0);
         let g = |t: f64| level64(o + t * d, e, n);
         let mut ts: Vec<f64> = (0..=samples).map(|i| t0 + (t1 - t0) * i as f64 / samples as f64).collect();

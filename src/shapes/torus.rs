@@ -320,6 +320,7 @@ mod tests {
     use super::*;
     use crate::sampling::{hash_to_unit, pcg_hash};
     use crate::shapes::{tag_kind, HIT_ENTER, HIT_LEAVE};
+    use crate::testing::torus_sd;
     use glam::{DMat3, DMat4, DQuat, DVec3};
 
     /// The f64 reference: the crossings of the line `o + t d` (t > 0), found by
@@ -329,12 +330,6 @@ mod tests {
     struct Reference {
         t: Vec<f64>,
         closest: f64,
-    }
-
-    /// Signed distance from `p` to the torus (R, r).
-    fn sd(p: DVec3, big_r: f64, r: f64) -> f64 {
-        let rho = (p.x * p.x + p.z * p.z).sqrt();
-        ((rho - big_r).powi(2) + p.y * p.y).sqrt() - r
     }
 
     fn reference(o: DVec3, d: DVec3, big_r: f64, r: f64) -> Reference {
@@ -356,7 +351,7 @@ mod tests {
         if s0 >= h {
             return out;
         }
-        let at = |s: f64| sd(c + s * u, big_r, r);
+        let at = |s: f64| torus_sd(c + s * u, big_r, r);
         let step = (h - s0) / SAMPLES as f64;
         let mut s_prev = s0;
         let mut f_prev = at(s0);
@@ -479,7 +474,7 @@ mod tests {
             let params = Vec4::new(big_r as f32, r as f32, 0.0, 0.0);
             // Half the rays start inside the tube, at a random point of it
             let from_inside = next() > 0.0;
-            if !from_inside && sd(o, big_r, r) < 1e-3 * r {
+            if !from_inside && torus_sd(o, big_r, r) < 1e-3 * r {
                 continue;
             }
             let o = if from_inside {
@@ -540,7 +535,7 @@ mod tests {
             let s = torus_surface(o.as_vec3() + hits.t[0] * d.as_vec3(), params);
             let n = (normal_from_object * s.n.as_dvec3()).normalize();
             // Reference: the gradient of the world implicit by central differences
-            let world_sd = |x: DVec3| sd(object_from_world.transform_point3(x), big_r, r);
+            let world_sd = |x: DVec3| torus_sd(object_from_world.transform_point3(x), big_r, r);
             let wp = wo + re.t[0] * wd;
             let eps = 1e-6;
             let grad = DVec3::new(
