@@ -1,11 +1,13 @@
 //! The intersection of rays with the scene and the surface record of the
-//! shaded hit. Twin: `shaders/intersect.wgsl` (its `closest_hit` and
-//! `any_hit` are generated per scene by `gpu::shader::dispatch`).
+//! shaded hit. Twin: `shaders/intersect.wgsl` (its `scene_hit`,
+//! `closest_hit` and `any_hit` are generated per scene by
+//! `gpu::shader::dispatch`).
 //!
-//! `closest_hit` and `any_hit` are the only places that know how primitives
-//! are stored: per shape kind, a BVH over the kind's bounded primitives and
-//! a plain loop over its unbounded ones (planes, unclipped quadrics); mesh
-//! instances walk their mesh's own BVH in object space.
+//! `scene_hit` is the only place that knows how primitives are stored: per
+//! shape kind, a BVH over the kind's bounded primitives and a plain loop
+//! over its unbounded ones (planes, unclipped quadrics); mesh instances walk
+//! their mesh's own BVH in object space. `closest_hit` and `any_hit` are
+//! its two uses.
 
 use glam::{Mat3, Vec3};
 

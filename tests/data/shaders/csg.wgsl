@@ -1985,10 +1985,12 @@ struct Surface {
     ns: vec3<f32>,
 }
 
-// closest_hit and any_hit are generated per scene by src/gpu/shader.rs: per
-// shape kind present, the walk of the kind's BVH and a loop over its
-// unbounded primitives, so each test runs only its own shape's code
-// (lavapipe runs every branch of a dispatch under a mask).
+// scene_hit (with closest_hit and any_hit over it) is generated per scene by
+// src/gpu/shader.rs: per shape kind present, one loop over the kind's
+// primitives in the order of its BVH walk, then its unbounded ones, so each
+// test runs only its own shape's code (lavapipe runs every branch of a
+// dispatch under a mask) and calls it from one place (lavapipe inlines
+// every call).
 
 // intersect_mesh, the walk of a mesh instance's BVH, is generated with the
 // same walk as the per-kind ones (src/gpu/shader.rs, bvh_walk).
