@@ -118,11 +118,8 @@ mod tests {
 
     #[test]
     fn matches_f64_on_seeded_random_rays() {
-        let mut state = 1u32;
-        let mut next = || {
-            state = crate::sampling::pcg_hash(state);
-            crate::sampling::hash_to_unit(state) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::testing::Rng(1);
+        let mut next = || rng.signed_f64();
         let (mut hits, mut misses, mut max_t_err, mut max_n_err) = (0, 0, 0f64, 0f64);
         for _ in 0..20_000 {
             let o = DVec3::new(next(), next(), next()) * 5.0 + DVec3::new(0.0, 0.0, 6.0);

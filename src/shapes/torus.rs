@@ -318,7 +318,6 @@ pub mod def {
 )]
 mod tests {
     use super::*;
-    use crate::sampling::{hash_to_unit, pcg_hash};
     use crate::shapes::{tag_kind, HIT_ENTER, HIT_LEAVE};
     use crate::testing::torus_sd;
     use glam::{DMat3, DMat4, DQuat, DVec3};
@@ -387,11 +386,8 @@ mod tests {
 
     /// A seeded stream of numbers in [-1, 1).
     fn rng(seed: u32) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state = pcg_hash(state);
-            hash_to_unit(state) as f64 * 2.0 - 1.0
-        }
+        let mut rng = crate::testing::Rng(seed);
+        move || rng.signed_f64()
     }
 
     /// A random torus (R, r) and a ray at it, from outside or from inside.

@@ -281,11 +281,8 @@ mod tests {
 
     /// A seeded uniform number in [-1, 1).
     fn rng(seed: u32) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state = crate::sampling::pcg_hash(state);
-            crate::sampling::hash_to_unit(state) as f64 * 2.0 - 1.0
-        }
+        let mut rng = crate::testing::Rng(seed);
+        move || rng.signed_f64()
     }
 
     /// The shape data of a triangle, with optional vertex normals.
