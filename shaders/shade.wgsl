@@ -17,7 +17,8 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
 // A surface being shaded while the shadow rays of its lights are traced:
 // where it is, its normals facing the ray that found it, that ray's
 // direction, its material, the weight and depth of that ray, the light
-// whose shadow ray is next, and the light's terms summed so far.
+// whose shadow ray is next with the unit direction to it, and the lights'
+// terms summed so far.
 struct Shading {
     p: vec3<f32>,
     p_mag: vec3<f32>,
@@ -29,6 +30,7 @@ struct Shading {
     weight: vec3<f32>,
     depth: u32,
     light: u32,
+    l: vec3<f32>,
     diffuse_sum: vec3<f32>,
     specular_sum: vec3<f32>,
 }
@@ -52,11 +54,11 @@ fn next_light(sh: Shading) -> NextLight {
     return NextLight(false, scene.num_lights, vec3<f32>(0.0), 0.0);
 }
 
-// Adds the diffuse and specular terms of light sh.light, whose shadow ray
-// reached it.
+// Adds the diffuse and specular terms of light sh.light, in direction sh.l,
+// whose shadow ray reached it.
 fn shade_light(sh: ptr<function, Shading>) {
     let mat = materials[(*sh).material];
-    let l = light_direction((*sh).light, (*sh).p).l;
+    let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
     let radiance = lights[(*sh).light].radiance.xyz;

@@ -35,6 +35,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             let next = next_light(sh);
             if next.found {
                 sh.light = next.light;
+                sh.l = next.l;
                 ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
                 t_max = next.dist;
                 shadow = true;
@@ -138,6 +139,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             sh.weight,
             sh.depth,
             0u,
+            vec3<f32>(0.0),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
         );

@@ -2,11 +2,9 @@
 //! visiting order is what makes both paths break ties alike). Filled by
 //! `bvh_walk` in src/gpu/shader.rs: nodes from bvh_nodes[{{root}}] on,
 //! culled against {{closest}}; {{leaf}} runs for each item of a reached
-//! leaf, with `item` (relative to the BVH's first item) in scope; {{guard}}
-//! is bvh_walk_guard.wgsl, or nothing. The caller declares `q`, `stack`,
-//! `stack_len` and `current`.
+//! leaf, with `item` (relative to the BVH's first item) in scope. The
+//! caller declares `q`, `stack`, `stack_len` and `current`.
 loop {
-    {{guard}}
     let node = bvh_nodes[{{root}} + current];
     // Visit the node if the ray enters its box before the closest hit
     if ray_box(q, node.bounds_min, node.bounds_max, {{closest}}) < {{closest}} {

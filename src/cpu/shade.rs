@@ -22,7 +22,8 @@ pub fn light_direction(light: &LightRecord, p: Vec3) -> (Vec3, f32) {
 /// A surface being shaded while the shadow rays of its lights are traced:
 /// where it is, its normals facing the ray that found it, that ray's
 /// direction, its material, the weight and depth of that ray, the light
-/// whose shadow ray is next, and the light's terms summed so far.
+/// whose shadow ray is next with the unit direction to it, and the lights'
+/// terms summed so far.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Shading {
     /// Hit point (from the surface record).
@@ -45,6 +46,8 @@ pub struct Shading {
     pub depth: u32,
     /// The light whose shadow ray is next.
     pub light: u32,
+    /// Unit direction to that light (from `next_light`).
+    pub l: Vec3,
     /// Sum of the lights' diffuse terms so far.
     pub diffuse_sum: Vec3,
     /// Sum of the lights' specular terms so far.
@@ -63,12 +66,12 @@ pub fn next_light(data: &SceneData, sh: &Shading) -> Option<(u32, Vec3, f32)> {
     None
 }
 
-/// Adds the diffuse and specular terms of light `sh.light`, whose shadow
-/// ray reached it.
+/// Adds the diffuse and specular terms of light `sh.light`, in direction
+/// `sh.l`, whose shadow ray reached it.
 pub fn shade_light(data: &SceneData, sh: &mut Shading) {
     let mat = &data.materials[sh.material as usize];
     let light = &data.lights[sh.light as usize];
-    let l = light_direction(light, sh.p).0;
+    let l = sh.l;
     let ns = sh.ns;
     let n_dot_l = ns.dot(l);
     let radiance = light.radiance.truncate();

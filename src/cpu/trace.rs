@@ -47,6 +47,7 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
         if shading {
             if let Some((light, l, dist)) = next_light(data, &sh) {
                 sh.light = light;
+                sh.l = l;
                 ray = Ray::new(offset_ray_origin(sh.p, sh.p_mag, sh.n, l), l);
                 t_max = dist;
                 shadow = true;
@@ -152,6 +153,7 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
             weight: sh.weight,
             depth: sh.depth,
             light: 0,
+            l: Vec3::ZERO,
             diffuse_sum: Vec3::ZERO,
             specular_sum: Vec3::ZERO,
         };

@@ -79,7 +79,7 @@ fn wgsl_constants_and_helpers_match_the_rust_twins() {
 /// (`gpu::shader::bvh_walk`) over balls, appended to the prelude and `shaders/bvh.wgsl`.
 fn traversal_kernel() -> String {
     let leaf = "let t = ray_ball(balls[item], ray.o, ray.d);\nif t > 0.0 && t < closest {\n    closest = t;\n    hit_item = item;\n    if ray.any != 0u {\n        hits[id.x] = vec2<u32>(bitcast<u32>(closest), hit_item);\n        return;\n    }\n}\n";
-    let walk = crate::gpu::shader::bvh_walk(4, "0u", "closest", None, leaf);
+    let walk = crate::gpu::shader::bvh_walk(4, "0u", "closest", leaf);
     format!("{}{walk}{}", TRAVERSAL_KERNEL_HEAD, TRAVERSAL_KERNEL_TAIL)
 }
 

@@ -210,7 +210,6 @@ const SHAPE_SURFACE: Template = template!("shape_surface.wgsl");
 const SHADING_NORMAL: Template = template!("shading_normal.wgsl");
 const SHADING_NORMAL_BRANCH: Template = template!("shading_normal_branch.wgsl");
 const BVH_WALK: Template = template!("bvh_walk.wgsl");
-const BVH_WALK_GUARD: Template = template!("bvh_walk_guard.wgsl");
 
 /// Every template, for the test that each file in `shaders/templates/` is
 /// one of them.
@@ -232,7 +231,6 @@ const TEMPLATES: &[Template] = &[
     SHADING_NORMAL,
     SHADING_NORMAL_BRANCH,
     BVH_WALK,
-    BVH_WALK_GUARD,
 ];
 
 /// `template` without its header, each `{{name}}` replaced by the value
@@ -325,7 +323,7 @@ pub fn dispatch(kinds: &[u32], walked: &[u32]) -> String {
         functions.push(fill(HIT_KIND_COMPOUND, &[("kind", &tag.to_string()), ("hit_call", hit_call)]));
     }
     if has(SHAPE_MESH) {
-        let walk = bvh_walk(0, "root", "best.t", None, &fill(INTERSECT_MESH_LEAF, &[]));
+        let walk = bvh_walk(0, "root", "best.t", &fill(INTERSECT_MESH_LEAF, &[]));
         functions.push(fill(INTERSECT_MESH, &[("walk", &walk)]));
     }
 
@@ -391,11 +389,10 @@ fn indent(code: &str, n: usize) -> String {
 /// both paths break ties alike), at indent `n`: nodes from
 /// `bvh_nodes[root]` on, culled against `closest`, `leaf` run for each item
 /// of a reached leaf with `item` (relative to the BVH's first item) in
-/// scope; `guard`, when given, skips the walk. The caller declares `q` (the
-/// ray's `RayBoxQuery`), `stack`, `stack_len` and `current` (both 0).
-pub fn bvh_walk(n: usize, root: &str, closest: &str, guard: Option<&str>, leaf: &str) -> String {
-    let guard = guard.map(|g| fill(BVH_WALK_GUARD, &[("guard", g)])).unwrap_or_default();
-    indent(&fill(BVH_WALK, &[("guard", &guard), ("root", root), ("closest", closest), ("leaf", leaf)]), n)
+/// scope. The caller declares `q` (the ray's `RayBoxQuery`), `stack`,
+/// `stack_len` and `current` (both 0).
+pub fn bvh_walk(n: usize, root: &str, closest: &str, leaf: &str) -> String {
+    indent(&fill(BVH_WALK, &[("root", root), ("closest", closest), ("leaf", leaf)]), n)
 }
 
 /// The complete WGSL program for a scene holding the shape kinds `kinds`,

@@ -2214,7 +2214,8 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
 // A surface being shaded while the shadow rays of its lights are traced:
 // where it is, its normals facing the ray that found it, that ray's
 // direction, its material, the weight and depth of that ray, the light
-// whose shadow ray is next, and the light's terms summed so far.
+// whose shadow ray is next with the unit direction to it, and the lights'
+// terms summed so far.
 struct Shading {
     p: vec3<f32>,
     p_mag: vec3<f32>,
@@ -2226,6 +2227,7 @@ struct Shading {
     weight: vec3<f32>,
     depth: u32,
     light: u32,
+    l: vec3<f32>,
     diffuse_sum: vec3<f32>,
     specular_sum: vec3<f32>,
 }
@@ -2249,11 +2251,11 @@ fn next_light(sh: Shading) -> NextLight {
     return NextLight(false, scene.num_lights, vec3<f32>(0.0), 0.0);
 }
 
-// Adds the diffuse and specular terms of light sh.light, whose shadow ray
-// reached it.
+// Adds the diffuse and specular terms of light sh.light, in direction sh.l,
+// whose shadow ray reached it.
 fn shade_light(sh: ptr<function, Shading>) {
     let mat = materials[(*sh).material];
-    let l = light_direction((*sh).light, (*sh).p).l;
+    let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
     let radiance = lights[(*sh).light].radiance.xyz;
@@ -2312,6 +2314,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             let next = next_light(sh);
             if next.found {
                 sh.light = next.light;
+                sh.l = next.l;
                 ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
                 t_max = next.dist;
                 shadow = true;
@@ -2415,6 +2418,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             sh.weight,
             sh.depth,
             0u,
+            vec3<f32>(0.0),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
         );
