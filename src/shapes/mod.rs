@@ -97,7 +97,7 @@ const _: () = {
 
 /// Kind tag of a CSG tree's root record (not a shape: its leaves are
 /// primitives stored after the top-level ones; see `crate::csg`).
-#[expect(clippy::cast_possible_truncation, reason = "a dozen shapes; KIND_SLOTS (16) bounds it, asserted below")]
+#[expect(clippy::cast_possible_truncation, reason = "under twenty shapes; KIND_SLOTS bounds it, asserted below")]
 pub const SHAPE_CSG: u32 = SHAPES.len() as u32;
 /// Kind tag of a mesh instance (not a shape: its triangles and BVH live in
 /// the mesh buffers; see `mesh`).

@@ -17,7 +17,7 @@ pub use records::{
 /// The number of shape-kind slots in [`SceneRecord`]'s kind tables (and in
 /// the WGSL `Scene`, which reads it from the generated prelude). Every kind
 /// tag must be below it: `shapes` asserts that at compile time.
-pub const KIND_SLOTS: usize = 16;
+pub const KIND_SLOTS: usize = 20;
 // The tables are arrays of vec4
 const _: () = assert!(KIND_SLOTS % 4 == 0);
 

@@ -242,7 +242,7 @@ const _: () = assert!(std::mem::size_of::<PrimitiveRecord>() == 208);
 const _: () = assert!(std::mem::size_of::<MaterialRecord>() == 48);
 const _: () = assert!(std::mem::size_of::<LightRecord>() == 48);
 const _: () = assert!(std::mem::size_of::<FrameRecord>() == 112);
-const _: () = assert!(std::mem::size_of::<SceneRecord>() == 240);
+const _: () = assert!(std::mem::size_of::<SceneRecord>() == 288);
 const _: () = assert!(std::mem::size_of::<RayCounterRecord>() == 24);
 const _: () = assert!(std::mem::size_of::<BatchHitRecord>() == 48);
 
