@@ -85,6 +85,7 @@ const FIXED_TWINS: &[Twins] = &[
         ],
     },
     plain("src/sampling.rs", "sampling.wgsl"),
+    plain("src/shapes/poly.rs", "shapes/poly.wgsl"),
     Twins {
         rust: "src/shapes/mod.rs",
         wgsl: "shapes/shapes.wgsl",

@@ -38,8 +38,14 @@ macro_rules! wgsl {
 }
 
 /// The shader files joined before the shapes' own.
-const SHADER_FILES_BEFORE_SHAPES: &[(&str, &str)] =
-    &[wgsl!("layout.wgsl"), wgsl!("math.wgsl"), wgsl!("bvh.wgsl"), wgsl!("sampling.wgsl"), wgsl!("shapes/shapes.wgsl")];
+const SHADER_FILES_BEFORE_SHAPES: &[(&str, &str)] = &[
+    wgsl!("layout.wgsl"),
+    wgsl!("math.wgsl"),
+    wgsl!("bvh.wgsl"),
+    wgsl!("sampling.wgsl"),
+    wgsl!("shapes/shapes.wgsl"),
+    wgsl!("shapes/poly.wgsl"),
+];
 
 /// The shader files joined after the shapes' own.
 const SHADER_FILES_AFTER_SHAPES: &[(&str, &str)] = &[

@@ -29,6 +29,7 @@ pub mod hyperboloid;
 pub mod mesh;
 pub mod paraboloid;
 pub mod plane;
+pub mod poly;
 pub mod polygon;
 pub mod quadric;
 pub mod registry;
