@@ -78,6 +78,7 @@
 pub mod generate;
 pub mod gltf;
 pub mod obj;
+pub mod patch;
 pub mod ply;
 
 use std::fmt;

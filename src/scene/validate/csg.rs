@@ -67,6 +67,12 @@ pub(super) fn validate_csg(
     if o.kind.get_ref() == "mesh" {
         return ctx.err(o.kind.span(), format!("{label}: a mesh cannot be a CSG operand (use closed solids)"));
     }
+    if o.kind.get_ref() == "bicubic_patch" {
+        return ctx.err(
+            o.kind.span(),
+            format!("{label}: a bicubic_patch is an open surface, not a solid, so it cannot be a CSG operand"),
+        );
+    }
     let Some(op) = CsgOp::from_name(o.kind.get_ref()) else {
         // A leaf: a closed primitive
         let mut object = validate_object(ctx, label, obj, mats, inherited.material)?;

@@ -1,17 +1,20 @@
 //! Mesh objects: a file loaded once per source, or a generated mesh, and
 //! the instances that place them.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use glam::DMat4;
+use glam::{DMat4, DVec3};
 use toml::Spanned;
 
 use super::objects::{describe, object_material, shape_keys, transform_matrix};
 use super::{Ctx, Inherited, Materials, Placed};
 use crate::error::SceneError;
+use crate::mesh::patch::{load_patches, tessellate, BezierPatch};
+use crate::mesh::Mesh;
 use crate::scene::format::ObjectDesc;
 use crate::scene::transform::check_placement;
 use crate::scene::{MeshInstance, SceneMesh};
+use crate::shapes::ShapeArgs;
 
 /// The keys of a mesh beyond the common ones.
 const MESH_KEYS: &[&str] = &["file", "generate", "triangles", "bump"];
@@ -94,17 +97,123 @@ pub(super) fn validate_mesh(
         (None, None) => return ctx.err(obj.span(), format!("{label}: a mesh needs `file` (or `generate`)")),
     };
 
+    place_mesh(ctx, label, obj, inherited, mats, placed, key, || match source {
+        MeshSource::File(path, span) => match crate::mesh::load(&path) {
+            Ok(m) => Ok((m, Some(path))),
+            Err(e) => ctx.err(span, format!("{label}: {e}")).map_err(|err| err.caused_by(e)),
+        },
+        MeshSource::Generated(kind, n, bump) => Ok((generated_mesh(kind, n, bump), None)),
+    })
+}
+
+/// The keys of a bicubic patch object beyond the common ones.
+const PATCH_KEYS: &[&str] = &["file", "points", "patches", "flatness"];
+
+/// The default flatness of a patch tessellation, as a fraction of the
+/// control points' extent (the diagonal of their box): half a pixel for an
+/// object a thousand pixels across.
+pub const DEFAULT_FLATNESS: f64 = 5e-4;
+
+/// Validates a `bicubic_patch` object: reads its patches (inline or from a
+/// patch file), tessellates them into the mesh path once per source, and
+/// places an instance (see `mesh::patch`).
+pub(super) fn validate_patches(
+    ctx: &Ctx,
+    label: &str,
+    obj: &Spanned<ObjectDesc>,
+    inherited: &Inherited,
+    mats: &mut Materials,
+    placed: &mut Placed,
+) -> Result<MeshInstance, SceneError> {
+    let o = obj.get_ref();
+    for (key, span) in shape_keys(o) {
+        if !PATCH_KEYS.contains(&key) {
+            return ctx.err(span, format!("{label}: `{key}` is not a key of a bicubic_patch"));
+        }
+    }
+    if let Some(c) = &o.children {
+        return ctx.err(c.span(), format!("{label}: `children` belongs to CSG nodes, not a bicubic_patch"));
+    }
+    let locate = |span: std::ops::Range<usize>, message: String| ctx.located(span, message);
+    let args = ShapeArgs { label, keys: &o.shape_keys, span: obj.span(), locate: &locate };
+    let flatness = args.positive("flatness", 0.0)?;
+    // Exactly one source: one patch's points, a list of patches, or a patch file
+    let sources = [o.file.is_some(), args.get("points").is_some(), args.get("patches").is_some()];
+    if sources.iter().filter(|&&s| s).count() != 1 {
+        return ctx.err(
+            obj.span(),
+            format!("{label}: a bicubic_patch needs exactly one of `points` (16), `patches` or `file`"),
+        );
+    }
+    let (patches, key, file) = if let Some(f) = &o.file {
+        let path = ctx.path.parent().unwrap_or(Path::new("")).join(f.get_ref());
+        let patches = match load_patches(&path) {
+            Ok(p) => p,
+            Err(e) => return ctx.err(f.span(), format!("{label}: {e}")).map_err(|err| err.caused_by(e)),
+        };
+        let canonical = std::fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
+        (patches, format!("patches {} flatness {flatness}", canonical.display()), Some(path))
+    } else {
+        let (lists, span) = match args.point_list("points")? {
+            Some((points, span)) => (vec![points], span),
+            None => args.point_lists("patches")?.expect("one source is present"),
+        };
+        let mut patches = Vec::with_capacity(lists.len());
+        for (k, points) in lists.iter().enumerate() {
+            let which = if args.get("points").is_some() { "`points`".to_owned() } else { format!("patches[{k}]") };
+            let Ok(points) = <[[f64; 3]; 16]>::try_from(points.as_slice()) else {
+                return args
+                    .err(span, format!("{label}: {which} must have 16 points (rows of four), not {}", points.len()));
+            };
+            let points = points.map(DVec3::from);
+            if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+                return args.err(span, format!("{label}: {which}, point {i} must be finite"));
+            }
+            patches.push(BezierPatch { points });
+        }
+        (patches, format!("patches of {label} at byte {}", obj.span().start), None)
+    };
+    // The default flatness scales with the patches
+    let flatness = if flatness > 0.0 {
+        flatness
+    } else {
+        let lo = patches.iter().flat_map(|p| p.points).fold(DVec3::INFINITY, DVec3::min);
+        let hi = patches.iter().flat_map(|p| p.points).fold(DVec3::NEG_INFINITY, DVec3::max);
+        DEFAULT_FLATNESS * (hi - lo).length()
+    };
+    let span = o.file.as_ref().map_or(obj.span(), |f| f.span());
+    place_mesh(ctx, label, obj, inherited, mats, placed, key, || {
+        let mut mesh = match tessellate(&patches, flatness) {
+            Ok(t) => t.mesh,
+            Err(message) => return ctx.err(span.clone(), format!("{label}: {message}")),
+        };
+        if let Err(message) = mesh.validate() {
+            return ctx.err(span.clone(), format!("{label}: {message}"));
+        }
+        Ok((mesh, file))
+    })
+}
+
+/// Loads (by `load`) the mesh of source `key` unless an earlier object
+/// did, and places an instance of it with the object's transform and
+/// material.
+#[allow(clippy::too_many_arguments, reason = "the validation context, the object and the mesh source")]
+fn place_mesh(
+    ctx: &Ctx,
+    label: &str,
+    obj: &Spanned<ObjectDesc>,
+    inherited: &Inherited,
+    mats: &mut Materials,
+    placed: &mut Placed,
+    key: String,
+    load: impl FnOnce() -> Result<(Mesh, Option<PathBuf>), SceneError>,
+) -> Result<MeshInstance, SceneError> {
+    let o = obj.get_ref();
     // Load it once; later instances share it
     let mesh = match placed.mesh_index.get(&key) {
         Some(&i) => i,
         None => {
-            let (mesh, file) = match source {
-                MeshSource::File(path, span) => match crate::mesh::load(&path) {
-                    Ok(m) => (m, Some(path)),
-                    Err(e) => return ctx.err(span, format!("{label}: {e}")).map_err(|err| err.caused_by(e)),
-                },
-                MeshSource::Generated(kind, n, bump) => (generated_mesh(kind, n, bump), None),
-            };
+            let (mesh, file) = load()?;
             if mesh.dropped_degenerate > 0 {
                 eprintln!("{label}: dropped {} degenerate triangles of {key}", mesh.dropped_degenerate);
             }
@@ -161,6 +270,61 @@ fn generated_mesh(kind: Generator, n: usize, bump: f32) -> crate::mesh::Mesh {
             )]
             let k = ((n as f64 / 2.0).sqrt().round() as u32).max(1);
             generate::height_field(k, 1)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use crate::scene::Scene;
+
+    /// A flat patch over [0, 3]^2 in y = 0, as TOML points.
+    fn flat_points() -> String {
+        let points: Vec<String> = (0..16).map(|k| format!("[{}, 0, {}]", k % 4, k / 4)).collect();
+        format!("[{}]", points.join(", "))
+    }
+
+    fn scene(body: &str) -> Result<Scene, String> {
+        let src = format!("[camera]\n[[object]]\n{body}\n");
+        Scene::parse(Path::new("scenes/t.toml"), &src).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn patches_inline_and_from_a_file_become_meshes() {
+        let one = scene(&format!("type = \"bicubic_patch\"\npoints = {}", flat_points())).unwrap();
+        assert_eq!(one.meshes.len(), 1);
+        assert_eq!(one.meshes[0].mesh.triangles.len(), 2);
+        let two =
+            scene(&format!("type = \"bicubic_patch\"\npatches = [{0}, {0}]\nflatness = 0.1", flat_points())).unwrap();
+        assert_eq!(two.meshes[0].mesh.triangles.len(), 4);
+        // The teapot, twice: one tessellation shared by two instances
+        let body = "type = \"bicubic_patch\"\nfile = \"meshes/teapot.patches\"\n[[object]]\n\
+                    type = \"bicubic_patch\"\nfile = \"meshes/teapot.patches\"\ntransform = [{ translate = [5, 0, 0] }]";
+        let teapot = scene(body).unwrap();
+        assert_eq!((teapot.meshes.len(), teapot.instances.len()), (1, 2));
+        assert_eq!(teapot.meshes[0].file.as_deref(), Some(Path::new("scenes/meshes/teapot.patches")));
+        let triangles = teapot.meshes[0].mesh.triangles.len();
+        eprintln!("FIGURE teapot_default_tessellation: triangles={triangles}");
+        assert!(triangles > 20_000);
+    }
+
+    #[test]
+    fn patch_errors_are_located_and_say_what_is_wrong() {
+        let flat = flat_points();
+        for (body, located, needle) in [
+            ("type = \"bicubic_patch\"".to_owned(), "scenes/t.toml:2:1", "needs exactly one of `points` (16), `patches` or `file`"),
+            (format!("type = \"bicubic_patch\"\npoints = {flat}\nfile = \"x.patches\""), "scenes/t.toml:2:1", "exactly one of"),
+            ("type = \"bicubic_patch\"\npoints = [[0, 0, 0], [1, 0, 0]]".to_owned(), "scenes/t.toml:4:10", "`points` must have 16 points (rows of four), not 2"),
+            (format!("type = \"bicubic_patch\"\npatches = [{flat}, [[0, 0, 0]]]"), "scenes/t.toml:4:11", "patches[1] must have 16 points"),
+            (format!("type = \"bicubic_patch\"\npoints = {flat}\nflatness = 0"), "scenes/t.toml:5:12", "flatness must be positive"),
+            (format!("type = \"bicubic_patch\"\npoints = {flat}\nradius = 1"), "scenes/t.toml:5:10", "`radius` is not a key of a bicubic_patch"),
+            ("type = \"bicubic_patch\"\nfile = \"missing.patches\"".to_owned(), "scenes/t.toml:4:8", "missing.patches: cannot read the file"),
+            (format!("type = \"difference\"\nchildren = [{{ type = \"sphere\" }}, {{ type = \"bicubic_patch\", points = {flat} }}]"), "scenes/t.toml", "a bicubic_patch is an open surface, not a solid"),
+        ] {
+            let e = scene(&body).expect_err(&body);
+            assert!(e.starts_with(located) && e.contains(needle), "{body}: {e}");
         }
     }
 }

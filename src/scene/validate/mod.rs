@@ -22,8 +22,8 @@ mod objects;
 mod settings;
 
 use csg::{place_leaf, validate_csg, validate_node_keys, NodeParts};
-use meshes::validate_mesh;
 pub use meshes::MAX_GENERATED_TRIANGLES;
+use meshes::{validate_mesh, validate_patches};
 use objects::validate_object;
 use settings::{validate_camera, validate_light, validate_material, validate_render};
 
@@ -193,6 +193,11 @@ fn validate_top(
     let o = obj.get_ref();
     if o.kind.get_ref() == "mesh" {
         let instance = validate_mesh(ctx, label, obj, inherited, mats, placed)?;
+        placed.instances.push(instance);
+        return Ok(());
+    }
+    if o.kind.get_ref() == "bicubic_patch" {
+        let instance = validate_patches(ctx, label, obj, inherited, mats, placed)?;
         placed.instances.push(instance);
         return Ok(());
     }

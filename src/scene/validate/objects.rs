@@ -37,7 +37,9 @@ pub(super) fn validate_object(
     let type_name = o.kind.get_ref().as_str();
     let Some(registered) = shape_named(type_name) else {
         let mut names: Vec<_> = SHAPES.iter().map(|s| format!("`{}`", s.def.name)).collect();
-        names.extend(["union", "intersection", "difference", "merge", "mesh"].map(|n| format!("`{n}`")));
+        names.extend(
+            ["union", "intersection", "difference", "merge", "mesh", "bicubic_patch"].map(|n| format!("`{n}`")),
+        );
         return ctx.err(
             o.kind.span(),
             format!("{label}: unknown object type `{type_name}` (expected one of {})", names.join(", ")),
