@@ -63,6 +63,11 @@ use glam::{DVec3, Vec3};
 
 use super::{Mesh, MeshError};
 
+/// The default flatness of a scene's patches, as a fraction of their
+/// control points' extent (the diagonal of their box): half a pixel for an
+/// object a thousand pixels across.
+pub const DEFAULT_FLATNESS: f64 = 5e-4;
+
 /// The most grid steps along each side of a patch.
 pub const MAX_STEPS: u32 = 1024;
 

@@ -9,7 +9,7 @@ use toml::Spanned;
 use super::objects::{describe, object_material, shape_keys, transform_matrix};
 use super::{Ctx, Inherited, Materials, Placed};
 use crate::error::SceneError;
-use crate::mesh::patch::{load_patches, tessellate, BezierPatch};
+use crate::mesh::patch::{load_patches, tessellate, BezierPatch, DEFAULT_FLATNESS};
 use crate::mesh::Mesh;
 use crate::scene::format::ObjectDesc;
 use crate::scene::transform::check_placement;
@@ -108,11 +108,6 @@ pub(super) fn validate_mesh(
 
 /// The keys of a bicubic patch object beyond the common ones.
 const PATCH_KEYS: &[&str] = &["file", "points", "patches", "flatness"];
-
-/// The default flatness of a patch tessellation, as a fraction of the
-/// control points' extent (the diagonal of their box): half a pixel for an
-/// object a thousand pixels across.
-pub const DEFAULT_FLATNESS: f64 = 5e-4;
 
 /// Validates a `bicubic_patch` object: reads its patches (inline or from a
 /// patch file), tessellates them into the mesh path once per source, and
