@@ -31,7 +31,7 @@
 
 mod common;
 
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 use glint::math::Ray;
 use glint::mesh::patch::{parse_patches, BezierPatch, DEFAULT_FLATNESS};
 use glint::scene::build::SceneData;
