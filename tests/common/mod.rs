@@ -95,6 +95,17 @@ pub fn shipped_scenes() -> Vec<PathBuf> {
     v
 }
 
+/// The benchmark's scenes, `scenes/bench/*.toml`, in name order.
+pub fn bench_scenes() -> Vec<PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(scenes_dir().join("bench"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
 /// Parses a scene from a string.
 pub fn parse(source: &str) -> Scene {
     Scene::parse(Path::new("test.toml"), source).unwrap_or_else(|e| panic!("{e}"))
