@@ -59,7 +59,7 @@ fn random_scene(seed: u32, n: usize) -> String {
 fn brute_force(data: &SceneData, ray: &Ray) -> Hit {
     let mut best = Hit { t: T_FAR, prim: NO_PRIMITIVE, tag: 0 };
     for i in 0..data.scene.num_primitives {
-        let h = hit_primitive(data, i, ray, best.t);
+        let h = hit_primitive(data, i, ray, best.t, false);
         if h.t > 0.0 && h.t < best.t {
             best = h;
         }
@@ -92,7 +92,11 @@ fn bvh_traversal_finds_what_brute_force_finds() {
             // The same t, bit for bit, and the same primitive (or one at that very t)
             assert_eq!(h.t.to_bits(), b.t.to_bits(), "seed {seed} ray {k}: BVH {h:?}, brute force {b:?}");
             if h.prim != b.prim {
-                assert_eq!(hit_primitive(&data, h.prim, ray, T_FAR).t, b.t, "seed {seed} ray {k}: {h:?} vs {b:?}");
+                assert_eq!(
+                    hit_primitive(&data, h.prim, ray, T_FAR, false).t,
+                    b.t,
+                    "seed {seed} ray {k}: {h:?} vs {b:?}"
+                );
             }
             // Shadow rays: anything closer than the hit (or beyond it)
             if b.prim != NO_PRIMITIVE {

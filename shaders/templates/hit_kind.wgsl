@@ -4,7 +4,7 @@
 //! holds: {{kind}} is the kind's tag, {{intersect_call}} the kind's
 //! intersection call (`o`, `d`, `params`, `flags` and `data_offset` in
 //! scope).
-fn hit_kind_{{kind}}(i: u32, ray: Ray, closest: f32) -> Hit {
+fn hit_kind_{{kind}}(i: u32, ray: Ray, closest: f32, any: bool) -> Hit {
     let od = object_ray(i, ray);
     let o = od.o;
     let d = od.d;

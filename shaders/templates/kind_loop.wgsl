@@ -37,7 +37,7 @@
                 break;
             }
             // A later primitive wins only if strictly nearer
-            let h = hit_kind_{{kind}}(i, ray, best.t);
+            let h = hit_kind_{{kind}}(i, ray, best.t, any);
             if h.t > 0.0 && h.t < best.t {
                 best = h;
                 if any {

@@ -39,12 +39,13 @@ pub struct Surface {
 
 /// The nearest hit of top-level primitive `i` along `ray`, or a hit at
 /// `T_FAR` on `NO_PRIMITIVE`: a CSG root reports the leaf that owns its
-/// nearest surface, a mesh instance its nearest triangle before `closest`.
-pub fn hit_primitive(data: &SceneData, i: u32, ray: &Ray, closest: f32) -> Hit {
+/// nearest surface, a mesh instance its nearest triangle before `closest`
+/// (with `any`, the first it finds there: a shadow ray needs no more).
+pub fn hit_primitive(data: &SceneData, i: u32, ray: &Ray, closest: f32, any: bool) -> Hit {
     let prim = &data.primitives[i as usize];
     match prim.kind {
         SHAPE_CSG => intersect_csg(&data.primitives, &data.shape_data, prim, ray),
-        SHAPE_MESH => intersect_mesh(data, i, ray, closest),
+        SHAPE_MESH => intersect_mesh(data, i, ray, closest, any),
         _ => {
             // The list is sorted, so its first entry is the primitive's nearest
             let hits = intersect_primitive(prim, &data.shape_data, ray);
@@ -70,7 +71,7 @@ pub fn scene_hit(data: &SceneData, ray: &Ray, t_max: f32, any: bool) -> Hit {
         let (start, bounded, end, root) = kind_range(&data.scene, k);
         if bounded > start {
             let found = traverse(&data.bvh_nodes[root as usize..], &q, best.t, any, |item, closest| {
-                let h = hit_primitive(data, start + item, ray, closest);
+                let h = hit_primitive(data, start + item, ray, closest, any);
                 if h.t > 0.0 && h.t < closest {
                     best = h;
                 }
@@ -81,7 +82,7 @@ pub fn scene_hit(data: &SceneData, ray: &Ray, t_max: f32, any: bool) -> Hit {
             }
         }
         for i in bounded..end {
-            let h = hit_primitive(data, i, ray, best.t);
+            let h = hit_primitive(data, i, ray, best.t, any);
             if h.t > 0.0 && h.t < best.t {
                 best = h;
                 if any {
@@ -103,10 +104,11 @@ pub fn any_hit(data: &SceneData, ray: &Ray, t_max: f32) -> bool {
     scene_hit(data, ray, t_max, true).prim != NO_PRIMITIVE
 }
 
-/// The nearest triangle of mesh instance `inst` along `ray` before `t_max`:
-/// the ray enters the mesh's object space and walks the mesh's BVH; the
-/// hit's part is the triangle's index in the mesh.
-pub fn intersect_mesh(data: &SceneData, inst: u32, ray: &Ray, t_max: f32) -> Hit {
+/// The nearest triangle of mesh instance `inst` along `ray` before `t_max`
+/// (with `any`, the first one the walk finds): the ray enters the mesh's
+/// object space and walks the mesh's BVH; the hit's part is the triangle's
+/// index in the mesh.
+pub fn intersect_mesh(data: &SceneData, inst: u32, ray: &Ray, t_max: f32, any: bool) -> Hit {
     let prim = &data.primitives[inst as usize];
     let (o, d) = object_ray(prim, ray);
     let q = ray_box_query(o, d);
@@ -115,7 +117,7 @@ pub fn intersect_mesh(data: &SceneData, inst: u32, ray: &Ray, t_max: f32) -> Hit
     let root = prim.params.x as usize;
     let tri_base = prim.data_offset;
     let mut best = Hit { t: t_max, prim: NO_PRIMITIVE, tag: 0 };
-    traverse(&data.bvh_nodes[root..], &q, t_max, false, |tri, closest| {
+    traverse(&data.bvh_nodes[root..], &q, t_max, any, |tri, closest| {
         let t = mesh_triangle_hit(&data.mesh_vertices, &data.mesh_triangles, o, d, tri_base + tri);
         if t > 0.0 && t < closest {
             best = Hit { t, prim: inst, tag: hit_tag(tri, HIT_OPEN) };

@@ -158,7 +158,7 @@ fn simple_kinds() -> impl Iterator<Item = SimpleKind> {
 /// `closest` in scope). Twin of the compound cases of
 /// `cpu::intersect::hit_primitive`.
 const COMPOUND_HITS: &[(u32, &str)] =
-    &[(SHAPE_CSG, "intersect_csg(i, ray)"), (SHAPE_MESH, "intersect_mesh(i, ray, closest)")];
+    &[(SHAPE_CSG, "intersect_csg(i, ray)"), (SHAPE_MESH, "intersect_mesh(i, ray, closest, any)")];
 
 /// The WGSL surface call of a mesh instance, in `shape_surface`.
 const MESH_SURFACE: &str = "mesh_surface(p, part, data_offset)";
