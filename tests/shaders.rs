@@ -28,7 +28,7 @@ fn every_shipped_scene_program_validates() {
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let data = SceneData::new(&scene);
         // The call GpuRenderer::for_scene and RayBatch::for_scene make
-        let src = shader::source_for(&data.kinds(), &data.walked_kinds());
+        let src = shader::source_for(&shader::ProgramKinds::of(&data));
         let built = started.elapsed();
         let mut options = naga::front::wgsl::Options::new();
         options.capabilities = capabilities();
@@ -74,8 +74,8 @@ fn every_shipped_scene_program_validates() {
 fn generated_programs_match_their_snapshots() {
     let csg = SceneData::new(&Scene::load(&common::scenes_dir().join("csg.toml")).unwrap_or_else(|e| panic!("{e}")));
     let cases = [
-        ("all_kinds", shader::source_for(&shader::all_kinds(), &shader::all_kinds())),
-        ("csg", shader::source_for(&csg.kinds(), &csg.walked_kinds())),
+        ("all_kinds", shader::source_for(&shader::ProgramKinds::all())),
+        ("csg", shader::source_for(&shader::ProgramKinds::of(&csg))),
     ];
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/shaders");
     let update = std::env::var("GLINT_UPDATE_SNAPSHOTS").is_ok_and(|v| v == "1");

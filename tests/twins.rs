@@ -488,7 +488,7 @@ fn wgsl_text(name: &str) -> &'static str {
 
 #[test]
 fn twins_share_names_order_and_arity() {
-    let generated = top_level_functions(&shader::dispatch(&shader::all_kinds(), &shader::all_kinds()));
+    let generated = top_level_functions(&shader::dispatch(&shader::ProgramKinds::all()));
     let mut problems = Vec::new();
     for twins in &twins() {
         let rust = std::fs::read_to_string(root().join(twins.rust))

@@ -6,7 +6,7 @@ use wgpu::util::DeviceExt;
 
 use super::bindings::{self, BufferBinding};
 use super::renderer::map_read;
-use super::shader::{self, RAY_BATCH_ENTRY_POINT};
+use super::shader::{self, ProgramKinds, RAY_BATCH_ENTRY_POINT};
 use crate::error::Error;
 use crate::math::Ray;
 use crate::scene::build::SceneData;
@@ -22,20 +22,20 @@ pub struct RayBatch {
 impl RayBatch {
     /// Builds the pipeline for every shape kind.
     pub fn new(device: &wgpu::Device) -> Result<Self, Error> {
-        Self::for_kinds(device, &shader::all_kinds(), &shader::all_kinds())
+        Self::for_kinds(device, &ProgramKinds::all())
     }
 
     /// Builds the pipeline for the shape kinds `data` holds (much faster to
     /// compile on lavapipe than the program for every kind).
     pub fn for_scene(device: &wgpu::Device, data: &SceneData) -> Result<Self, Error> {
-        Self::for_kinds(device, &data.kinds(), &data.walked_kinds())
+        Self::for_kinds(device, &ProgramKinds::of(data))
     }
 
-    /// Builds the pipeline for the shape kinds `kinds`, those in `walked`
-    /// with a BVH.
-    pub fn for_kinds(device: &wgpu::Device, kinds: &[u32], walked: &[u32]) -> Result<Self, Error> {
+    /// Builds the pipeline for the shape kinds `kinds` (see
+    /// [`ProgramKinds`]).
+    pub fn for_kinds(device: &wgpu::Device, kinds: &ProgramKinds) -> Result<Self, Error> {
         // Read the bindings from the program, then build it
-        let source = shader::source_for(kinds, walked);
+        let source = shader::source_for(kinds);
         let (naga_module, info) = bindings::parse_program(&source).map_err(Error::gpu)?;
         let bindings = bindings::entry_point_bindings(&naga_module, &info, RAY_BATCH_ENTRY_POINT)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);

@@ -14,7 +14,7 @@ use wgpu::util::DeviceExt;
 use bytemuck::Zeroable;
 
 use super::bindings::{self, BufferBinding};
-use super::shader::{self, WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y};
+use super::shader::{self, ProgramKinds, WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y};
 use crate::error::Error;
 use crate::image::Image;
 use crate::scene::build::SceneData;
@@ -72,22 +72,20 @@ impl GpuRenderer {
     /// Shader or pipeline validation errors come back as [`Error::Gpu`].
     /// The pipeline handles every shape kind; see [`GpuRenderer::for_scene`].
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, Error> {
-        Self::for_kinds(device, queue, &shader::all_kinds(), &shader::all_kinds())
+        Self::for_kinds(device, queue, &ProgramKinds::all())
     }
 
     /// A pipeline specialised to the shape kinds `data` holds: much faster
     /// on drivers that run every branch under a mask (lavapipe), and a
     /// smaller program everywhere.
     pub fn for_scene(device: &wgpu::Device, queue: &wgpu::Queue, data: &SceneData) -> Result<Self, Error> {
-        Self::for_kinds(device, queue, &data.kinds(), &data.walked_kinds())
+        Self::for_kinds(device, queue, &ProgramKinds::of(data))
     }
 
-    /// A pipeline for the shape kinds `kinds` (tags), those in `walked`
-    /// with a BVH (see `SceneData::walked_kinds`; a scene with a BVH for a
-    /// kind not in `walked` would miss that kind's bounded primitives).
-    pub fn for_kinds(device: &wgpu::Device, queue: &wgpu::Queue, kinds: &[u32], walked: &[u32]) -> Result<Self, Error> {
+    /// A pipeline for the shape kinds `kinds` (see [`ProgramKinds`]).
+    pub fn for_kinds(device: &wgpu::Device, queue: &wgpu::Queue, kinds: &ProgramKinds) -> Result<Self, Error> {
         // Read the bindings from the program, then build it
-        let source = shader::source_for(kinds, walked);
+        let source = shader::source_for(kinds);
         let (naga_module, info) = bindings::parse_program(&source).map_err(Error::gpu)?;
         let bindings = bindings::entry_point_bindings(&naga_module, &info, shader::ENTRY_POINT)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);

@@ -11,6 +11,7 @@ use crate::csg::{
     CSG_UNION,
 };
 use crate::math::{NO_HIT, OFFSET_SCALE, T_FAR};
+use crate::scene::build::SceneData;
 use crate::scene::MAX_TRACE_DEPTH;
 use crate::shapes::{
     FLAG_CLIPPED, FLAG_MESH_MATERIALS, FLAG_OPEN, FLAG_SMOOTH, HIT_ENTER, HIT_FLIP, HIT_LEAVE, HIT_OPEN,
@@ -181,6 +182,37 @@ pub fn all_kinds() -> Vec<u32> {
     simple_kinds().map(|k| k.tag).chain(COMPOUND_HITS.iter().map(|k| k.0)).collect()
 }
 
+/// The shape kinds a program is generated for: the kinds of the top-level
+/// primitives (each gets its loop in `scene_hit`), those of CSG leaves
+/// (each a branch of the leaves' dispatch), and the top-level kinds with a
+/// BVH to walk. A kind that is only ever a CSG leaf gets no loop of its
+/// own, and one only ever at the top level no leaf branch: lavapipe
+/// compiles every copy of a kind's intersection code, called or not.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ProgramKinds {
+    /// The kinds of the top-level primitives, sorted.
+    pub top: Vec<u32>,
+    /// The kinds of CSG leaves, sorted.
+    pub leaves: Vec<u32>,
+    /// The top-level kinds with a BVH (see `SceneData::walked_kinds`; a
+    /// scene with a BVH for a kind not here would miss that kind's bounded
+    /// primitives).
+    pub walked: Vec<u32>,
+}
+
+impl ProgramKinds {
+    /// Every kind, everywhere: the program for any scene.
+    pub fn all() -> Self {
+        let simple: Vec<u32> = simple_kinds().map(|k| k.tag).collect();
+        ProgramKinds { top: all_kinds(), leaves: simple, walked: all_kinds() }
+    }
+
+    /// The kinds `data` holds, where it holds them.
+    pub fn of(data: &SceneData) -> Self {
+        ProgramKinds { top: data.top_kinds(), leaves: data.leaf_kinds(), walked: data.walked_kinds() }
+    }
+}
+
 /// A piece of generated WGSL, from `shaders/templates/`: real WGSL with
 /// named placeholders `{{name}}`, opened by a header of `//!` lines that
 /// says what it is and who fills it (the header is not emitted). See
@@ -298,8 +330,8 @@ fn fill(template: Template, values: &[(&str, &str)]) -> String {
 
 /// The generated code that depends on the shape kinds, for the kinds in
 /// `kinds` only: `scene_hit` (with `closest_hit` and `any_hit` over it)
-/// with, per kind, one loop over its primitives in the order of the walk
-/// of its BVH (only for the kinds in `walked`, those that have one), then
+/// with, per top-level kind, one loop over its primitives in the order of
+/// the walk of its BVH (only for the kinds walked, those that have one), then
 /// its other primitives (twins of `cpu::intersect`, which visits the
 /// primitives in the same order), each kind's intersection called at one
 /// place, the mesh walk, and the dispatch of
@@ -309,15 +341,18 @@ fn fill(template: Template, values: &[(&str, &str)]) -> String {
 /// for every primitive tested, and even a walk that never runs costs
 /// lavapipe a third of the showcase's tracing time. Each function comes
 /// from its template in `shaders/templates/`.
-pub fn dispatch(kinds: &[u32], walked: &[u32]) -> String {
-    let has = |k: u32| kinds.contains(&k);
-    let simple: Vec<SimpleKind> = simple_kinds().filter(|k| has(k.tag)).collect();
-    let compound: Vec<(u32, &str)> = COMPOUND_HITS.iter().copied().filter(|k| has(k.0)).collect();
-    // A dispatch on `kind` over the simple kinds present, each branch
-    // returning `call` of its kind, chained by `else`
-    let branches = |call: fn(&SimpleKind) -> &'static str| {
+pub fn dispatch(kinds: &ProgramKinds) -> String {
+    let walked = &kinds.walked;
+    let has = |k: u32| kinds.top.contains(&k) || kinds.leaves.contains(&k);
+    let at_top = |k: u32| kinds.top.contains(&k);
+    let simple: Vec<SimpleKind> = simple_kinds().filter(|k| at_top(k.tag)).collect();
+    let compound: Vec<(u32, &str)> = COMPOUND_HITS.iter().copied().filter(|k| at_top(k.0)).collect();
+    // A dispatch on `kind` over the simple kinds that `wanted` keeps, each
+    // branch returning `call` of its kind, chained by `else`
+    let branches = |wanted: &dyn Fn(u32) -> bool, call: fn(&SimpleKind) -> &'static str| {
         let branch = |k: &SimpleKind| fill(KIND_BRANCH, &[("kind", k.name), ("call", call(k))]);
-        simple.iter().map(|k| branch(k).trim_end_matches('\n').to_owned()).collect::<Vec<_>>().join(" else ")
+        let kept = simple_kinds().filter(|k| wanted(k.tag));
+        kept.map(|k| branch(&k).trim_end_matches('\n').to_owned()).collect::<Vec<_>>().join(" else ")
     };
     let mut functions = Vec::new();
 
@@ -363,7 +398,7 @@ pub fn dispatch(kinds: &[u32], walked: &[u32]) -> String {
 
     // The leaves of CSG trees, dispatched on their kind
     functions.push(if has(SHAPE_CSG) {
-        fill(CSG_LEAF_HITS, &[("branches", &branches(|k| k.intersect))])
+        fill(CSG_LEAF_HITS, &[("branches", &branches(&|k| kinds.leaves.contains(&k), |k| k.intersect))])
     } else {
         fill(CSG_LEAF_HITS_NONE, &[])
     });
@@ -374,7 +409,8 @@ pub fn dispatch(kinds: &[u32], walked: &[u32]) -> String {
     } else {
         String::new()
     };
-    functions.push(fill(SHAPE_SURFACE, &[("branches", &branches(|k| k.surface)), ("mesh_branch", &mesh_branch)]));
+    let surfaces = branches(&has, |k| k.surface);
+    functions.push(fill(SHAPE_SURFACE, &[("branches", &surfaces), ("mesh_branch", &mesh_branch)]));
     let normal_branches: String = shading_normals()
         .into_iter()
         .filter(|k| has(k.0))
@@ -401,23 +437,22 @@ pub fn bvh_walk(n: usize, root: &str, closest: &str, leaf: &str) -> String {
     indent(&fill(BVH_WALK, &[("root", root), ("closest", closest), ("leaf", leaf)]), n)
 }
 
-/// The complete WGSL program for a scene holding the shape kinds `kinds`,
-/// those in `walked` with a BVH:
+/// The complete WGSL program for a scene holding the shape kinds `kinds`:
 /// the prelude, then each file in order, each headed by a comment naming it
 /// so naga's error locations can be traced, then the generated dispatch.
-pub fn source_for(kinds: &[u32], walked: &[u32]) -> String {
+pub fn source_for(kinds: &ProgramKinds) -> String {
     let mut s = prelude();
     for (name, text) in shader_files() {
         s.push_str(&format!("\n// ---- shaders/{name} ----\n"));
         s.push_str(text);
     }
-    s.push_str(&dispatch(kinds, walked));
+    s.push_str(&dispatch(kinds));
     s
 }
 
 /// The complete WGSL program for every shape kind.
 pub fn source() -> String {
-    source_for(&all_kinds(), &all_kinds())
+    source_for(&ProgramKinds::all())
 }
 
 /// Parses and validates the program with naga, returning the module or a

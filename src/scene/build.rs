@@ -354,6 +354,26 @@ impl SceneData {
         kinds
     }
 
+    /// The kind tags of the top-level primitives (CSG roots and mesh
+    /// instances among them), sorted, each once.
+    pub fn top_kinds(&self) -> Vec<u32> {
+        let top = self.scene.num_primitives as usize;
+        let mut kinds: Vec<u32> = self.primitives[..top].iter().map(|p| p.kind).collect();
+        kinds.sort_unstable();
+        kinds.dedup();
+        kinds
+    }
+
+    /// The kind tags of the CSG trees' leaves (the primitives stored after
+    /// the top-level ones), sorted, each once.
+    pub fn leaf_kinds(&self) -> Vec<u32> {
+        let top = self.scene.num_primitives as usize;
+        let mut kinds: Vec<u32> = self.primitives[top..].iter().map(|p| p.kind).collect();
+        kinds.sort_unstable();
+        kinds.dedup();
+        kinds
+    }
+
     /// The kinds whose top-level primitives have a BVH (the others are
     /// tested in plain loops), sorted.
     pub fn walked_kinds(&self) -> Vec<u32> {

@@ -16,6 +16,7 @@ use winit::window::Window;
 use crate::error::Error;
 use crate::gpu::context::{self, WindowContext};
 use crate::gpu::renderer::{map_read, GpuRenderer, SceneBuffers};
+use crate::gpu::shader::ProgramKinds;
 use crate::image::Image;
 use crate::scene::build::{frame_record, set_camera, RenderOptions, SceneData};
 use crate::scene::Scene;
@@ -35,7 +36,7 @@ pub(super) struct Resources {
     pub(super) accumulate: AccumulatePass,
     pub(super) accumulate_group: wgpu::BindGroup,
     pub(super) renderer: GpuRenderer,
-    kinds: (Vec<u32>, Vec<u32>),
+    kinds: ProgramKinds,
     pub(super) data: SceneData,
     /// The frame traced: camera, image size, samples per pixel.
     pub(super) frame: FrameRecord,
@@ -91,7 +92,7 @@ impl Resources {
         let data = SceneData::new(scene);
         let frame = frame_for(scene, size, spp, &scene.camera);
         let renderer = GpuRenderer::for_scene(&gpu.gpu.device, &gpu.gpu.queue, &data)?;
-        let kinds = (data.kinds(), data.walked_kinds());
+        let kinds = ProgramKinds::of(&data);
         let (buffers, sums, preview, bind_group) = allocate(&gpu.gpu.device, &renderer, &display, &data, &frame)?;
         let accumulate_group = accumulate.bind(&gpu.gpu.device, buffers.tile_pixels(), &sums);
         let resources = Resources {
@@ -136,7 +137,7 @@ impl Resources {
         let data = SceneData::new(scene);
         let frame = frame_for(scene, size, spp, camera);
         // Rebuild the pipeline only when the shape kinds change
-        let kinds = (data.kinds(), data.walked_kinds());
+        let kinds = ProgramKinds::of(&data);
         if kinds != self.kinds {
             self.renderer = GpuRenderer::for_scene(self.device(), self.queue(), &data)?;
             self.kinds = kinds;

@@ -11,6 +11,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use glint::gpu::context::GpuContext;
 use glint::gpu::ray_batch::RayBatch;
 use glint::gpu::renderer::GpuRenderer;
+use glint::gpu::shader::ProgramKinds;
 use glint::image::Image;
 use glint::scene::build::{RenderOptions, SceneData};
 use glint::scene::Scene;
@@ -35,20 +36,19 @@ pub fn gpu() -> Option<&'static Gpu> {
 }
 
 /// What a pipeline is specialised to: the shape kinds, and those with a BVH.
-type PipelineKey = (Vec<u32>, Vec<u32>);
+type PipelineKey = ProgramKinds;
 
 /// The render pipeline specialised to the shape kinds of `data`, as the
 /// CLI builds it (kept per set of kinds).
 pub fn renderer_for(gpu: &Gpu, data: &SceneData) -> Arc<GpuRenderer> {
     static PIPELINES: Mutex<Vec<(PipelineKey, Arc<GpuRenderer>)>> = Mutex::new(Vec::new());
-    let kinds = (data.kinds(), data.walked_kinds());
+    let kinds = ProgramKinds::of(data);
     let mut cache = PIPELINES.lock().unwrap();
     if let Some((_, r)) = cache.iter().find(|(k, _)| *k == kinds) {
         return r.clone();
     }
     let r = Arc::new(
-        GpuRenderer::for_kinds(&gpu.ctx.device, &gpu.ctx.queue, &kinds.0, &kinds.1)
-            .expect("the render pipeline must build"),
+        GpuRenderer::for_kinds(&gpu.ctx.device, &gpu.ctx.queue, &kinds).expect("the render pipeline must build"),
     );
     cache.push((kinds, r.clone()));
     r
@@ -58,13 +58,12 @@ pub fn renderer_for(gpu: &Gpu, data: &SceneData) -> Arc<GpuRenderer> {
 /// per set of kinds).
 pub fn ray_batch_for(gpu: &Gpu, data: &SceneData) -> Arc<RayBatch> {
     static PIPELINES: Mutex<Vec<(PipelineKey, Arc<RayBatch>)>> = Mutex::new(Vec::new());
-    let kinds = (data.kinds(), data.walked_kinds());
+    let kinds = ProgramKinds::of(data);
     let mut cache = PIPELINES.lock().unwrap();
     if let Some((_, r)) = cache.iter().find(|(k, _)| *k == kinds) {
         return r.clone();
     }
-    let r =
-        Arc::new(RayBatch::for_kinds(&gpu.ctx.device, &kinds.0, &kinds.1).expect("the ray-batch pipeline must build"));
+    let r = Arc::new(RayBatch::for_kinds(&gpu.ctx.device, &kinds).expect("the ray-batch pipeline must build"));
     cache.push((kinds, r.clone()));
     r
 }

@@ -2651,20 +2651,6 @@ fn hit_kind_2(i: u32, ray: Ray, closest: f32, any: bool) -> Hit {
     return Hit(T_FAR, NO_PRIMITIVE, 0u);
 }
 
-fn hit_kind_4(i: u32, ray: Ray, closest: f32, any: bool) -> Hit {
-    let od = object_ray(i, ray);
-    let o = od.o;
-    let d = od.d;
-    let params = primitives[i].params;
-    let flags = primitives[i].flags;
-    let data_offset = primitives[i].data_offset;
-    let hits = intersect_cylinder(o, d, flags);
-    if hits.count > 0u {
-        return Hit(hits.t[0], i, hits.tag[0]);
-    }
-    return Hit(T_FAR, NO_PRIMITIVE, 0u);
-}
-
 fn hit_kind_13(i: u32, ray: Ray, closest: f32, any: bool) -> Hit {
     return intersect_csg(i, ray);
 }
@@ -2787,43 +2773,6 @@ fn scene_hit(ray: Ray, t_max: f32, any: bool) -> Hit {
         }
     }
     {
-        let start = scene.kind_start[1].x;
-        let bounded = scene.kind_bounded[1].x;
-        let end = scene.kind_start[1].y;
-        let root = scene.kind_bvh[1].x;
-        if start < end {
-            stack_len = 0u;
-            current = 0u;
-            var walking = false;
-            // The current leaf's items still to test, then the unbounded ones
-            var item = 0u;
-            var leaf_end = 0u;
-            var plain = bounded;
-            loop {
-                var i = 0u;
-                if item < leaf_end {
-                    i = start + item;
-                    item++;
-                } else if walking {
-                    continue;
-                } else if plain < end {
-                    i = plain;
-                    plain++;
-                } else {
-                    break;
-                }
-                // A later primitive wins only if strictly nearer
-                let h = hit_kind_4(i, ray, best.t, any);
-                if h.t > 0.0 && h.t < best.t {
-                    best = h;
-                    if any {
-                        return best;
-                    }
-                }
-            }
-        }
-    }
-    {
         let start = scene.kind_start[3].y;
         let bounded = scene.kind_bounded[3].y;
         let end = scene.kind_start[3].z;
@@ -2908,8 +2857,6 @@ fn csg_leaf_hits(prim: u32, ray: Ray) -> HitList {
     let kind = primitives[prim].kind;
     if kind == SHAPE_SPHERE {
         return intersect_sphere(o, d);
-    } else if kind == SHAPE_PLANE {
-        return intersect_plane(o, d);
     } else if kind == SHAPE_BOX {
         return intersect_box(o, d);
     } else if kind == SHAPE_CYLINDER {
