@@ -8,8 +8,8 @@
 //!   fail instead with `GLINT_REQUIRE_GPU=1`, as CI sets it), which
 //!   `gpu::context::acquire_for_tests` applies.
 //! - f64 reference oracles: [`pinhole_ray`], [`unit_sphere`],
-//!   [`unit_cube_chord`] and [`torus_sd`], the closed forms that the f32
-//!   routines and the rendered images are checked against.
+//!   [`unit_cube_chord`], [`torus_sd`] and [`sor_reference`], the closed
+//!   forms that the f32 routines and the rendered images are checked against.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -172,6 +172,228 @@ pub fn unit_cube_chord(o: DVec3, d: DVec3) -> Option<(f64, f64)> {
 pub fn torus_sd(p: DVec3, big_r: f64, r: f64) -> f64 {
     let rho = (p.x * p.x + p.z * p.z).sqrt();
     ((rho - big_r).powi(2) + p.y * p.y).sqrt() - r
+}
+
+/// One segment of a surface of revolution in f64, for [`sor_reference`]:
+/// `x^2 + z^2 = ((a v + b) v + c) v + d` with `v = y - y0`, for `y0 <= y
+/// <= y1` (the records of `shapes::sor`, read back in f64).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SorSegment {
+    /// Its lower end.
+    pub y0: f64,
+    /// Its upper end.
+    pub y1: f64,
+    /// `[a, b, c, d]`.
+    pub cubic: [f64; 4],
+    /// The radius squared at its upper end (the top cap's, for the last).
+    pub r2_top: f64,
+    /// The largest radius it reaches (a bound).
+    pub radius: f64,
+}
+
+impl SorSegment {
+    /// `r^2` and its slope `d(r^2)/dy` at height `y`.
+    fn at(&self, y: f64) -> (f64, f64) {
+        let [a, b, c, d] = self.cubic;
+        let v = y - self.y0;
+        (((a * v + b) * v + c) * v + d, (3.0 * a * v + 2.0 * b) * v + c)
+    }
+}
+
+/// A surface of revolution about +y in f64 (the oracle of `shapes::sor`):
+/// its segments from the bottom up, capped at both ends if `closed`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SorProfile {
+    /// The segments, each starting where the one before ends.
+    pub segments: Vec<SorSegment>,
+    /// Whether flat caps close the ends (a solid).
+    pub closed: bool,
+}
+
+/// One crossing of a ray with a [`SorProfile`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SorCrossing {
+    /// The ray parameter.
+    pub t: f64,
+    /// 0 the side, 1 the base cap, 2 the top cap.
+    pub part: u32,
+    /// Whether the ray enters the solid here (for the side: `F` falls).
+    pub enter: bool,
+}
+
+/// The f64 reference of one ray against a [`SorProfile`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SorReference {
+    /// The crossings with `t > 0`, in order (the caps' only if closed).
+    pub crossings: Vec<SorCrossing>,
+    /// How near the ray comes to a change of topology, as a distance: the
+    /// smallest `|F| / |grad F|` at a critical point of `F` along it, and
+    /// distance from a rim where it crosses a cap plane; at its origin, the
+    /// same of `F`; for a level ray, its distance from a cap plane.
+    pub near: f64,
+    /// How deep it reaches into the solid (negative) or how far it stays
+    /// from it (positive): the smallest signed value of the same measures,
+    /// a cap's being the distance from the rim, negative inside the disk.
+    pub deepest: f64,
+}
+
+impl SorProfile {
+    /// The profile held in the records of `shapes::sor`: the shape data
+    /// (two `vec4`s per segment) and whether it is closed.
+    pub fn from_records(data: &[glam::Vec4], closed: bool) -> SorProfile {
+        let segments = data
+            .chunks_exact(2)
+            .map(|r| SorSegment {
+                y0: f64::from(r[1].x),
+                y1: f64::from(r[1].y),
+                cubic: r[0].to_array().map(f64::from),
+                r2_top: f64::from(r[1].w),
+                radius: f64::from(r[1].z),
+            })
+            .collect();
+        SorProfile { segments, closed }
+    }
+
+    /// The segment holding height `y` (half-open, clamped to the ends).
+    pub fn segment_at(&self, y: f64) -> &SorSegment {
+        let j = self.segments.iter().rposition(|s| y >= s.y0).unwrap_or(0);
+        &self.segments[j]
+    }
+
+    /// `F(p) = x^2 + z^2 - P(y)` and its gradient.
+    pub fn implicit(&self, p: DVec3) -> (f64, DVec3) {
+        let (pv, dp) = self.segment_at(p.y).at(p.y);
+        (p.x * p.x + p.z * p.z - pv, DVec3::new(2.0 * p.x, -dp, 2.0 * p.z))
+    }
+
+    /// The unit outward normal of the side at `p`.
+    pub fn normal(&self, p: DVec3) -> DVec3 {
+        self.implicit(p).1.normalize()
+    }
+
+    /// The heights of the two caps and their radii squared.
+    fn caps(&self) -> [(f64, f64, u32); 2] {
+        let (first, last) = (self.segments[0], self.segments[self.segments.len() - 1]);
+        [(first.y0, first.cubic[3], 1), (last.y1, last.r2_top, 2)]
+    }
+}
+
+/// The crossings of the ray `o + t d` (`t > 0`) with `profile`, in f64:
+/// each segment's cubic in the ray parameter split at its critical points
+/// (the roots of its derivative) into monotone pieces, each sign change
+/// bisected to f64 precision, a root kept where its height lies in the
+/// segment's `[y0, y1)`; and the cap planes' crossings inside their disks.
+/// The measures of [`SorReference`] come from the same critical points.
+pub fn sor_reference(profile: &SorProfile, o: DVec3, d: DVec3) -> SorReference {
+    // Measure along the unit direction from the closest approach to the origin
+    let len = d.length();
+    let u = d / len;
+    let tc = -o.dot(u);
+    let c = o + tc * u;
+    let s_o = -tc;
+    let mut out = SorReference { crossings: Vec::new(), near: f64::INFINITY, deepest: f64::INFINITY };
+    let note = |out: &mut SorReference, signed: f64| {
+        out.near = out.near.min(signed.abs());
+        out.deepest = out.deepest.min(signed);
+    };
+    let sd = |p: DVec3| {
+        let (f, g) = profile.implicit(p);
+        f / g.length().max(1e-300)
+    };
+    let caps = profile.caps();
+    let (y_lo, y_hi) = (caps[0].0, caps[1].0);
+    // Every point of the surface lies within this of the origin, so of c along the line
+    let radius = profile.segments.iter().map(|s| s.radius).fold(0.0, f64::max);
+    let reach = 1.01 * (radius * radius + y_lo.abs().max(y_hi.abs()).powi(2)).sqrt();
+    // The origin, if it lies between the caps
+    if o.y >= y_lo && o.y <= y_hi {
+        note(&mut out, sd(o));
+    }
+    // Each segment's side crossings, from the stretch of s where the ray is at its heights
+    for seg in &profile.segments {
+        let (lo, hi) = if u.y > 0.0 {
+            ((seg.y0 - c.y) / u.y, (seg.y1 - c.y) / u.y)
+        } else if u.y < 0.0 {
+            ((seg.y1 - c.y) / u.y, (seg.y0 - c.y) / u.y)
+        } else if c.y >= seg.y0 && c.y < seg.y1 && c.y > y_lo {
+            (-reach, reach)
+        } else {
+            continue;
+        };
+        let (lo, hi) = (lo.max(s_o).max(-reach), hi.min(reach));
+        if lo >= hi {
+            continue;
+        }
+        let at = |s: f64| {
+            let p = c + s * u;
+            let (pv, _) = seg.at(p.y);
+            p.x * p.x + p.z * p.z - pv
+        };
+        // Split at the roots of dF/ds = 3 c3 s^2 + 2 c2 s + c1
+        let [a, b, cc, _] = seg.cubic;
+        let (k, w) = (u.y, c.y - seg.y0);
+        let c3 = -a * k * k * k;
+        let c2 = (u.x * u.x + u.z * u.z) - k * k * (3.0 * a * w + b);
+        let c1 = 2.0 * (c.x * u.x + c.z * u.z) - k * ((3.0 * a * w + 2.0 * b) * w + cc);
+        let mut cuts = vec![lo];
+        let disc = c2 * c2 - 3.0 * c3 * c1;
+        if disc >= 0.0 {
+            let q = -(c2 + if c2 >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
+            for r in [if c3 != 0.0 { q / (3.0 * c3) } else { f64::NAN }, if q != 0.0 { c1 / q } else { f64::NAN }] {
+                if r > lo && r < hi {
+                    cuts.push(r);
+                    note(&mut out, sd(c + r * u));
+                }
+            }
+        }
+        cuts.push(hi);
+        cuts.sort_by(f64::total_cmp);
+        for pair in cuts.windows(2) {
+            let (mut s0, mut s1) = (pair[0], pair[1]);
+            let (f0, f1) = (at(s0), at(s1));
+            if (f0 < 0.0) == (f1 < 0.0) {
+                continue;
+            }
+            for _ in 0..200 {
+                let m = 0.5 * (s0 + s1);
+                if m <= s0 || m >= s1 {
+                    break;
+                }
+                if (at(m) < 0.0) == (f0 < 0.0) {
+                    s0 = m;
+                } else {
+                    s1 = m;
+                }
+            }
+            let s = 0.5 * (s0 + s1);
+            let y = c.y + s * u.y;
+            if y >= y_lo && y <= y_hi {
+                out.crossings.push(SorCrossing { t: (tc + s) / len, part: 0, enter: f0 >= 0.0 });
+            }
+        }
+    }
+    // The cap planes: a crossing inside the disk (a closed profile's), and the rim's distance
+    for (y_cap, r2, part) in caps {
+        if u.y == 0.0 {
+            if (c.x * u.z - c.z * u.x).abs() < r2.max(0.0).sqrt() {
+                out.near = out.near.min((c.y - y_cap).abs());
+            }
+            continue;
+        }
+        let s = (y_cap - c.y) / u.y;
+        if s <= s_o || r2 <= 0.0 {
+            continue;
+        }
+        let p = c + s * u;
+        let rim = (p.x * p.x + p.z * p.z).sqrt() - r2.sqrt();
+        note(&mut out, rim);
+        if rim < 0.0 && profile.closed {
+            let enter = (part == 1) == (u.y > 0.0);
+            out.crossings.push(SorCrossing { t: (tc + s) / len, part, enter });
+        }
+    }
+    out.crossings.sort_by(|a, b| a.t.total_cmp(&b.t));
+    out
 }
 
 #[cfg(test)]

@@ -65,8 +65,8 @@ mod tests {
     use super::*;
     use crate::bvh::testing::Rng;
     use crate::shapes::{
-        cone, cylinder, disk, hyperboloid, intersect_shape, paraboloid, plane, quadric, r#box, sphere, superellipsoid,
-        torus, triangle,
+        cone, cylinder, disk, hyperboloid, intersect_shape, paraboloid, plane, quadric, r#box, sor, sphere,
+        superellipsoid, torus, triangle,
     };
     use crate::shared::PrimitiveRecord;
     use bytemuck::Zeroable;
@@ -92,6 +92,11 @@ mod tests {
                 quadric::def::shape(ellipsoid, Some((Vec3::new(-1.5, -0.5, -0.5), Vec3::new(1.0, 0.5, 0.8)))),
             ),
             ("torus", torus::def::shape(1.0, 0.3)),
+            (
+                "sor",
+                sor::def::shape(&[[0.0, -1.5], [0.3, -1.0], [1.0, -0.2], [0.4, 0.5], [0.7, 1.0], [0.0, 2.0]], false),
+            ),
+            ("open sor", sor::def::shape(&[[0.5, -1.0], [0.5, 0.0], [0.2, 0.7], [0.9, 1.5], [0.9, 2.0]], true)),
             ("round superellipsoid", superellipsoid::def::shape(1.0, 1.0)),
             ("boxy superellipsoid", superellipsoid::def::shape(0.3, 0.3)),
             (

@@ -162,6 +162,25 @@ impl ShapeArgs<'_> {
         }
     }
 
+    /// `key` as an array of arrays of `N` numbers (`[[a, b], ...]` for
+    /// `N = 2`), of any length, if present.
+    pub fn number_arrays<const N: usize>(&self, key: &str) -> Result<Located<Vec<[f64; N]>>, SceneError> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let what = format!("an array of arrays of {N} numbers");
+        let toml::Value::Array(items) = v.get_ref() else { return self.expected(key, v, &what) };
+        let arrays: Option<Vec<[f64; N]>> = items
+            .iter()
+            .map(|item| match item {
+                toml::Value::Array(c) => c.iter().map(as_number).collect::<Option<Vec<f64>>>()?.try_into().ok(),
+                _ => None,
+            })
+            .collect();
+        match arrays {
+            Some(a) => Ok(Some((a, v.span()))),
+            None => self.err(v.span(), format!("{}: `{key}` must be {what}", self.label)),
+        }
+    }
+
     /// A point key that must be finite, or `default` when absent.
     pub fn point(&self, key: &str, default: DVec3) -> Result<DVec3, SceneError> {
         match self.numbers::<3>(key)? {

@@ -32,6 +32,7 @@ pub mod plane;
 pub mod polygon;
 pub mod quadric;
 pub mod registry;
+pub mod sor;
 pub mod sphere;
 pub mod superellipsoid;
 pub mod torus;
@@ -84,6 +85,8 @@ shape_registry! {
     SHAPE_TRIANGLE = 11 => triangle,
     /// Kind tag of the planar polygon with holes in y = 0.
     SHAPE_POLYGON = 12 => polygon,
+    /// Kind tag of the surface of revolution (POV-Ray's `sor`) about +y.
+    SHAPE_SOR = 13 => sor,
 }
 
 // Each shape sits at the index of its tag
@@ -123,7 +126,8 @@ pub const FLAG_MESH_MATERIALS: u32 = 8;
 
 /// The most crossings one primitive reports along a ray. The torus has up to
 /// four; every quadric (clipped or capped) at most four; the box, sphere and
-/// cylinder two. The superellipsoid reports its first four (see its module).
+/// cylinder two. The superellipsoid and the surface of revolution report
+/// their first four (see their modules).
 pub const MAX_SHAPE_HITS: usize = 4;
 // The WGSL `hit_list_insert` unrolls its shifts for exactly this capacity
 const _: () = assert!(MAX_SHAPE_HITS == 4);

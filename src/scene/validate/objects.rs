@@ -155,6 +155,7 @@ mod tests {
             "type = \"triangle\"\nvertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\nnormals = [[0, 0, 1], [0, 0, 1], [0, 1, 1]]",
             "type = \"polygon\"\nvertices = [[0, 0, 0], [2, 0, 0], [1, 1, 0]]",
             "type = \"polygon\"\nvertices = [[0, 0, 0], [4, 0, 0], [4, 4, 4], [0, 4, 4]]\nholes = [[[1, 1, 1], [2, 1, 1], [2, 2, 2]], [[3, 2, 2], [3, 3, 3], [2, 3, 3]]]",
+            "type = \"sor\"\npoints = [[0, 0], [0.5, 0.5], [0.8, 1], [0.3, 1.5], [0.4, 2]]\nopen = true",
         ] {
             object(body).unwrap_or_else(|e| panic!("{body}: {e}"));
         }
@@ -204,6 +205,9 @@ mod tests {
                 "`holes[0]` encloses no area",
             ),
             ("type = \"disk\"\nholes = []", "t.toml:4:9", "`holes` is not a key of a disk"),
+            ("type = \"sor\"", "t.toml:2:1", "a sor needs `points`"),
+            ("type = \"sor\"\npoints = [[0, 0], [1, 1], [1, 1], [0, 2]]", "t.toml:4:10", "must be above points[1]"),
+            ("type = \"sor\"\npoints = [[0, 0], [1, 1], [1, 2], [0, 3]]\nradius = 1", "t.toml:5:10", "`radius` is not a key of a sor"),
         ] {
             let e = object(body).expect_err(body);
             assert!(e.starts_with(located) && e.contains(needle), "{body}: {e}");
