@@ -82,6 +82,15 @@ transform = [{ scale = [1, 0.8, 1.3] }, { translate = [0, 0.9, 0] }]
 type = "polygon"
 vertices = [[0, 0, 0], [1.6, 0, 0], [1.6, 1.3, 0], [0.8, 0.5, 0], [0, 1.3, 0]]
 transform = [{ rotate_x = 25 }, { rotate_y = -35 }, { translate = [1, 3, 0.2] }]
+[[object]]
+type = "sor"
+points = [[0, -0.3], [0.35, 0], [0.5, 0.35], [0.25, 0.7], [0.3, 0.95], [0.4, 1.1]]
+transform = [{ scale = [1, 1.2, 0.8] }, { rotate_z = 10 }, { translate = [5.1, 0.62, 0] }]
+[[object]]
+type = "sor"
+points = [[0.2, -0.2], [0.3, 0], [0.15, 0.4], [0.35, 0.8], [0.4, 1.0]]
+open = true
+transform = [{ scale = 0.6 }, { rotate_x = 40 }, { translate = [5.0, -3.0, 0.2] }]
 "#;
 
 #[test]

@@ -828,7 +828,7 @@ mod tests {
     fn matches_f64_on_seeded_random_rays() {
         let mut next = rng(41);
         let (mut max_t, mut max_n, mut rays, mut hit_rays, mut miss_rays, mut skipped) = (0.0f64, 0.0f64, 0, 0, 0, 0);
-        let (mut cap_hits, mut crossings) = (0, 0);
+        let (mut cap_hits, mut crossings, mut max_t_size) = (0, 0, 0.0f64);
         for _ in 0..400 {
             let points = random_profile(&mut next);
             let s = shape(&points, next() > 0.7);
@@ -866,6 +866,8 @@ mod tests {
                     let err = (f64::from(h.t[i]) - c.t).abs() / c.t;
                     assert!(err < 1e-4, "t {} vs {} (o {of} d {df}, points {points:?})", h.t[i], c.t);
                     max_t = max_t.max(err);
+                    // The same in units of the shape's size (the relative error of a crossing just ahead of the origin is large)
+                    max_t_size = max_t_size.max((f64::from(h.t[i]) - c.t).abs() * df.as_dvec3().length() / scale);
                     // The normal at the f32 hit against the f64 one at the reference point
                     let surface = sor_surface(of + h.t[i] * df, c.part, s.params, &s.data);
                     let p = of.as_dvec3() + c.t * df.as_dvec3();
@@ -883,8 +885,8 @@ mod tests {
             }
         }
         eprintln!(
-            "FIGURE sor: max_t_rel_err={max_t:e} max_normal_err={max_n:e} rays={rays} hit_rays={hit_rays} \
-             miss_rays={miss_rays} crossings={crossings} cap_crossings={cap_hits} skipped_near_tangent={skipped}"
+            "FIGURE sor: max_t_rel_err={max_t:e} max_normal_err={max_n:e} rays={rays} max_t_err_in_sizes={max_t_size:e} \
+             hit_rays={hit_rays} miss_rays={miss_rays} crossings={crossings} cap_crossings={cap_hits} skipped_near_tangent={skipped}"
         );
         assert!(hit_rays > 5000 && miss_rays > 2000 && cap_hits > 500, "hits {hit_rays} misses {miss_rays}");
         assert!(max_t < 1e-4 && max_n < 1e-3);
