@@ -141,6 +141,7 @@ fn special_heights(profile: &SorProfile) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// The f32 rays of a view: origin and direction per grid cell.
+#[expect(clippy::cast_possible_truncation, reason = "the rays are rounded to the f32 the routines take")]
 fn rays(view: View, s: &Shape, profile: &SorProfile) -> Vec<(Vec3, Vec3)> {
     let scale = size(s);
     let radius = f64::from(s.params.w);
@@ -170,8 +171,10 @@ fn rays(view: View, s: &Shape, profile: &SorProfile) -> Vec<(Vec3, Vec3)> {
             let mut rows = Vec::new();
             for seg in &profile.segments[1..] {
                 let y = seg.y0 as f32;
+                assert!(y != 0.0, "a joint at 0 has no neighbouring f32 one bit away on each side");
+                let (up, down) = (f32::from_bits(y.to_bits() + 1), f32::from_bits(y.to_bits() - 1));
                 let width = 1.2 * r2_at(profile, seg.y0).max(0.0).sqrt().max(0.05 * scale);
-                rows.extend([y, y.next_up(), y.next_down(), y + 1e-6, y - 1e-6].map(|y| (y, width)));
+                rows.extend([y, up, down, y + 1e-6, y - 1e-6].map(|y| (y, width)));
             }
             let mut v = Vec::with_capacity(N * N);
             for j in 0..N {
