@@ -9,12 +9,13 @@
 //!   `gpu::context::acquire_for_tests` applies.
 //! - f64 reference oracles: [`pinhole_ray`], [`unit_sphere`],
 //!   [`unit_cube_chord`] and [`torus_sd`], the closed forms that the f32
-//!   routines and the rendered images are checked against.
+//!   routines and the rendered images are checked against, and
+//!   [`lathe_reference`], a line against a lathe's profile.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use glam::{DVec3, Vec3};
+use glam::{DVec2, DVec3, Vec3, Vec4};
 
 use crate::sampling::{hash_to_unit, pcg_hash};
 
@@ -172,6 +173,264 @@ pub fn unit_cube_chord(o: DVec3, d: DVec3) -> Option<(f64, f64)> {
 pub fn torus_sd(p: DVec3, big_r: f64, r: f64) -> f64 {
     let rho = (p.x * p.x + p.z * p.z).sqrt();
     ((rho - big_r).powi(2) + p.y * p.y).sqrt() - r
+}
+
+/// One segment of a lathe's profile in f64: the power-basis coefficients of
+/// `r(s)` and `y(s)` (increasing powers) and its knots.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProfileSegment {
+    /// The coefficients of `r(s)`.
+    pub r: [f64; 4],
+    /// The coefficients of `y(s)`.
+    pub y: [f64; 4],
+    /// The knot at `s = 0`, `(r, y)`.
+    pub start: DVec2,
+    /// The knot at `s = 1`.
+    pub end: DVec2,
+}
+
+impl ProfileSegment {
+    /// The profile point at `s`.
+    pub fn at(&self, s: f64) -> DVec2 {
+        DVec2::new(poly64_eval(&self.r, s), poly64_eval(&self.y, s))
+    }
+
+    /// The profile's tangent `(r'(s), y'(s))`.
+    pub fn tangent(&self, s: f64) -> DVec2 {
+        DVec2::new(poly64_eval(&poly64_derivative(&self.r), s), poly64_eval(&poly64_derivative(&self.y), s))
+    }
+}
+
+/// The f64 segments of a lathe's records (four `vec4` per segment, as
+/// `shapes::lathe` lays them out): exactly the f32 numbers its routines read.
+pub fn profile_segments(data: &[Vec4]) -> Vec<ProfileSegment> {
+    let v = |x: Vec4| x.to_array().map(f64::from);
+    data.chunks_exact(4)
+        .map(|c| {
+            let k = v(c[2]);
+            ProfileSegment { r: v(c[0]), y: v(c[1]), start: DVec2::new(k[0], k[1]), end: DVec2::new(k[2], k[3]) }
+        })
+        .collect()
+}
+
+/// A line against a lathe's profile, in f64.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LatheReference {
+    /// The crossings ahead of the origin (`t > 0`), increasing.
+    pub t: Vec<f64>,
+    /// Each one's segment and spline parameter.
+    pub at: Vec<(usize, f64)>,
+    /// How many crossings lie behind the origin (`t <= 0`).
+    pub behind: usize,
+    /// The line's distance from a change of topology, estimated: the least
+    /// distance from its meridian curve to the profile at the points where
+    /// two crossings can merge or appear (the critical points of the
+    /// crossing function along each segment, the joints where it turns
+    /// back, the ends of an open profile).
+    pub extremum: f64,
+}
+
+/// `c` times `e` (coefficients in increasing powers).
+fn poly64_mul(c: &[f64], e: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; c.len() + e.len() - 1];
+    for (i, a) in c.iter().enumerate() {
+        for (j, b) in e.iter().enumerate() {
+            out[i + j] += a * b;
+        }
+    }
+    out
+}
+
+/// `c + e`.
+fn poly64_add(c: &[f64], e: &[f64]) -> Vec<f64> {
+    (0..c.len().max(e.len())).map(|i| c.get(i).unwrap_or(&0.0) + e.get(i).unwrap_or(&0.0)).collect()
+}
+
+/// `k c`.
+fn poly64_scale(c: &[f64], k: f64) -> Vec<f64> {
+    c.iter().map(|x| k * x).collect()
+}
+
+/// The derivative of `c`.
+fn poly64_derivative(c: &[f64]) -> Vec<f64> {
+    if c.len() <= 1 {
+        return vec![0.0];
+    }
+    c.iter().enumerate().skip(1).map(|(i, x)| i as f64 * x).collect()
+}
+
+/// `c` at `s`, by Horner's rule.
+fn poly64_eval(c: &[f64], s: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, x| acc * s + x)
+}
+
+/// The root in the bracket (`a`, `b`) of `c`, whose signs differ there
+/// ("negative" against "not negative"), by Newton kept in the bracket with
+/// bisection, to the last bits of f64.
+fn poly64_refine(c: &[f64], a: f64, b: f64) -> f64 {
+    let dc = poly64_derivative(c);
+    let neg_at_a = poly64_eval(c, a) < 0.0;
+    let (mut lo, mut hi) = if neg_at_a { (a, b) } else { (b, a) };
+    let mut s = 0.5 * (a + b);
+    for _ in 0..200 {
+        let f = poly64_eval(c, s);
+        if f == 0.0 {
+            return s;
+        }
+        if f < 0.0 {
+            lo = s;
+        } else {
+            hi = s;
+        }
+        if (hi - lo).abs() <= 1e-15 * (1.0 + s.abs()) {
+            break;
+        }
+        let next = s - f / poly64_eval(&dc, s);
+        s = if (next - lo) * (next - hi) < 0.0 && (next - s).abs() < 0.5 * (hi - lo).abs() {
+            next
+        } else {
+            0.5 * (lo + hi)
+        };
+    }
+    0.5 * (lo + hi)
+}
+
+/// The roots of `c` in (0, 1) where it changes sign, increasing, by the
+/// derivative cascade in f64 (the roots of `c'` split [0, 1] into pieces
+/// where `c` is monotone); `ends` overrides the values at 0 and 1.
+fn poly64_roots(c: &[f64], ends: Option<(f64, f64)>) -> Vec<f64> {
+    let degree = c.iter().rposition(|x| *x != 0.0).unwrap_or(0);
+    let mut split = vec![0.0];
+    if degree >= 2 {
+        split.extend(poly64_roots(&poly64_derivative(&c[..=degree]), None));
+    }
+    split.push(1.0);
+    let value = |k: usize| match ends {
+        Some((f0, _)) if k == 0 => f0,
+        Some((_, f1)) if k == split.len() - 1 => f1,
+        _ => poly64_eval(c, split[k]),
+    };
+    let mut roots = Vec::new();
+    for k in 1..split.len() {
+        if (value(k - 1) < 0.0) != (value(k) < 0.0) {
+            roots.push(poly64_refine(c, split[k - 1], split[k]));
+        }
+    }
+    roots
+}
+
+/// The crossings of the line `o + t d` with the lathe profile `segments`
+/// (`closed`: its last knot joins its first), in f64 and by POV-Ray's own
+/// equation: the ray parameter eliminated through `y`, so a spline
+/// parameter `s` is a crossing where `P(s) = u_y^2 (rho(y(s))^2 - r(s)^2)`
+/// vanishes, `rho(y)` the line's distance from the axis at height `y`; its
+/// roots are isolated by the derivative cascade, the signs at the knots
+/// taken from the knots (shared by neighbours). Lines within 1e-7 of
+/// horizontal, where that equation degenerates (its two roots per crossing
+/// height merge), are taken as horizontal: the roots of `y(s) = y0` in each
+/// segment, with their two crossings at `rho(t) = r(s)`. The `extremum`
+/// turns each feature's value of the crossing function into a distance in
+/// the profile plane from the line's meridian curve (the offset at the same
+/// height times the sine of the curve's slope).
+pub fn lathe_reference(segments: &[ProfileSegment], closed: bool, o: DVec3, d: DVec3) -> LatheReference {
+    let len = d.length();
+    let u = d / len;
+    let (a, b, c) = (u.x * u.x + u.z * u.z, o.x * u.x + o.z * u.z, o.x * o.x + o.z * o.z);
+    let mut out = LatheReference { extremum: f64::INFINITY, ..LatheReference::default() };
+    let mut crossings: Vec<(f64, usize, f64)> = Vec::new();
+    let n = segments.len();
+    // Which knots join: segment i's end to segment i + 1's start (and the last to the first when closed)
+    let joined = |i: usize| (i + 1 < n || closed) && segments[i].end == segments[(i + 1) % n].start;
+    let flat = u.y.abs() < 1e-7;
+    // The crossing function along a segment, and a profile point's distance from the meridian curve
+    let (function, distance): (Box<dyn Fn(&ProfileSegment) -> Vec<f64>>, Box<dyn Fn(DVec2) -> f64>) = if !flat {
+        let f = move |q: &ProfileSegment| {
+            let h = poly64_add(&q.y, &[-o.y]);
+            let rho2 = poly64_add(
+                &poly64_add(&poly64_scale(&poly64_mul(&h, &h), a), &poly64_scale(&h, 2.0 * b * u.y)),
+                &[c * u.y * u.y],
+            );
+            poly64_add(&rho2, &poly64_scale(&poly64_mul(&q.r, &q.r), -u.y * u.y))
+        };
+        let m = move |p: DVec2| {
+            let tau = (p.y - o.y) / u.y;
+            let rho = (a * tau * tau + 2.0 * b * tau + c).max(0.0).sqrt();
+            let slope = if rho > 1e-300 { (a * tau + b) / rho } else { a.sqrt() };
+            (rho - p.x).abs() * u.y.abs() / (slope * slope + u.y * u.y).sqrt()
+        };
+        (Box::new(f), Box::new(m))
+    } else {
+        let m = move |p: DVec2| {
+            let (tau0, y0) = (-b / a, o.y);
+            let rho_min = xz_len(o + tau0 * u);
+            if p.x >= rho_min {
+                (p.y - y0).abs()
+            } else {
+                DVec2::new(rho_min - p.x, p.y - y0).length()
+            }
+        };
+        (Box::new(move |q: &ProfileSegment| poly64_add(&q.y, &[-o.y])), Box::new(m))
+    };
+    let at_knot = |q: &ProfileSegment, k: DVec2| {
+        // The crossing function at a knot, from the knot itself
+        let f = function(&ProfileSegment { r: [k.x, 0.0, 0.0, 0.0], y: [k.y, 0.0, 0.0, 0.0], ..*q });
+        f[0]
+    };
+    for (i, q) in segments.iter().enumerate() {
+        let f = function(q);
+        let df = poly64_derivative(&f);
+        let roots = poly64_roots(&f, Some((at_knot(q, q.start), at_knot(q, q.end))));
+        for s in roots {
+            let p = q.at(s);
+            if !flat {
+                crossings.push(((p.y - o.y) / u.y / len, i, s));
+            } else {
+                // Two crossings where the profile is beyond the closest approach to the axis
+                let tau0 = -b / a;
+                let rho_min2 = xz_len(o + tau0 * u).powi(2);
+                if p.x * p.x >= rho_min2 {
+                    let w = ((p.x * p.x - rho_min2) / a).sqrt();
+                    crossings.push(((tau0 - w) / len, i, s));
+                    crossings.push(((tau0 + w) / len, i, s));
+                }
+                let rho_min = rho_min2.sqrt();
+                out.extremum = out.extremum.min((p.x - rho_min).abs());
+            }
+        }
+        // The features: critical points, joints where the function turns back, open ends
+        for s in poly64_roots(&df, None) {
+            out.extremum = out.extremum.min(distance(q.at(s)));
+        }
+        if joined(i) {
+            let next = &segments[(i + 1) % n];
+            let slope_in = poly64_eval(&df, 1.0);
+            let slope_out = poly64_eval(&poly64_derivative(&function(next)), 0.0);
+            if (slope_in < 0.0) != (slope_out < 0.0) || slope_in == 0.0 || slope_out == 0.0 {
+                out.extremum = out.extremum.min(distance(q.end));
+            }
+        } else {
+            out.extremum = out.extremum.min(distance(q.end));
+        }
+        let previous_joins = if i == 0 { closed && joined(n - 1) } else { joined(i - 1) };
+        if !previous_joins {
+            out.extremum = out.extremum.min(distance(q.start));
+        }
+    }
+    crossings.sort_by(|x, y| x.0.total_cmp(&y.0));
+    for (t, i, s) in crossings {
+        if t > 0.0 {
+            out.t.push(t);
+            out.at.push((i, s));
+        } else {
+            out.behind += 1;
+        }
+    }
+    out
+}
+
+/// The distance of `p` from the y axis.
+fn xz_len(p: DVec3) -> f64 {
+    (p.x * p.x + p.z * p.z).sqrt()
 }
 
 #[cfg(test)]

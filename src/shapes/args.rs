@@ -150,6 +150,36 @@ impl ShapeArgs<'_> {
         }
     }
 
+    /// `key` as an array of `[a, b, ...]` arrays of `N` numbers each, of any
+    /// length, if present (the 2D points of a profile, with `N = 2`).
+    pub fn number_lists<const N: usize>(&self, key: &str) -> Result<Located<Vec<[f64; N]>>, SceneError> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let what = format!("an array of arrays of {N} numbers");
+        let toml::Value::Array(items) = v.get_ref() else { return self.expected(key, v, &what) };
+        let row = |item: &toml::Value| match item {
+            toml::Value::Array(c) => c.iter().map(as_number).collect::<Option<Vec<f64>>>()?.try_into().ok(),
+            _ => None,
+        };
+        match items.iter().map(row).collect() {
+            Some(a) => Ok(Some((a, v.span()))),
+            None => self.err(v.span(), format!("{}: `{key}` must be {what}", self.label)),
+        }
+    }
+
+    /// `key` as one of the strings `options` (its index there), or `default`
+    /// when absent.
+    pub fn choice(&self, key: &str, options: &[&str], default: usize) -> Result<usize, SceneError> {
+        let Some(v) = self.get(key) else { return Ok(default) };
+        let list = options.iter().map(|o| format!("\"{o}\"")).collect::<Vec<_>>().join(", ");
+        let toml::Value::String(text) = v.get_ref() else {
+            return self.expected(key, v, &format!("one of {list}"));
+        };
+        match options.iter().position(|o| o == text) {
+            Some(i) => Ok(i),
+            None => self.err(v.span(), format!("{}: `{key}` must be one of {list}, not \"{text}\"", self.label)),
+        }
+    }
+
     /// `key` as an array of arrays of points `[x, y, z]`, each of any
     /// length, if present.
     pub fn point_lists(&self, key: &str) -> Result<Located<Vec<Vec<[f64; 3]>>>, SceneError> {

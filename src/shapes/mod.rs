@@ -26,6 +26,7 @@ pub mod cone;
 pub mod cylinder;
 pub mod disk;
 pub mod hyperboloid;
+pub mod lathe;
 pub mod mesh;
 pub mod paraboloid;
 pub mod plane;
@@ -85,6 +86,8 @@ shape_registry! {
     SHAPE_TRIANGLE = 11 => triangle,
     /// Kind tag of the planar polygon with holes in y = 0.
     SHAPE_POLYGON = 12 => polygon,
+    /// Kind tag of the lathe: a spline profile turned about +y (POV-Ray's `lathe`).
+    SHAPE_LATHE = 14 => lathe,
 }
 
 // Tags increase along the registry, each below the kind tables' size. A tag
