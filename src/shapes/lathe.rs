@@ -106,12 +106,18 @@
 //! segment's ends (and, for flat rays, the roots of `r - rho_min`) they cut
 //! `[0, 1]` into pieces on each of which `Q` (or each `g±`) is monotone, so
 //! that it has a root there exactly when its sign differs at the two ends.
-//! Each such bracket is refined by safeguarded Newton: `poly_refine` on `Q`
-//! itself, and [`lathe_refine`] on `g±` (Newton while it stays in the
-//! bracket and halves it, else bisection; ending only once the bracket is
-//! narrower than the tolerance, since `g±` has a square-root slope where
-//! `r = rho_min`). A piece of a flat ray's segment nearer the axis than
-//! `rho_min` holds no crossing and is skipped. The ray parameter of a root
+//! Each such bracket is refined by [`lathe_refine`], safeguarded Newton
+//! (Newton while it stays in the bracket and halves it, else bisection;
+//! ending only once the bracket is narrower than the tolerance, since `g±`
+//! has a square-root slope where `r = rho_min`), on `g±` or on `Q`. `Q` is
+//! evaluated there from the cubics `r`, `x` and `z` ([`lathe_eval`]), not
+//! from its expanded coefficients: near the axis those are terms of the
+//! shape's size squared that cancel to `Q`, of the size of `r^2`, and their
+//! rounding moved the crossings of rays near the axis by up to 7e-5 of the
+//! bound radius (`tests/lathe.rs`, down the axis and within 1e-4 of it).
+//! The coefficients still give the critical points, whose accuracy matters
+//! only near a tangency. A piece of a flat ray's segment nearer the axis
+//! than `rho_min` holds no crossing and is skipped. The ray parameter of a root
 //! is `(y(s) - p.y) / u.y` for steep rays; for flat ones it is that or `l0
 //! ± sqrt(r^2 - rho_min^2) / sqrt(a)`, whichever an error in `s` moves least
 //! (the first fails as `u.y` goes to 0, the second where `r` nears
@@ -123,7 +129,9 @@
 //! line's radius at that height) for steep rays, and the pair of signs of
 //! `g+` and `g-` for flat ones (inside the line's meridian curve when they
 //! differ). At a segment's ends it is evaluated at the stored knots, so
-//! the two segments that share a knot see the very same value there; and
+//! the two segments that share a knot see the very same value there (and a
+//! critical point within 2^-20 of an end is dropped, so that no value from
+//! the rounded coefficients stands beside the knot's to contradict it); and
 //! an exact 0 counts as "not negative" everywhere (as in `poly_roots`), a
 //! consistent tie rule (a line through a pole of the profile, `r = 0`, sees
 //! `Q = 0` there and crosses the surface at the pole). Along a closed
@@ -161,13 +169,14 @@
 //! segment.
 //!
 //! # UVs (not yet)
-//! When textures land, `u` would be the azimuth `atan2(z, x) / 2 pi` in [0,
-//! 1) and `v` the profile parameter, `(i + s) / segment count` for segment
-//! `i` (POV-Ray maps the lathe so, with v from the bottom of the profile).
+//! When textures land, `u` would be the azimuth `atan2(z, x) / 2 pi` in
+//! `[0, 1)` and `v` the profile parameter, `(i + s) / segment count` for
+//! segment `i` (POV-Ray maps the lathe so, with v from the bottom of the
+//! profile).
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::poly::{poly_eval, poly_refine, poly_roots};
+use super::poly::poly_roots;
 use super::{hit_tag, ray_near_origin, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
 use crate::math::T_FAR;
 
@@ -184,7 +193,8 @@ pub const LATHE_REJECT_PAD: f32 = 1.0 / 4096.0;
 /// The tolerance, in `s`, of the split points (critical points, and where
 /// the radius passes `rho_min`): 2^-20. Only near a tangency does their
 /// accuracy matter, and there an error `e` changes the sign test by `f''
-/// e^2 / 2`, far below rounding.
+/// e^2 / 2`, far below rounding. A critical point nearer an end than this
+/// is dropped (see `lathe_interior`).
 pub const LATHE_SPLIT_TOL: f32 = 1.0 / 1_048_576.0;
 
 /// The tolerance, in `s`, of the crossings: 2^-23, one f32 ulp of `s` near 1.
@@ -343,6 +353,19 @@ fn lathe_segment_missed(ray: &LatheRay, seg: &LatheSegment, l_floor: f32, pad: f
     x * x + z * z > r_hi * r_hi
 }
 
+/// Whether a critical point at `s` is inside the segment, farther than
+/// `LATHE_SPLIT_TOL` from its ends. One nearer an end is dropped and the
+/// knot there decides the sign: the f32 coefficients and the stored knot
+/// differ by rounding, and between so near a critical point and the end
+/// the function changes by less than that, so the critical point's sign
+/// against the knot's says nothing. Kept, it made a spurious pair of
+/// crossings at a joint (a level ray an ulp from the joint's height, the
+/// critical point of `P` where `y(s)` passes `y0` at `s = 1`, and `y(1)`
+/// from the coefficients a few ulps from the knot).
+fn lathe_interior(s: f32) -> bool {
+    s > LATHE_SPLIT_TOL && s < 1.0 - LATHE_SPLIT_TOL
+}
+
 /// A steep ray's `Q` at the profile point `(r, y)`: the squared distance
 /// from the axis of the line's point at height `y`, less `r^2`.
 fn lathe_steep_side(ray: &LatheRay, r: f32, y: f32) -> f32 {
@@ -370,8 +393,10 @@ fn lathe_cross_steep(hits: &mut HitList, behind: &mut u32, ray: &LatheRay, seg: 
     let n = 2 * degree;
     // Split [0, 1] at the critical points of Q, so it is monotone on each piece
     let crit = poly_roots(&lathe_derivative(q), n - 1, 0.0, 1.0, LATHE_SPLIT_TOL);
-    // Refine a root on each piece whose ends differ in sign, the ends'
-    // signs at the knots taken from the stored knots (shared with the neighbours)
+    // Refine a root on each piece whose ends differ in sign, Q evaluated from
+    // the cubics r, x and z rather than from its expanded coefficients (whose
+    // terms are of the shape's size where Q is of the size of r^2, near the
+    // axis), and at the ends from the stored knots (shared with the neighbours)
     let mut s_prev = 0.0;
     let mut f_prev = lathe_steep_side(ray, seg.knots.x, seg.knots.y);
     for j in 0..=crit.count {
@@ -379,11 +404,15 @@ fn lathe_cross_steep(hits: &mut HitList, behind: &mut u32, ray: &LatheRay, seg: 
         let mut f_next = lathe_steep_side(ray, seg.knots.z, seg.knots.w);
         if j < crit.count {
             s_next = crit.t[j as usize];
-            f_next = poly_eval(&q, n, 0, s_next).x;
+            // Leave a critical point at an end to the knot there
+            if !lathe_interior(s_next) {
+                continue;
+            }
+            f_next = lathe_eval(s_next, 0.0, ray, seg).x;
         }
         if (f_prev < 0.0) != (f_next < 0.0) {
             let (s_neg, s_pos) = if f_prev < 0.0 { (s_prev, s_next) } else { (s_next, s_prev) };
-            let s = poly_refine(&q, n, 0, s_neg, s_pos, LATHE_ROOT_TOL);
+            let s = lathe_refine(s_neg, s_pos, 0.0, ray, seg);
             let y = lathe_cubic(seg.y, s).x;
             lathe_add_crossing(hits, behind, ray, (y - ray.p.y) / ray.u.y, part);
         }
@@ -436,6 +465,10 @@ fn lathe_cross_flat(hits: &mut HitList, behind: &mut u32, ray: &LatheRay, seg: &
         if c <= e && c < 2.0 {
             s_next = c;
             ic += 1;
+            // Leave a critical point at an end to the knot there
+            if !lathe_interior(c) {
+                continue;
+            }
             g_next = lathe_branches(ray, lathe_cubic(seg.r, c).x, lathe_cubic(seg.y, c).x, false);
         } else if e < 2.0 {
             s_next = e;
@@ -465,33 +498,43 @@ fn lathe_cross_flat(hits: &mut HitList, behind: &mut u32, ray: &LatheRay, seg: &
     }
 }
 
-/// The value and slope at `s` of the branch function `g+` (`sign` = 1) or
-/// `g-` (`sign` = -1) of a flat ray on the segment.
-fn lathe_branch_eval(s: f32, sign: f32, ray: &LatheRay, seg: &LatheSegment) -> Vec2 {
+/// The value and slope at `s` of the function whose root [`lathe_refine`]
+/// seeks on the segment: a steep ray's `Q` (`branch` = 0), from the cubics
+/// `r`, `x` and `z`, or a flat ray's branch function `g+` (`branch` = 1) or
+/// `g-` (`branch` = -1).
+fn lathe_eval(s: f32, branch: f32, ray: &LatheRay, seg: &LatheSegment) -> Vec2 {
     let r = lathe_cubic(seg.r, s);
     let y = lathe_cubic(seg.y, s);
+    if branch == 0.0 {
+        // Q as at the knots, and its slope through l'(s) = y'(s) / u.y
+        let l = (y.x - ray.p.y) / ray.u.y;
+        let x = ray.p.x + l * ray.u.x;
+        let z = ray.p.z + l * ray.u.z;
+        let slope = 2.0 * ((x * ray.u.x + z * ray.u.z) * (y.y / ray.u.y) - r.x * r.y);
+        return Vec2::new(lathe_steep_side(ray, r.x, y.x), slope);
+    }
     let root = ((r.x - ray.rho_min) * (r.x + ray.rho_min)).max(0.0).sqrt();
-    let g = (y.x - ray.y0) - sign * ray.k * root;
-    let slope = y.y - sign * ray.k * r.x * r.y / root.max(LATHE_TINY);
+    let g = (y.x - ray.y0) - branch * ray.k * root;
+    let slope = y.y - branch * ray.k * r.x * r.y / root.max(LATHE_TINY);
     Vec2::new(g, slope)
 }
 
-/// The root of a branch function in the bracket (`s_neg`, `s_pos`), where
-/// it is negative at `s_neg` and not at `s_pos`, by safeguarded Newton: a
-/// Newton step is taken when it lands inside the bracket and the last step
-/// halved it, else the bracket is bisected; a Newton step shorter than half
-/// the tolerance is stretched to it, so that the next value lands past the
-/// root and closes the bracket. The solve ends only once the bracket is
-/// narrower than `LATHE_ROOT_TOL` (or an exact root is met): near `r =
-/// rho_min` the branch's slope is unbounded, so a short Newton step there
-/// says nothing of how close the root is.
-fn lathe_refine(s_neg: f32, s_pos: f32, sign: f32, ray: &LatheRay, seg: &LatheSegment) -> f32 {
+/// The root of [`lathe_eval`]'s function `branch` in the bracket (`s_neg`,
+/// `s_pos`), where it is negative at `s_neg` and not at `s_pos`, by
+/// safeguarded Newton: a Newton step is taken when it lands inside the
+/// bracket and the last step halved it, else the bracket is bisected; a
+/// Newton step shorter than half the tolerance is stretched to it, so that
+/// the next value lands past the root and closes the bracket. The solve
+/// ends only once the bracket is narrower than `LATHE_ROOT_TOL` (or an
+/// exact root is met): near `r = rho_min` a branch's slope is unbounded, so
+/// a short Newton step there says nothing of how close the root is.
+fn lathe_refine(s_neg: f32, s_pos: f32, branch: f32, ray: &LatheRay, seg: &LatheSegment) -> f32 {
     let mut lo = s_neg;
     let mut hi = s_pos;
     let mut s = 0.5 * (lo + hi);
     let mut width_old = (hi - lo).abs();
     for _ in 0..LATHE_MAX_STEPS {
-        let f = lathe_branch_eval(s, sign, ray, seg);
+        let f = lathe_eval(s, branch, ray, seg);
         // Keep the root bracketed
         if f.x == 0.0 {
             lo = s;
@@ -507,12 +550,14 @@ fn lathe_refine(s_neg: f32, s_pos: f32, sign: f32, ray: &LatheRay, seg: &LatheSe
         }
         // Take the Newton step if it lands inside the bracket and the last step halved it, else bisect
         let mut next = s - f.x / f.y;
-        if !((next - lo) * (next - hi) < 0.0) || width > 0.5 * width_old {
+        // (a step over a zero slope, infinite or NaN, is not inside)
+        let inside = (next - lo) * (next - hi) < 0.0;
+        if !inside || width > 0.5 * width_old {
             next = 0.5 * (lo + hi);
         } else if (next - s).abs() < 0.5 * LATHE_ROOT_TOL {
             // Stretch a short step so the next value lands past the root
             next = s + (0.5 * LATHE_ROOT_TOL).copysign(next - s);
-            if !((next - lo) * (next - hi) < 0.0) {
+            if (next - lo) * (next - hi) >= 0.0 {
                 next = 0.5 * (lo + hi);
             }
         }

@@ -2057,7 +2057,8 @@ const LATHE_BOUND_MARGIN: f32 = 1.0 / 1024.0;
 // How far the segments' bounds are widened for the early rejection, as a
 // fraction of the bound radius: far above the rounding of the knots' signs
 const LATHE_REJECT_PAD: f32 = 1.0 / 4096.0;
-// The tolerance, in s, of the split points (critical points, r = rho_min)
+// The tolerance, in s, of the split points (critical points, r = rho_min);
+// a critical point nearer an end is dropped (lathe_interior)
 const LATHE_SPLIT_TOL: f32 = 1.0 / 1048576.0;
 // The tolerance, in s, of the crossings: one f32 ulp of s near 1
 const LATHE_ROOT_TOL: f32 = 1.0 / 8388608.0;
@@ -2187,6 +2188,15 @@ fn lathe_segment_missed(ray: LatheRay, seg: LatheSegment, l_floor: f32, pad: f32
     return x * x + z * z > r_hi * r_hi;
 }
 
+// Whether a critical point at s is inside the segment, farther than
+// LATHE_SPLIT_TOL from its ends; one nearer an end is dropped and the knot
+// there decides the sign (the coefficients and the knot differ by rounding,
+// more than the function changes between them: kept, it made a spurious
+// pair of crossings at a joint)
+fn lathe_interior(s: f32) -> bool {
+    return s > LATHE_SPLIT_TOL && s < 1.0 - LATHE_SPLIT_TOL;
+}
+
 // A steep ray's Q at the profile point (r, y): the squared distance from the
 // axis of the line's point at height y, less r^2
 fn lathe_steep_side(ray: LatheRay, r: f32, y: f32) -> f32 {
@@ -2219,8 +2229,10 @@ fn lathe_cross_steep(
     let n = 2u * degree;
     // Split [0, 1] at the critical points of Q, so it is monotone on each piece
     let crit = poly_roots(lathe_derivative(q), n - 1u, 0.0, 1.0, LATHE_SPLIT_TOL);
-    // Refine a root on each piece whose ends differ in sign, the ends'
-    // signs at the knots taken from the stored knots (shared with the neighbours)
+    // Refine a root on each piece whose ends differ in sign, Q evaluated from
+    // the cubics r, x and z rather than from its expanded coefficients (whose
+    // terms are of the shape's size where Q is of the size of r^2, near the
+    // axis), and at the ends from the stored knots (shared with the neighbours)
     var s_prev = 0.0;
     var f_prev = lathe_steep_side(ray, seg.knots.x, seg.knots.y);
     for (var j = 0u; j <= crit.count; j += 1u) {
@@ -2228,12 +2240,16 @@ fn lathe_cross_steep(
         var f_next = lathe_steep_side(ray, seg.knots.z, seg.knots.w);
         if j < crit.count {
             s_next = crit.t[j];
-            f_next = poly_eval(q, n, 0u, s_next).x;
+            // Leave a critical point at an end to the knot there
+            if !lathe_interior(s_next) {
+                continue;
+            }
+            f_next = lathe_eval(s_next, 0.0, ray, seg).x;
         }
         if (f_prev < 0.0) != (f_next < 0.0) {
             let s_neg = select(s_next, s_prev, f_prev < 0.0);
             let s_pos = select(s_prev, s_next, f_prev < 0.0);
-            let s = poly_refine(q, n, 0u, s_neg, s_pos, LATHE_ROOT_TOL);
+            let s = lathe_refine(s_neg, s_pos, 0.0, ray, seg);
             let y = lathe_cubic(seg.y, s).x;
             lathe_add_crossing(hits, behind, ray, (y - ray.p.y) / ray.u.y, part);
         }
@@ -2297,6 +2313,10 @@ fn lathe_cross_flat(
         if c <= e && c < 2.0 {
             s_next = c;
             ic += 1u;
+            // Leave a critical point at an end to the knot there
+            if !lathe_interior(c) {
+                continue;
+            }
             g_next = lathe_branches(ray, lathe_cubic(seg.r, c).x, lathe_cubic(seg.y, c).x, false);
         } else if e < 2.0 {
             s_next = e;
@@ -2328,26 +2348,37 @@ fn lathe_cross_flat(
     }
 }
 
-fn lathe_branch_eval(s: f32, sign: f32, ray: LatheRay, seg: LatheSegment) -> vec2<f32> {
+// The value and slope at s of the function whose root lathe_refine seeks: a
+// steep ray's Q (branch 0), from the cubics r, x and z, or a flat ray's
+// branch function g+ (branch 1) or g- (branch -1)
+fn lathe_eval(s: f32, branch: f32, ray: LatheRay, seg: LatheSegment) -> vec2<f32> {
     let r = lathe_cubic(seg.r, s);
     let y = lathe_cubic(seg.y, s);
+    if branch == 0.0 {
+        // Q as at the knots, and its slope through l'(s) = y'(s) / u.y
+        let l = (y.x - ray.p.y) / ray.u.y;
+        let x = ray.p.x + l * ray.u.x;
+        let z = ray.p.z + l * ray.u.z;
+        let slope = 2.0 * ((x * ray.u.x + z * ray.u.z) * (y.y / ray.u.y) - r.x * r.y);
+        return vec2<f32>(lathe_steep_side(ray, r.x, y.x), slope);
+    }
     let root = sqrt(max((r.x - ray.rho_min) * (r.x + ray.rho_min), 0.0));
-    let g = (y.x - ray.y0) - sign * ray.k * root;
-    let slope = y.y - sign * ray.k * r.x * r.y / max(root, LATHE_TINY);
+    let g = (y.x - ray.y0) - branch * ray.k * root;
+    let slope = y.y - branch * ray.k * r.x * r.y / max(root, LATHE_TINY);
     return vec2<f32>(g, slope);
 }
 
-// The root of a branch function in the bracket (s_neg, s_pos) by safeguarded
-// Newton, ending only once the bracket is narrower than the tolerance (the
-// branch's slope is unbounded where r = rho_min, so a short Newton step there
-// says nothing of how close the root is)
-fn lathe_refine(s_neg: f32, s_pos: f32, sign: f32, ray: LatheRay, seg: LatheSegment) -> f32 {
+// The root of lathe_eval's function branch in the bracket (s_neg, s_pos) by
+// safeguarded Newton, ending only once the bracket is narrower than the
+// tolerance (a branch's slope is unbounded where r = rho_min, so a short
+// Newton step there says nothing of how close the root is)
+fn lathe_refine(s_neg: f32, s_pos: f32, branch: f32, ray: LatheRay, seg: LatheSegment) -> f32 {
     var lo = s_neg;
     var hi = s_pos;
     var s = 0.5 * (lo + hi);
     var width_old = abs(hi - lo);
     for (var i = 0u; i < LATHE_MAX_STEPS; i += 1u) {
-        let f = lathe_branch_eval(s, sign, ray, seg);
+        let f = lathe_eval(s, branch, ray, seg);
         // Keep the root bracketed
         if f.x == 0.0 {
             lo = s;
@@ -2363,12 +2394,14 @@ fn lathe_refine(s_neg: f32, s_pos: f32, sign: f32, ray: LatheRay, seg: LatheSegm
         }
         // Take the Newton step if it lands inside the bracket and the last step halved it, else bisect
         var next = s - f.x / f.y;
-        if !((next - lo) * (next - hi) < 0.0) || width > 0.5 * width_old {
+        // (a step over a zero slope, infinite or NaN, is not inside)
+        let inside = (next - lo) * (next - hi) < 0.0;
+        if !inside || width > 0.5 * width_old {
             next = 0.5 * (lo + hi);
         } else if abs(next - s) < 0.5 * LATHE_ROOT_TOL {
             // Stretch a short step so the next value lands past the root
             next = s + select(-0.5, 0.5, next - s >= 0.0) * LATHE_ROOT_TOL;
-            if !((next - lo) * (next - hi) < 0.0) {
+            if (next - lo) * (next - hi) >= 0.0 {
                 next = 0.5 * (lo + hi);
             }
         }
