@@ -222,12 +222,20 @@ pub struct LatheReference {
     pub at: Vec<(usize, f64)>,
     /// How many crossings lie behind the origin (`t <= 0`).
     pub behind: usize,
-    /// The line's distance from a change of topology, estimated: the least
-    /// distance from its meridian curve to the profile at the points where
-    /// two crossings can merge or appear (the critical points of the
-    /// crossing function along each segment, the joints where it turns
-    /// back, the ends of an open profile).
+    /// The line's distance from a change of topology, estimated (steep
+    /// lines, by POV-Ray's equation): the least distance from its meridian
+    /// curve to the profile at the points where two crossings can merge or
+    /// appear (the critical points of the crossing function along each
+    /// segment, the joints where it turns back, the ends of an open
+    /// profile). Infinite for flat lines, which [`lathe_robust`] checks by
+    /// their neighbours instead.
     pub extremum: f64,
+    /// Flat lines: the least distance from the meridian curve to an open
+    /// end of the profile (a knot that no neighbour shares), estimated to
+    /// first order; a pair of ends closer together than the neighbours'
+    /// spacing (a gap) would fool the neighbours. Infinite for steep lines,
+    /// whose `extremum` counts the ends.
+    pub open_ends: f64,
 }
 
 /// `c` times `e` (coefficients in increasing powers).
@@ -264,13 +272,30 @@ fn poly64_eval(c: &[f64], s: f64) -> f64 {
     c.iter().rev().fold(0.0, |acc, x| acc * s + x)
 }
 
-/// The root in the bracket (`a`, `b`) of `c`, whose signs differ there
-/// ("negative" against "not negative"), by Newton kept in the bracket with
-/// bisection, to the last bits of f64.
+/// The root in the bracket (`a`, `b`) of `f`, whose signs differ there
+/// ("negative" against "not negative"), by bisection to the last bits of
+/// f64.
+fn bisect64(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let (mut lo, mut hi) = if f(a) < 0.0 { (a, b) } else { (b, a) };
+    for _ in 0..64 {
+        let m = 0.5 * (lo + hi);
+        if m == lo || m == hi {
+            break;
+        }
+        if f(m) < 0.0 {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The root in the bracket (`a`, `b`) of the polynomial `c`, whose signs
+/// differ there, by Newton kept in the bracket with bisection.
 fn poly64_refine(c: &[f64], a: f64, b: f64) -> f64 {
     let dc = poly64_derivative(c);
-    let neg_at_a = poly64_eval(c, a) < 0.0;
-    let (mut lo, mut hi) = if neg_at_a { (a, b) } else { (b, a) };
+    let (mut lo, mut hi) = if poly64_eval(c, a) < 0.0 { (a, b) } else { (b, a) };
     let mut s = 0.5 * (a + b);
     for _ in 0..200 {
         let f = poly64_eval(c, s);
@@ -319,32 +344,115 @@ fn poly64_roots(c: &[f64], ends: Option<(f64, f64)>) -> Vec<f64> {
     roots
 }
 
+/// Below this `|u_y| / sqrt(u_x^2 + u_z^2)` a line is flat for the
+/// reference: POV-Ray's equation would lose its roots in f64 (the dip of
+/// the polynomial between the two roots of a crossing height is `k^2` times
+/// the profile's size squared, and must stay far above 1e-16 of it).
+pub const LATHE_REFERENCE_FLAT: f64 = 1e-3;
+
 /// The crossings of the line `o + t d` with the lathe profile `segments`
-/// (`closed`: its last knot joins its first), in f64 and by POV-Ray's own
-/// equation: the ray parameter eliminated through `y`, so a spline
-/// parameter `s` is a crossing where `P(s) = u_y^2 (rho(y(s))^2 - r(s)^2)`
-/// vanishes, `rho(y)` the line's distance from the axis at height `y`; its
-/// roots are isolated by the derivative cascade, the signs at the knots
-/// taken from the knots (shared by neighbours). Lines within 1e-7 of
-/// horizontal, where that equation degenerates (its two roots per crossing
-/// height merge), are taken as horizontal: the roots of `y(s) = y0` in each
-/// segment, with their two crossings at `rho(t) = r(s)`. The `extremum`
-/// turns each feature's value of the crossing function into a distance in
-/// the profile plane from the line's meridian curve (the offset at the same
-/// height times the sine of the curve's slope).
+/// (`closed`: its last knot joins its first), in f64, the signs at the
+/// segments' ends taken from the knots (shared by neighbours).
+///
+/// Steep lines (`|k| = |u_y| / sqrt(u_x^2 + u_z^2) >= LATHE_REFERENCE_FLAT`)
+/// take POV-Ray's own equation: the ray parameter eliminated through `y`,
+/// so a spline parameter `s` is a crossing where
+/// `P(s) = u_y^2 (rho(y(s))^2 - r(s)^2)` changes sign, `rho(y)` the line's
+/// distance from the axis at height `y`; its roots are isolated by the derivative cascade and refined
+/// by bracketed Newton. The `extremum` turns each feature's value of `P`
+/// into a distance in the profile plane from the line's meridian curve (the
+/// offset at the same height times the sine of the curve's slope).
+///
+/// Flat lines, where that equation degenerates, are written from their
+/// closest approach to the axis (`tau0`, height `y0`, distance `rho_min`):
+/// a crossing on the branch after (before) it is a root of `g± = y(s) - y0 ∓
+/// k sqrt(r(s)^2 - rho_min^2)`, isolated by the critical points of `P` and
+/// the roots of `r - rho_min`, refined by bisection; its `t` is taken from
+/// the height or from the radius, whichever an error in `s` moves least.
 pub fn lathe_reference(segments: &[ProfileSegment], closed: bool, o: DVec3, d: DVec3) -> LatheReference {
+    lathe_reference_below(segments, closed, o, d, LATHE_REFERENCE_FLAT)
+}
+
+/// [`lathe_reference`], taking lines flat below `flat` (its tests compare
+/// the two equations where both hold).
+fn lathe_reference_below(segments: &[ProfileSegment], closed: bool, o: DVec3, d: DVec3, flat: f64) -> LatheReference {
     let len = d.length();
     let u = d / len;
     let (a, b, c) = (u.x * u.x + u.z * u.z, o.x * u.x + o.z * u.z, o.x * o.x + o.z * o.z);
-    let mut out = LatheReference { extremum: f64::INFINITY, ..LatheReference::default() };
+    let mut out = LatheReference { extremum: f64::INFINITY, open_ends: f64::INFINITY, ..LatheReference::default() };
     let mut crossings: Vec<(f64, usize, f64)> = Vec::new();
     let n = segments.len();
     // Which knots join: segment i's end to segment i + 1's start (and the last to the first when closed)
     let joined = |i: usize| (i + 1 < n || closed) && segments[i].end == segments[(i + 1) % n].start;
-    let flat = u.y.abs() < 1e-7;
-    // The crossing function along a segment, and a profile point's distance from the meridian curve
-    let (function, distance): (Box<dyn Fn(&ProfileSegment) -> Vec<f64>>, Box<dyn Fn(DVec2) -> f64>) = if !flat {
-        let f = move |q: &ProfileSegment| {
+    let previous_joins = |i: usize| if i == 0 { closed && joined(n - 1) } else { joined(i - 1) };
+    let flat = a > 0.0 && u.y.abs() < flat * a.sqrt();
+    if flat {
+        let (tau0, sa, k) = (-b / a, a.sqrt(), u.y / a.sqrt());
+        let pc = o + tau0 * u;
+        let (y0, rho_min) = (pc.y, xz_len(pc));
+        for (i, q) in segments.iter().enumerate() {
+            // The branch functions at a point (the root taken as 0 on the axis side)
+            let branches = |r: f64, y: f64, edge: bool| {
+                let w = if edge { 0.0 } else { k * ((r - rho_min) * (r + rho_min)).max(0.0).sqrt() };
+                [y - y0 - w, y - y0 + w]
+            };
+            let h = poly64_add(&q.y, &[-y0]);
+            let p = poly64_add(
+                &poly64_mul(&h, &h),
+                &poly64_scale(&poly64_add(&poly64_mul(&q.r, &q.r), &[-rho_min * rho_min]), -k * k),
+            );
+            let mut split: Vec<(f64, bool)> =
+                poly64_roots(&poly64_derivative(&p), None).into_iter().map(|s| (s, false)).collect();
+            split.extend(poly64_roots(&poly64_add(&q.r, &[-rho_min]), None).into_iter().map(|s| (s, true)));
+            split.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let mut points = vec![(0.0, branches(q.start.x, q.start.y, false))];
+            points.extend(split.iter().map(|&(s, edge)| (s, branches(q.at(s).x, q.at(s).y, edge))));
+            points.push((1.0, branches(q.end.x, q.end.y, false)));
+            for w in points.windows(2) {
+                let ((s0, g0), (s1, g1)) = (w[0], w[1]);
+                let side = |g: [f64; 2]| (g[0] < 0.0) != (g[1] < 0.0);
+                if q.at(0.5 * (s0 + s1)).x <= rho_min && side(g0) == side(g1) {
+                    continue;
+                }
+                for (branch, sign) in [(0, 1.0), (1, -1.0)] {
+                    if (g0[branch] < 0.0) == (g1[branch] < 0.0) {
+                        continue;
+                    }
+                    let g = |s: f64| {
+                        let p = q.at(s);
+                        p.y - y0 - sign * k * ((p.x - rho_min) * (p.x + rho_min)).max(0.0).sqrt()
+                    };
+                    let s = bisect64(&g, s0, s1);
+                    let (p, tangent) = (q.at(s), q.tangent(s));
+                    let root = ((p.x - rho_min) * (p.x + rho_min)).max(0.0).sqrt();
+                    let by_radius = (p.x * tangent.x).abs() * u.y.abs() <= tangent.y.abs() * root * sa;
+                    let tau = if by_radius { tau0 + sign * root / sa } else { (p.y - o.y) / u.y };
+                    crossings.push((tau / len, i, s));
+                }
+            }
+        }
+        // The open ends' distances from the meridian curve: |g| / |grad g| of
+        // the nearer branch, or from its turning point (rho_min, y0)
+        let distance = |p: DVec2| {
+            let turn = DVec2::new(rho_min - p.x, p.y - y0).length();
+            let root = ((p.x - rho_min) * (p.x + rho_min)).max(0.0).sqrt();
+            if root == 0.0 {
+                return turn;
+            }
+            let slope = k * p.x / root;
+            (((p.y - y0).abs() - (k * root).abs()).abs() / (1.0 + slope * slope).sqrt()).min(turn)
+        };
+        for (i, q) in segments.iter().enumerate() {
+            if !joined(i) {
+                out.open_ends = out.open_ends.min(distance(q.end));
+            }
+            if !previous_joins(i) {
+                out.open_ends = out.open_ends.min(distance(q.start));
+            }
+        }
+    } else {
+        // POV-Ray's equation, and a profile point's distance from the meridian curve
+        let function = |q: &ProfileSegment| {
             let h = poly64_add(&q.y, &[-o.y]);
             let rho2 = poly64_add(
                 &poly64_add(&poly64_scale(&poly64_mul(&h, &h), a), &poly64_scale(&h, 2.0 * b * u.y)),
@@ -352,68 +460,38 @@ pub fn lathe_reference(segments: &[ProfileSegment], closed: bool, o: DVec3, d: D
             );
             poly64_add(&rho2, &poly64_scale(&poly64_mul(&q.r, &q.r), -u.y * u.y))
         };
-        let m = move |p: DVec2| {
+        let distance = |p: DVec2| {
             let tau = (p.y - o.y) / u.y;
             let rho = (a * tau * tau + 2.0 * b * tau + c).max(0.0).sqrt();
             let slope = if rho > 1e-300 { (a * tau + b) / rho } else { a.sqrt() };
             (rho - p.x).abs() * u.y.abs() / (slope * slope + u.y * u.y).sqrt()
         };
-        (Box::new(f), Box::new(m))
-    } else {
-        let m = move |p: DVec2| {
-            let (tau0, y0) = (-b / a, o.y);
-            let rho_min = xz_len(o + tau0 * u);
-            if p.x >= rho_min {
-                (p.y - y0).abs()
-            } else {
-                DVec2::new(rho_min - p.x, p.y - y0).length()
-            }
+        let at_knot = |k: DVec2| {
+            // The function at a knot, from the knot itself
+            function(&ProfileSegment { r: [k.x, 0.0, 0.0, 0.0], y: [k.y, 0.0, 0.0, 0.0], start: k, end: k })[0]
         };
-        (Box::new(move |q: &ProfileSegment| poly64_add(&q.y, &[-o.y])), Box::new(m))
-    };
-    let at_knot = |q: &ProfileSegment, k: DVec2| {
-        // The crossing function at a knot, from the knot itself
-        let f = function(&ProfileSegment { r: [k.x, 0.0, 0.0, 0.0], y: [k.y, 0.0, 0.0, 0.0], ..*q });
-        f[0]
-    };
-    for (i, q) in segments.iter().enumerate() {
-        let f = function(q);
-        let df = poly64_derivative(&f);
-        let roots = poly64_roots(&f, Some((at_knot(q, q.start), at_knot(q, q.end))));
-        for s in roots {
-            let p = q.at(s);
-            if !flat {
-                crossings.push(((p.y - o.y) / u.y / len, i, s));
-            } else {
-                // Two crossings where the profile is beyond the closest approach to the axis
-                let tau0 = -b / a;
-                let rho_min2 = xz_len(o + tau0 * u).powi(2);
-                if p.x * p.x >= rho_min2 {
-                    let w = ((p.x * p.x - rho_min2) / a).sqrt();
-                    crossings.push(((tau0 - w) / len, i, s));
-                    crossings.push(((tau0 + w) / len, i, s));
-                }
-                let rho_min = rho_min2.sqrt();
-                out.extremum = out.extremum.min((p.x - rho_min).abs());
+        for (i, q) in segments.iter().enumerate() {
+            let f = function(q);
+            let df = poly64_derivative(&f);
+            for s in poly64_roots(&f, Some((at_knot(q.start), at_knot(q.end)))) {
+                crossings.push(((q.at(s).y - o.y) / u.y / len, i, s));
             }
-        }
-        // The features: critical points, joints where the function turns back, open ends
-        for s in poly64_roots(&df, None) {
-            out.extremum = out.extremum.min(distance(q.at(s)));
-        }
-        if joined(i) {
-            let next = &segments[(i + 1) % n];
-            let slope_in = poly64_eval(&df, 1.0);
-            let slope_out = poly64_eval(&poly64_derivative(&function(next)), 0.0);
-            if (slope_in < 0.0) != (slope_out < 0.0) || slope_in == 0.0 || slope_out == 0.0 {
+            // The features: critical points, joints where the function turns back, open ends
+            for s in poly64_roots(&df, None) {
+                out.extremum = out.extremum.min(distance(q.at(s)));
+            }
+            if joined(i) {
+                let slope_in = poly64_eval(&df, 1.0);
+                let slope_out = poly64_eval(&poly64_derivative(&function(&segments[(i + 1) % n])), 0.0);
+                if (slope_in < 0.0) != (slope_out < 0.0) || slope_in == 0.0 || slope_out == 0.0 {
+                    out.extremum = out.extremum.min(distance(q.end));
+                }
+            } else {
                 out.extremum = out.extremum.min(distance(q.end));
             }
-        } else {
-            out.extremum = out.extremum.min(distance(q.end));
-        }
-        let previous_joins = if i == 0 { closed && joined(n - 1) } else { joined(i - 1) };
-        if !previous_joins {
-            out.extremum = out.extremum.min(distance(q.start));
+            if !previous_joins(i) {
+                out.extremum = out.extremum.min(distance(q.start));
+            }
         }
     }
     crossings.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -426,6 +504,34 @@ pub fn lathe_reference(segments: &[ProfileSegment], closed: bool, o: DVec3, d: D
         }
     }
     out
+}
+
+/// Whether the line `o + t d` is farther than `margin` from a change of
+/// topology of the lathe: for steep lines, by the reference's estimate; for
+/// flat ones, when it passes farther than `margin` from the open ends and
+/// its four neighbours `margin` away across it cross the profile as often
+/// as it does (ahead of the origin and behind).
+pub fn lathe_robust(
+    segments: &[ProfileSegment],
+    closed: bool,
+    o: DVec3,
+    d: DVec3,
+    re: &LatheReference,
+    margin: f64,
+) -> bool {
+    if re.extremum.is_finite() {
+        return re.extremum > margin;
+    }
+    if re.open_ends <= margin {
+        return false;
+    }
+    let u = d.normalize();
+    let e1 = u.any_orthonormal_vector();
+    let e2 = u.cross(e1);
+    [e1, -e1, e2, -e2].iter().all(|&e| {
+        let other = lathe_reference(segments, closed, o + e * margin, d);
+        other.t.len() == re.t.len() && other.behind == re.behind
+    })
 }
 
 /// The distance of `p` from the y axis.
@@ -460,6 +566,48 @@ mod tests {
         drop(a);
         assert!(!path.exists());
         assert!(b.path().is_dir() && std::fs::read_dir(b.path()).unwrap().next().is_none());
+    }
+
+    #[test]
+    fn the_lathe_references_two_equations_agree_where_both_hold() {
+        // A cubic Catmull-Rom bead (closed), lines 1e-3 to 3e-2 from flat
+        let q = [[0.6, 1.0], [0.4, 0.0], [1.0, -0.3], [1.4, 0.4], [0.9, 0.6], [0.6, 1.0], [0.4, 0.0], [1.0, -0.3]];
+        let p = |i: usize| DVec2::from(q[i]);
+        let segments: Vec<ProfileSegment> = (0..5)
+            .map(|i| {
+                let (c0, c1) = (p(i + 1), 0.5 * (p(i + 2) - p(i)));
+                let c2 = p(i) - 2.5 * p(i + 1) + 2.0 * p(i + 2) - 0.5 * p(i + 3);
+                let c3 = -0.5 * p(i) + 1.5 * p(i + 1) - 1.5 * p(i + 2) + 0.5 * p(i + 3);
+                ProfileSegment {
+                    r: [c0.x, c1.x, c2.x, c3.x],
+                    y: [c0.y, c1.y, c2.y, c3.y],
+                    start: p(i + 1),
+                    end: p(i + 2),
+                }
+            })
+            .collect();
+        let mut rng = Rng(31);
+        let (mut compared, mut crossings) = (0, 0);
+        for _ in 0..3000 {
+            let target = DVec3::new(rng.signed_f64(), rng.signed_f64() * 0.6 + 0.3, rng.signed_f64()) * 1.3;
+            let phi = rng.signed_f64() * 3.2;
+            let k = 10f64.powf(-3.0 + 1.5 * f64::from(rng.unit())) * rng.signed_f64().signum();
+            let d = DVec3::new(phi.cos(), k, phi.sin()).normalize();
+            let o = target - 4.0 * d;
+            let steep = lathe_reference_below(&segments, true, o, d, 0.0);
+            let flat = lathe_reference_below(&segments, true, o, d, 1.0);
+            assert!(steep.extremum.is_finite() && flat.extremum.is_infinite());
+            if steep.extremum < 1e-6 {
+                continue;
+            }
+            assert_eq!((steep.t.len(), steep.behind), (flat.t.len(), flat.behind), "o {o} d {d}");
+            for (a, b) in steep.t.iter().zip(&flat.t) {
+                assert!((a - b).abs() < 1e-8, "o {o} d {d}: {steep:?} vs {flat:?}");
+            }
+            compared += 1;
+            crossings += steep.t.len();
+        }
+        assert!(compared > 2500 && crossings > 1500, "{compared} lines, {crossings} crossings");
     }
 
     #[test]

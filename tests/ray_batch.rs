@@ -82,6 +82,25 @@ transform = [{ scale = [1, 0.8, 1.3] }, { translate = [0, 0.9, 0] }]
 type = "polygon"
 vertices = [[0, 0, 0], [1.6, 0, 0], [1.6, 1.3, 0], [0.8, 0.5, 0], [0, 1.3, 0]]
 transform = [{ rotate_x = 25 }, { rotate_y = -35 }, { translate = [1, 3, 0.2] }]
+[[object]]
+type = "lathe"
+spline = "cubic"
+points = [[0.6, 1], [0.4, 0], [1, -0.3], [1.4, 0.4], [0.9, 0.6], [0.6, 1], [0.4, 0], [1, -0.3]]
+transform = [{ scale = [0.5, 0.4, 0.6] }, { rotate_z = 20 }, { translate = [-3.5, -4.7, 0] }]
+[[object]]
+type = "lathe"
+points = [[0, -1], [1, 0], [0.3, 0.5], [0.6, 1], [0, 1.2], [0, -1]]
+transform = [{ scale = [0.35, 0.3, 0.45] }, { rotate_x = -20 }, { translate = [-1.3, -4.75, 0] }]
+[[object]]
+type = "lathe"
+spline = "quadratic"
+points = [[1.55, -0.35], [1.7, 0], [1.55, 0.35], [1.2, 0.5], [0.85, 0.35], [0.7, 0], [0.85, -0.35], [1.2, -0.5], [1.55, -0.35], [1.7, 0]]
+transform = [{ scale = [0.4, 0.5, 0.4] }, { rotate_x = 70 }, { translate = [0.9, -4.7, 0] }]
+[[object]]
+type = "lathe"
+spline = "bezier"
+points = [[0, 0], [0.6, 0], [1.2, 0.3], [0.9, 0.8], [0.9, 0.8], [0.6, 1.3], [0.2, 1.1], [0.3, 1.6]]
+transform = [{ scale = [0.6, 0.5, 0.5] }, { rotate_x = -30 }, { translate = [3, -5, 0] }]
 "#;
 
 #[test]

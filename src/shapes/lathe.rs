@@ -1072,7 +1072,7 @@ mod tests {
     use super::def::{profile, shape, ProfileProblem, Spline};
     use super::*;
     use crate::shapes::{tag_kind, tag_part, Shape, MAX_SHAPE_HITS};
-    use crate::testing::{lathe_reference, profile_segments, LatheReference, Rng};
+    use crate::testing::{lathe_reference, lathe_robust, profile_segments, LatheReference, Rng};
     use glam::{DMat3, DMat4, DQuat, DVec2, DVec3};
 
     /// A seeded uniform number in [-1, 1).
@@ -1097,6 +1097,12 @@ mod tests {
         lathe_reference(&profile_segments(&s.data), s.is_closed(), o.as_dvec3(), d.as_dvec3())
     }
 
+    /// Whether the ray is farther than `margin` bound radii from a change of topology.
+    fn robust(s: &Shape, o: Vec3, d: Vec3, re: &LatheReference, margin: f64) -> bool {
+        let m = margin * s.params.w as f64;
+        lathe_robust(&profile_segments(&s.data), s.is_closed(), o.as_dvec3(), d.as_dvec3(), re, m)
+    }
+
     /// Points on the loop through `q` (each wrapped round), as a closed
     /// Catmull-Rom spline takes them: the last point before the first, and
     /// the first two after the last.
@@ -1107,11 +1113,12 @@ mod tests {
 
     /// A circle of `m` points about `(r, y)`, radius `a`, as a closed
     /// quadratic spline takes them (the first a control point, the second
-    /// repeated at the end).
+    /// repeated at the end: the angle wrapped, so that it is the same point
+    /// exactly and the profile closes).
     fn closed_quadratic_circle(centre: [f64; 2], a: f64, m: usize) -> Vec<[f64; 2]> {
         (0..=m + 1)
             .map(|k| {
-                let th = std::f64::consts::TAU * (k as f64 - 1.0) / m as f64;
+                let th = std::f64::consts::TAU * ((k + m - 1) % m) as f64 / m as f64;
                 [centre[0] + a * th.cos(), centre[1] + a * th.sin()]
             })
             .collect()
@@ -1306,7 +1313,7 @@ mod tests {
                 let (o, d) = random_ray(&mut next, bound, k);
                 rays += 1;
                 let re = reference(&s, o, d);
-                if re.extremum < 1e-4 * bound {
+                if !robust(&s, o, d, &re, 1e-4) {
                     continue;
                 }
                 compared += 1;
@@ -1351,14 +1358,17 @@ mod tests {
         let d = DVec3::new(next(), next(), next()).normalize().as_vec3();
         let re = reference(s, p, d);
         let margin = 1e-3 * s.params.w as f64;
-        (re.t.len() % 2 == 1 && re.t[0] > margin && re.extremum > margin).then_some(p)
+        (re.t.len() % 2 == 1 && re.t[0] > margin && robust(s, p, d, &re, 1e-3)).then_some(p)
     }
 
     #[test]
     fn enter_and_leave_alternate_from_outside_and_from_inside() {
         let mut next = rng(5);
         let (mut outside, mut inside) = (0, 0);
-        for (name, s) in profiles().into_iter().filter(|(_, s)| s.is_closed()) {
+        let closed: Vec<_> = profiles().into_iter().filter(|(_, s)| s.is_closed()).collect();
+        // The linear top, the quadratic ring, the cubic bead and the Bezier bulb
+        assert_eq!(closed.len(), 4, "a closed profile of each spline kind");
+        for (name, s) in closed {
             let bound = s.params.w as f64;
             for k in 0..6000 {
                 let from_inside = k % 2 == 1;
@@ -1369,7 +1379,7 @@ mod tests {
                     random_ray(&mut next, bound, k)
                 };
                 let re = reference(&s, o, d);
-                if re.extremum < 1e-4 * bound {
+                if !robust(&s, o, d, &re, 1e-4) {
                     continue;
                 }
                 let hits = hit(&s, o, d);
@@ -1414,7 +1424,7 @@ mod tests {
                     object_from_world.transform_vector3(wd).as_vec3(),
                 );
                 let re = reference(&s, o, d);
-                if re.t.is_empty() || re.extremum < 1e-4 * s.params.w as f64 {
+                if re.t.is_empty() || !robust(&s, o, d, &re, 1e-4) {
                     continue;
                 }
                 let hits = hit(&s, o, d);
@@ -1465,8 +1475,9 @@ mod tests {
             );
             let s = &object.shape;
             let re = lathe_reference(&profile_segments(&s.data), true, o, d);
-            if re.extremum < 1e-4 || re.t.is_empty() != (h.prim == crate::shared::NO_PRIMITIVE) {
-                assert!(re.extremum < 1e-4, "hit {} vs reference {:?}", h.prim, re.t);
+            let robust = lathe_robust(&profile_segments(&s.data), true, o, d, &re, 1e-4);
+            if !robust || re.t.is_empty() != (h.prim == crate::shared::NO_PRIMITIVE) {
+                assert!(!robust, "hit {} vs reference {:?}", h.prim, re.t);
                 continue;
             }
             if re.t.is_empty() {
