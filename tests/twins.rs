@@ -90,6 +90,7 @@ const FIXED_TWINS: &[Twins] = &[
         wgsl: "shapes/shapes.wgsl",
         state: &[],
         one_sided: &[
+            ("registered", Side::Rust, "finds a kind's registry entry; WGSL dispatches on the kind tags inline"),
             ("data_of", Side::Rust, "slices the shape data; WGSL indexes the shape_data binding at data_offset"),
             ("intersect_primitive", Side::Rust, "WGSL inlines it in the generated hit_kind_* and csg_leaf_hits"),
             (

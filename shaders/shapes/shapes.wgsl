@@ -116,6 +116,32 @@ fn insert_open_span(hits: ptr<function, HitList>, side_in: f32, side_out: f32, c
     }
 }
 
+// A ray moved along its line to its closest approach to the origin: oc = o + t_c d.
+struct NearOrigin {
+    t_c: f32,
+    oc: vec3<f32>,
+}
+
+// Formed plainly, t_c d rounds to an ulp of |o| (a thousandth of the shape's
+// size from 10^4 sizes away), and devices may split fma; so t_c and d are
+// split into 12-bit halves, whose four products are exact, and o + t_hi d_hi
+// cancels exactly. Twin of src/shapes/mod.rs (see its doc).
+fn ray_near_origin(o: vec3<f32>, d: vec3<f32>, len2: f32) -> NearOrigin {
+    let t_c = -dot(o, d) / len2;
+    let t_hi = high_bits(vec3<f32>(t_c)).x;
+    let t_lo = t_c - t_hi;
+    let d_hi = high_bits(d);
+    let d_lo = d - d_hi;
+    let oc = (o + t_hi * d_hi) + ((t_hi * d_lo + t_lo * d_hi) + t_lo * d_lo);
+    return NearOrigin(t_c, oc);
+}
+
+// x with the low 12 of its 23 mantissa bits cleared, so products of two such
+// numbers are exact; masking cannot be undone by fusing or reordering
+fn high_bits(x: vec3<f32>) -> vec3<f32> {
+    return bitcast<vec3<f32>>(bitcast<vec3<u32>>(x) & vec3<u32>(0xFFFFF000u));
+}
+
 // A world-space ray in a primitive's object space: the origin as a point,
 // the direction as a vector, not renormalised.
 struct ObjectRay {

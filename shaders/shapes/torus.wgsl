@@ -20,16 +20,11 @@ fn intersect_torus(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>) -> HitList {
     }
     let len = sqrt(len2);
     let u = d / len;
-    // Move the origin to the closest approach to the centre. Formed plainly,
-    // t_c d rounds to an ulp of |o| (a thousandth of R from 10^4 radii away),
-    // and devices may split fma; so t_c and d are split into 12-bit halves,
-    // whose four products are exact, and o + t_hi d_hi cancels exactly
-    let t_c = -dot(o, d) / len2;
-    let t_hi = torus_high_bits(vec3<f32>(t_c)).x;
-    let t_lo = t_c - t_hi;
-    let d_hi = torus_high_bits(d);
-    let d_lo = d - d_hi;
-    let oc = (o + t_hi * d_hi) + ((t_hi * d_lo + t_lo * d_hi) + t_lo * d_lo);
+    // Move the origin to the closest approach to the centre, keeping the
+    // digits of the torus's scale (see ray_near_origin)
+    let near = ray_near_origin(o, d, len2);
+    let t_c = near.t_c;
+    let oc = near.oc;
     // Clip the line to the bounding sphere, s in [-h, h]
     let bound = (big_r + r) * (1.0 + TORUS_BOUND_MARGIN);
     let h2 = bound * bound - dot(oc, oc);
@@ -101,12 +96,6 @@ fn intersect_torus(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>) -> HitList {
         inside_prev = inside_next;
     }
     return hits;
-}
-
-// x with the low 12 of its 23 mantissa bits cleared, so products of two such
-// numbers are exact; masking cannot be undone by fusing or reordering
-fn torus_high_bits(x: vec3<f32>) -> vec3<f32> {
-    return bitcast<vec3<f32>>(bitcast<vec3<u32>>(x) & vec3<u32>(0xFFFFF000u));
 }
 
 // The value and the derivative along u of g(p) = (rho - R)^2 + y^2 - r^2

@@ -86,19 +86,43 @@ shape_registry! {
     SHAPE_POLYGON = 12 => polygon,
 }
 
-// Each shape sits at the index of its tag
+// Tags increase along the registry, each below the kind tables' size. A tag
+// is a shape's for good, so a build may skip tags: those of shapes it does
+// not hold (see `SHAPE_INDEX`)
 const _: () = {
     let mut i = 0;
     while i < SHAPES.len() {
-        assert!(SHAPES[i].tag as usize == i);
+        assert!(i == 0 || SHAPES[i].tag > SHAPES[i - 1].tag);
+        assert!((SHAPES[i].tag as usize) < KIND_SLOTS);
         i += 1;
     }
 };
 
+/// Where each kind tag's shape sits in [`SHAPES`] (`u8::MAX` for a tag no
+/// registered shape holds), so that the dispatch finds a shape by its tag
+/// in one lookup even where tags are skipped.
+const SHAPE_INDEX: [u8; KIND_SLOTS] = {
+    let mut index = [u8::MAX; KIND_SLOTS];
+    let mut i = 0;
+    while i < SHAPES.len() {
+        #[expect(clippy::cast_possible_truncation, reason = "fewer than KIND_SLOTS (20) shapes, asserted above")]
+        let at = i as u8;
+        index[SHAPES[i].tag as usize] = at;
+        i += 1;
+    }
+    index
+};
+
+/// The registered shape of kind tag `kind`, if there is one (a CSG root, a
+/// mesh instance or a skipped tag has none).
+pub fn registered(kind: u32) -> Option<&'static Registered> {
+    SHAPE_INDEX.get(kind as usize).and_then(|&i| SHAPES.get(i as usize))
+}
+
 /// Kind tag of a CSG tree's root record (not a shape: its leaves are
-/// primitives stored after the top-level ones; see `crate::csg`).
-#[expect(clippy::cast_possible_truncation, reason = "under twenty shapes; KIND_SLOTS bounds it, asserted below")]
-pub const SHAPE_CSG: u32 = SHAPES.len() as u32;
+/// primitives stored after the top-level ones; see `crate::csg`): the tag
+/// after the last shape's.
+pub const SHAPE_CSG: u32 = SHAPES[SHAPES.len() - 1].tag + 1;
 /// Kind tag of a mesh instance (not a shape: its triangles and BVH live in
 /// the mesh buffers; see `mesh`).
 pub const SHAPE_MESH: u32 = SHAPE_CSG + 1;
@@ -106,7 +130,6 @@ pub const SHAPE_MESH: u32 = SHAPE_CSG + 1;
 // Every kind has a slot in the scene record's kind tables, and the two
 // kinds that are not shapes come after the shapes
 const _: () = assert!((SHAPE_MESH as usize) < KIND_SLOTS);
-const _: () = assert!(SHAPES.len() == SHAPE_CSG as usize && SHAPE_MESH == SHAPE_CSG + 1);
 
 /// Primitive flag: the surface has no caps (cylinder, cone, paraboloid,
 /// hyperboloid), so it is open and its hits have no inside/outside.
@@ -285,6 +308,48 @@ pub fn insert_open_span(hits: &mut HitList, side_in: f32, side_out: f32, cap_in:
     }
 }
 
+/// A ray moved along its line to its closest approach to the object-space
+/// origin: `oc = o + t_c d`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NearOrigin {
+    /// The caller's ray parameter of the closest approach.
+    pub t_c: f32,
+    /// The point there.
+    pub oc: Vec3,
+}
+
+/// The ray `o + t d` (with `len2 = d . d > 0`) at its closest approach to
+/// the origin, for shapes that solve along the ray from there, so that their
+/// parameters and coefficients are of the shape's own size even from 10^4
+/// sizes away (the torus, the prism). Formed plainly, `t_c d` rounds to an
+/// ulp of `|o|`, which from 10^4 sizes away puts the new origin a thousandth
+/// of the size off the caller's line (a fused multiply-add would not, but
+/// Vulkan and WGSL let devices split fma into a multiply and an add, and
+/// llvmpipe does). So `t_c` and `d` are split into 12-bit halves, whose four
+/// products are exact, and `o + t_hi d_hi` cancels exactly (Sterbenz); what
+/// is left rounds at the scale of the shape. An error in `t_c` itself only
+/// slides the origin along the line, and callers add `t_c` back to every
+/// root. Twin of the WGSL `ray_near_origin`.
+pub fn ray_near_origin(o: Vec3, d: Vec3, len2: f32) -> NearOrigin {
+    let t_c = -o.dot(d) / len2;
+    let t_hi = high_bits(t_c);
+    let t_lo = t_c - t_hi;
+    let d_hi = Vec3::new(high_bits(d.x), high_bits(d.y), high_bits(d.z));
+    let d_lo = d - d_hi;
+    let oc = (o + t_hi * d_hi) + ((t_hi * d_lo + t_lo * d_hi) + t_lo * d_lo);
+    NearOrigin { t_c, oc }
+}
+
+/// `x` with the low 12 of its 23 mantissa bits cleared: 12 significant bits,
+/// so the product of two such numbers is exact in f32, and `x - high` is
+/// exact and has 12 significant bits too. Masking the bits, unlike
+/// Veltkamp's `(4097 x) - ((4097 x) - x)`, cannot be undone by a compiler
+/// that fuses or reorders the arithmetic. Twin of the WGSL `high_bits`
+/// (which takes a vec3).
+pub fn high_bits(x: f32) -> f32 {
+    f32::from_bits(x.to_bits() & 0xFFFF_F000)
+}
+
 /// The object-space point and outward normal of a shaded hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShapeSurface {
@@ -299,7 +364,7 @@ pub struct ShapeSurface {
 /// (`X::def::shape(...)`) from typed parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Shape {
-    /// The kind tag (an index into [`SHAPES`]).
+    /// The kind tag (see [`registered`]).
     pub kind: u32,
     /// The primitive flags (`FLAG_*`).
     pub flags: u32,
@@ -312,7 +377,7 @@ pub struct Shape {
 impl Shape {
     /// The shape's definition in the registry.
     pub fn def(&self) -> &'static ShapeDef {
-        SHAPES[self.kind as usize].def
+        registered(self.kind).expect("a shape's kind is a registered tag").def
     }
 
     /// Whether the shape bounds a solid (its hits are tagged entering and
@@ -353,7 +418,7 @@ pub fn intersect_primitive(prim: &PrimitiveRecord, data: &[Vec4], ray: &Ray) -> 
 /// shape (a CSG root, a mesh instance: `cpu::intersect` dispatches those
 /// before) has no crossings.
 pub fn intersect_shape(prim: &PrimitiveRecord, data: &[Vec4], o: Vec3, d: Vec3) -> HitList {
-    match SHAPES.get(prim.kind as usize) {
+    match registered(prim.kind) {
         Some(s) => (s.def.intersect)(prim, data, o, d),
         None => HitList::new(),
     }
@@ -362,7 +427,7 @@ pub fn intersect_shape(prim: &PrimitiveRecord, data: &[Vec4], o: Vec3, d: Vec3) 
 /// The surface record, in object space, of the hit at object-space point
 /// `p` on part `part` of the primitive's shape.
 pub fn shape_surface(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, part: u32) -> ShapeSurface {
-    match SHAPES.get(prim.kind as usize) {
+    match registered(prim.kind) {
         Some(s) => (s.def.surface)(prim, data, p, part),
         None => ShapeSurface { p, n: Vec3::Y },
     }
@@ -372,7 +437,7 @@ pub fn shape_surface(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, part: u32) 
 /// [`shape_surface`]) whose geometric normal is `n`: `n` itself except where
 /// a shape interpolates normals (smooth triangles).
 pub fn shading_normal(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, n: Vec3) -> Vec3 {
-    match SHAPES.get(prim.kind as usize).and_then(|s| s.def.shading_normal) {
+    match registered(prim.kind).and_then(|s| s.def.shading_normal) {
         Some(f) => f(prim, data, p, n),
         None => n,
     }

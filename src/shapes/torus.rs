@@ -30,9 +30,10 @@
 //! 1. the direction is normalised and the origin moved to the ray's closest
 //!    approach to the centre, so the ray parameter `s` and the coefficients
 //!    are of the torus's own size even from 10^4 radii away; the move is
-//!    computed with exact products of split operands, so the new origin
-//!    still lies on the caller's line to within rounding at the torus's
-//!    scale, not at the scale of the distance;
+//!    computed with exact products of split operands
+//!    (`shapes::ray_near_origin`), so the new origin still lies on the
+//!    caller's line to within rounding at the torus's scale, not at the
+//!    scale of the distance;
 //! 2. the line is clipped to a bounding sphere a little larger than R + r,
 //!    so both ends of the chord lie strictly outside the solid;
 //! 3. the chord is split where `q''` vanishes (a quadratic), so `q'` (a
@@ -53,7 +54,7 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::{hit_tag, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};
+use super::{hit_tag, ray_near_origin, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};
 use crate::math::solve_quadratic;
 
 /// How much larger than R + r the bounding sphere is: there `g >= 2 r (R + r)
@@ -82,21 +83,10 @@ pub fn intersect_torus(o: Vec3, d: Vec3, params: Vec4) -> HitList {
     }
     let len = len2.sqrt();
     let u = d / len;
-    // Move the origin to the closest approach to the centre. Formed plainly,
-    // t_c d rounds to an ulp of |o|, which from 10^4 radii away puts the new
-    // origin a thousandth of R off the caller's line (a fused multiply-add
-    // would not, but Vulkan and WGSL let devices split fma into a multiply
-    // and an add, and llvmpipe does). So t_c and d are split into 12-bit
-    // halves, whose four products are exact, and o + t_hi d_hi cancels
-    // exactly (Sterbenz); what is left rounds at the scale of the torus. An
-    // error in t_c itself only slides the origin along the line, and t_c is
-    // added back to every root below
-    let t_c = -o.dot(d) / len2;
-    let t_hi = torus_high_bits(t_c);
-    let t_lo = t_c - t_hi;
-    let d_hi = Vec3::new(torus_high_bits(d.x), torus_high_bits(d.y), torus_high_bits(d.z));
-    let d_lo = d - d_hi;
-    let oc = (o + t_hi * d_hi) + ((t_hi * d_lo + t_lo * d_hi) + t_lo * d_lo);
+    // Move the origin to the closest approach to the centre, keeping the
+    // digits of the torus's scale (see ray_near_origin)
+    let near = ray_near_origin(o, d, len2);
+    let (t_c, oc) = (near.t_c, near.oc);
     // Clip the line to the bounding sphere, s in [-h, h]
     let bound = (big_r + r) * (1.0 + TORUS_BOUND_MARGIN);
     let h2 = bound * bound - oc.dot(oc);
@@ -162,15 +152,6 @@ pub fn intersect_torus(o: Vec3, d: Vec3, params: Vec4) -> HitList {
         inside_prev = inside_next;
     }
     hits
-}
-
-/// `x` with the low 12 of its 23 mantissa bits cleared: 12 significant bits,
-/// so the product of two such numbers is exact in f32, and `x - high` is
-/// exact and has 12 significant bits too. Masking the bits, unlike
-/// Veltkamp's `(4097 x) - ((4097 x) - x)`, cannot be undone by a compiler
-/// that fuses or reorders the arithmetic.
-fn torus_high_bits(x: f32) -> f32 {
-    f32::from_bits(x.to_bits() & 0xFFFF_F000)
 }
 
 /// The value and the derivative along the unit direction `u` of
