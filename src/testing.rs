@@ -9,7 +9,10 @@
 //!   `gpu::context::acquire_for_tests` applies.
 //! - f64 reference oracles: [`pinhole_ray`], [`unit_sphere`],
 //!   [`unit_cube_chord`] and [`torus_sd`], the closed forms that the f32
-//!   routines and the rendered images are checked against.
+//!   routines and the rendered images are checked against; and
+//!   [`prism::PrismOracle`], the prism's (in its own file).
+
+pub mod prism;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -162,6 +162,37 @@ impl ShapeArgs<'_> {
         }
     }
 
+    /// `key` as an array of arrays of `N` numbers (points in `N`
+    /// dimensions), of any length, if present.
+    pub fn vectors<const N: usize>(&self, key: &str) -> Result<Located<Vec<[f64; N]>>, SceneError> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let what = format!("an array of arrays of {N} numbers");
+        let toml::Value::Array(items) = v.get_ref() else { return self.expected(key, v, &what) };
+        let vector = |item: &toml::Value| match item {
+            toml::Value::Array(c) => c.iter().map(as_number).collect::<Option<Vec<f64>>>()?.try_into().ok(),
+            _ => None,
+        };
+        match items.iter().map(vector).collect::<Option<Vec<[f64; N]>>>() {
+            Some(a) => Ok(Some((a, v.span()))),
+            None => match items.iter().position(|item| vector(item).is_none()) {
+                Some(i) => self.err(v.span(), format!("{}: `{key}` must be {what}: {key}[{i}] is not", self.label)),
+                None => self.err(v.span(), format!("{}: `{key}` must be {what}", self.label)),
+            },
+        }
+    }
+
+    /// `key` as one of the strings `options`: its index, if present.
+    pub fn choice(&self, key: &str, options: &[&str]) -> Result<Located<usize>, SceneError> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let quoted: Vec<String> = options.iter().map(|o| format!("\"{o}\"")).collect();
+        let what = format!("one of {}", quoted.join(", "));
+        let toml::Value::String(text) = v.get_ref() else { return self.expected(key, v, &what) };
+        match options.iter().position(|o| o == text) {
+            Some(i) => Ok(Some((i, v.span()))),
+            None => self.err(v.span(), format!("{}: `{key}` must be {what}, not \"{text}\"", self.label)),
+        }
+    }
+
     /// A point key that must be finite, or `default` when absent.
     pub fn point(&self, key: &str, default: DVec3) -> Result<DVec3, SceneError> {
         match self.numbers::<3>(key)? {

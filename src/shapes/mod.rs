@@ -31,6 +31,7 @@ pub mod paraboloid;
 pub mod plane;
 pub mod poly;
 pub mod polygon;
+pub mod prism;
 pub mod quadric;
 pub mod registry;
 pub mod sphere;
@@ -85,6 +86,8 @@ shape_registry! {
     SHAPE_TRIANGLE = 11 => triangle,
     /// Kind tag of the planar polygon with holes in y = 0.
     SHAPE_POLYGON = 12 => polygon,
+    /// Kind tag of POV-Ray's prism: a spline outline swept along y.
+    SHAPE_PRISM = 15 => prism,
 }
 
 // Tags increase along the registry, each below the kind tables' size. A tag
