@@ -82,6 +82,19 @@ transform = [{ scale = [1, 0.8, 1.3] }, { translate = [0, 0.9, 0] }]
 type = "polygon"
 vertices = [[0, 0, 0], [1.6, 0, 0], [1.6, 1.3, 0], [0.8, 0.5, 0], [0, 1.3, 0]]
 transform = [{ rotate_x = 25 }, { rotate_y = -35 }, { translate = [1, 3, 0.2] }]
+[[object]]
+type = "prism"
+height1 = -0.3
+height2 = 0.4
+points = [[-1, -1], [1, -0.8], [0.6, 0], [1, 0.9], [-0.9, 1], [-1, -1], [-0.4, -0.4], [0.2, -0.3], [-0.3, 0.4], [-0.4, -0.4]]
+transform = [{ scale = [0.4, 1, 0.5] }, { rotate_x = 80 }, { rotate_y = 30 }, { translate = [5.2, -1.8, 0] }]
+[[object]]
+type = "prism"
+spline = "cubic"
+height1 = 0.2
+height2 = -0.2
+points = [[-0.8, 0.6], [0, -1], [1, -0.2], [0.4, 0.2], [0.9, 0.9], [-0.8, 0.6], [0, -1], [1, -0.2]]
+transform = [{ scale = [0.5, 1.5, 0.45] }, { rotate_z = 20 }, { rotate_x = 65 }, { translate = [5.2, 0.4, 0] }]
 "#;
 
 #[test]
