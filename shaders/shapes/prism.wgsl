@@ -147,34 +147,36 @@ fn intersect_prism(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32, da
         return hits;
     }
     let len = sqrt(len2);
-    // Find the span of t between the cap planes
-    let slab = cap_slab(o.y, d.y, params.z, params.w, PRISM_PART_BOTTOM, PRISM_PART_TOP);
     // Move the origin to the closest approach to the object's origin (see ray_near_origin)
     let near = ray_near_origin(o, d, len2);
     let oc = near.oc.xz;
-    let u = d.xz / len;
-    let u2 = dot(u, u);
-    // Count the crossings before the origin and the cap planes, keeping those on the walls
-    var odd_behind = false;
+    let u = d / len;
+    let u_xz = u.xz;
+    let u2 = dot(u_xz, u_xz);
+    // Find the span between the cap planes, as the walls' crossings, in lengths along u from there
+    let slab = cap_slab(near.oc.y, u.y, params.z, params.w, PRISM_PART_BOTTOM, PRISM_PART_TOP);
+    // Count the crossings before the cap planes, keeping those on the walls; a
+    // crossing's t only orders the hits and says whether it is behind the origin
     var odd_before_in = false;
     var odd_before_out = false;
+    var inside = false;
     if u2 < PRISM_MIN_XZ2 {
         // A vertical ray crosses no wall: the caps where its one (x, z) is inside
-        let inside = prism_inside(data_offset, count, degree, oc);
-        odd_behind = inside;
-        odd_before_in = inside;
-        odd_before_out = inside;
+        let in_outline = prism_inside(data_offset, count, degree, oc);
+        odd_before_in = in_outline;
+        odd_before_out = in_outline;
     } else {
         for (var j = 0u; j < count; j += 1u) {
-            let c = prism_crossings(prism_segment(data_offset, degree, j), degree, oc, u);
+            let c = prism_crossings(prism_segment(data_offset, degree, j), degree, oc, u_xz);
             for (var k = 0u; k < c.count; k += 1u) {
-                let t = near.t_c + c.r[k] / u2 / len;
-                odd_behind = odd_behind != (t <= 0.0);
-                odd_before_in = odd_before_in != (t < slab.t_in);
-                odd_before_out = odd_before_out != (t < slab.t_out);
-                if t >= slab.t_in && t < slab.t_out {
+                let along = c.r[k] / u2;
+                odd_before_in = odd_before_in != (along < slab.t_in);
+                odd_before_out = odd_before_out != (along < slab.t_out);
+                if along >= slab.t_in && along < slab.t_out {
                     // Tag the wall with its segment and the crossing's direction, to orient below
+                    let t = near.t_c + along / len;
                     let rising = c.first_rising != (k % 2u == 1u);
+                    inside = inside != (t <= 0.0);
                     hit_list_insert(&hits, t, hit_tag(PRISM_PART_WALL + 2u * j + select(0u, 1u, rising), HIT_OPEN));
                 }
             }
@@ -189,14 +191,17 @@ fn intersect_prism(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32, da
         return hits;
     }
     // Cross a cap plane where the parity of the crossings before it says inside
-    if slab.t_in > 0.0 && slab.t_in < T_FAR && odd_before_in {
-        hit_list_insert(&hits, slab.t_in, hit_tag(slab.part_in, HIT_OPEN));
+    if slab.t_in > -T_FAR && slab.t_in < T_FAR && odd_before_in {
+        let t = near.t_c + slab.t_in / len;
+        inside = inside != (t <= 0.0);
+        hit_list_insert(&hits, t, hit_tag(slab.part_in, HIT_OPEN));
     }
-    if slab.t_out > 0.0 && slab.t_out < T_FAR && odd_before_out {
-        hit_list_insert(&hits, slab.t_out, hit_tag(slab.part_out, HIT_OPEN));
+    if slab.t_out > -T_FAR && slab.t_out < T_FAR && odd_before_out {
+        let t = near.t_c + slab.t_out / len;
+        inside = inside != (t <= 0.0);
+        hit_list_insert(&hits, t, hit_tag(slab.part_out, HIT_OPEN));
     }
-    // Deal out enter and leave in t order from the state at the origin, orienting the walls
-    var inside = slab.t_in <= 0.0 && slab.t_out > 0.0 && odd_behind;
+    // Deal out enter and leave in t order from the state at the origin (after the crossings behind it), orienting the walls
     for (var i = 0u; i < hits.count; i += 1u) {
         var part = tag_part(hits.tag[i]);
         let kind = select(HIT_ENTER, HIT_LEAVE, inside);

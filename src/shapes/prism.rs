@@ -72,16 +72,21 @@
 //! `[0, 1]` are the crossings (a linear segment directly; curves through
 //! the shared `poly_roots`, after skipping a segment whose control points
 //! all lie on one side, whose curve then does too). The position along the
-//! line, a polynomial too, gives each crossing's `t`. With `t_in`, `t_out`
-//! where the ray enters and leaves the slab `height1 <= y <= height2`:
-//! - a crossing with `t_in <= t < t_out` is a wall hit;
-//! - the ray crosses the cap plane at `t_in` inside the outline, a cap hit,
+//! line, a polynomial too, gives each crossing's place. Crossings and cap
+//! planes are placed in one frame, lengths along the unit direction from
+//! the moved origin, so that they compare at the prism's own scale however
+//! far the caller's origin is; a place becomes the caller's `t` only to
+//! order the hits. With `t_in`, `t_out` where the line enters and leaves
+//! the slab `height1 <= y <= height2`:
+//! - a crossing with `t_in <= r < t_out` is a wall hit;
+//! - the line crosses the cap plane at `t_in` inside the outline, a cap hit,
 //!   when an odd number of crossings lie before `t_in`: the parity of a
-//!   half-line from the cap point, back along the projected ray; likewise at
-//!   `t_out`;
+//!   half-line from the cap point, back along the projected line; likewise
+//!   at `t_out`;
 //! - the solid's enter and leave tags are then dealt out in `t` order from
-//!   the state at the origin (inside when it is in the slab after an odd
-//!   number of crossings at `t <= 0`).
+//!   the state at the origin: inside after an odd number of these wall and
+//!   cap hits at `t <= 0`, the very ones the list drops as behind the
+//!   origin, so the state and the list cannot disagree.
 //!
 //! So the solid's crossings come from one count, and enter and leave
 //! alternate by construction along every ray, through rims, corners and
@@ -125,7 +130,9 @@
 use glam::{Vec2, Vec3, Vec4, Vec4Swizzles};
 
 use super::poly::poly_roots;
-use super::{cap_slab, hit_tag, ray_near_origin, tag_part, HitList, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
+use super::{
+    cap_slab, hit_tag, ray_near_origin, tag_part, HitList, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN,
+};
 use crate::math::T_FAR;
 
 /// The part of the cap at `y = height1`.
@@ -225,8 +232,8 @@ pub fn prism_crossings(seg: PrismSegment, degree: u32, o: Vec2, u: Vec2) -> Pris
     let mut w = [Vec2::ZERO; 4];
     let mut all_negative = true;
     let mut none_negative = true;
-    for i in 0..=degree as usize {
-        w[i] = prism_side(seg.b[i], o, u);
+    for (i, &b) in seg.b.iter().enumerate().take(degree as usize + 1) {
+        w[i] = prism_side(b, o, u);
         all_negative = all_negative && w[i].y < 0.0;
         none_negative = none_negative && w[i].y >= 0.0;
     }
@@ -259,9 +266,7 @@ pub fn prism_crossings(seg: PrismSegment, degree: u32, o: Vec2, u: Vec2) -> Pris
     let roots = poly_roots(&coeffs, degree, 0.0, 1.0, PRISM_ROOT_TOL);
     let mut s = [1.0f32; 4];
     let mut n = roots.count.min(3);
-    for k in 0..n as usize {
-        s[k] = roots.t[k];
-    }
+    s[..n as usize].copy_from_slice(&roots.t[..n as usize]);
     // Apply the half-open rule at s = 1: the parity must be that of the ends' own classes
     if (n % 2 == 1) != ((g0 < 0.0) != (g1 < 0.0)) {
         if n > 0 && s[n as usize - 1] > 1.0 - PRISM_JOINT_TOL {
@@ -272,8 +277,8 @@ pub fn prism_crossings(seg: PrismSegment, degree: u32, o: Vec2, u: Vec2) -> Pris
         }
     }
     // Place each crossing along the line
-    for k in 0..n as usize {
-        c.r[k] = prism_bezier(w, degree, s[k]).x;
+    for (k, &sk) in s.iter().enumerate().take(n as usize) {
+        c.r[k] = prism_bezier(w, degree, sk).x;
     }
     c.count = n;
     c
@@ -307,34 +312,36 @@ pub fn intersect_prism(o: Vec3, d: Vec3, params: Vec4, flags: u32, data: &[Vec4]
         return hits;
     }
     let len = len2.sqrt();
-    // Find the span of t between the cap planes
-    let slab = cap_slab(o.y, d.y, params.z, params.w, PRISM_PART_BOTTOM, PRISM_PART_TOP);
     // Move the origin to the closest approach to the object's origin (see ray_near_origin)
     let near = ray_near_origin(o, d, len2);
     let oc = Vec2::new(near.oc.x, near.oc.z);
-    let u = Vec2::new(d.x, d.z) / len;
-    let u2 = u.dot(u);
-    // Count the crossings before the origin and the cap planes, keeping those on the walls
-    let mut odd_behind = false;
+    let u = d / len;
+    let u_xz = Vec2::new(u.x, u.z);
+    let u2 = u_xz.dot(u_xz);
+    // Find the span between the cap planes, as the walls' crossings, in lengths along u from there
+    let slab = cap_slab(near.oc.y, u.y, params.z, params.w, PRISM_PART_BOTTOM, PRISM_PART_TOP);
+    // Count the crossings before the cap planes, keeping those on the walls; a
+    // crossing's t only orders the hits and says whether it is behind the origin
     let mut odd_before_in = false;
     let mut odd_before_out = false;
+    let mut inside = false;
     if u2 < PRISM_MIN_XZ2 {
         // A vertical ray crosses no wall: the caps where its one (x, z) is inside
-        let inside = prism_inside(data, count, degree, oc);
-        odd_behind = inside;
-        odd_before_in = inside;
-        odd_before_out = inside;
+        let in_outline = prism_inside(data, count, degree, oc);
+        odd_before_in = in_outline;
+        odd_before_out = in_outline;
     } else {
         for j in 0..count {
-            let c = prism_crossings(prism_segment(data, degree, j), degree, oc, u);
+            let c = prism_crossings(prism_segment(data, degree, j), degree, oc, u_xz);
             for k in 0..c.count as usize {
-                let t = near.t_c + c.r[k] / u2 / len;
-                odd_behind = odd_behind != (t <= 0.0);
-                odd_before_in = odd_before_in != (t < slab.t_in);
-                odd_before_out = odd_before_out != (t < slab.t_out);
-                if t >= slab.t_in && t < slab.t_out {
+                let along = c.r[k] / u2;
+                odd_before_in = odd_before_in != (along < slab.t_in);
+                odd_before_out = odd_before_out != (along < slab.t_out);
+                if along >= slab.t_in && along < slab.t_out {
                     // Tag the wall with its segment and the crossing's direction, to orient below
+                    let t = near.t_c + along / len;
                     let rising = c.first_rising != (k % 2 == 1);
+                    inside = inside != (t <= 0.0);
                     hits.insert(t, hit_tag(PRISM_PART_WALL + 2 * j + rising as u32, HIT_OPEN));
                 }
             }
@@ -349,14 +356,17 @@ pub fn intersect_prism(o: Vec3, d: Vec3, params: Vec4, flags: u32, data: &[Vec4]
         return hits;
     }
     // Cross a cap plane where the parity of the crossings before it says inside
-    if slab.t_in > 0.0 && slab.t_in < T_FAR && odd_before_in {
-        hits.insert(slab.t_in, hit_tag(slab.part_in, HIT_OPEN));
+    if slab.t_in > -T_FAR && slab.t_in < T_FAR && odd_before_in {
+        let t = near.t_c + slab.t_in / len;
+        inside = inside != (t <= 0.0);
+        hits.insert(t, hit_tag(slab.part_in, HIT_OPEN));
     }
-    if slab.t_out > 0.0 && slab.t_out < T_FAR && odd_before_out {
-        hits.insert(slab.t_out, hit_tag(slab.part_out, HIT_OPEN));
+    if slab.t_out > -T_FAR && slab.t_out < T_FAR && odd_before_out {
+        let t = near.t_c + slab.t_out / len;
+        inside = inside != (t <= 0.0);
+        hits.insert(t, hit_tag(slab.part_out, HIT_OPEN));
     }
-    // Deal out enter and leave in t order from the state at the origin, orienting the walls
-    let mut inside = slab.t_in <= 0.0 && slab.t_out > 0.0 && odd_behind;
+    // Deal out enter and leave in t order from the state at the origin (after the crossings behind it), orienting the walls
     for i in 0..hits.count as usize {
         let mut part = tag_part(hits.tag[i]);
         let kind = if inside { HIT_LEAVE } else { HIT_ENTER };
@@ -653,10 +663,10 @@ pub mod def {
     /// routines see, exactly).
     pub fn stored_segments(s: &Shape) -> Vec<[DVec2; 4]> {
         #[expect(clippy::cast_possible_truncation, reason = "the degree is 1, 2 or 3 and the count below 2^24")]
-        let (count, degree) = (s.params.x as usize, s.params.y as u32);
+        let (count, degree) = (s.params.x as u32, s.params.y as u32);
         (0..count)
             .map(|j| {
-                let seg = super::prism_segment(&s.data, degree, j as u32);
+                let seg = super::prism_segment(&s.data, degree, j);
                 seg.b.map(|p| p.as_dvec2())
             })
             .collect()
@@ -752,7 +762,8 @@ pub mod def {
         let label = a.label;
         let spline = Spline::from_index(a.choice("spline", &Spline::NAMES)?.map_or(0, |(i, _)| i));
         if let Some((1, span)) = a.choice("sweep", &["linear", "conic"])? {
-            return a.err(span, format!("{label}: sweep = \"conic\" is not supported yet: use \"linear\" (the default)"));
+            return a
+                .err(span, format!("{label}: sweep = \"conic\" is not supported yet: use \"linear\" (the default)"));
         }
         // The heights, finite and different, the lower first (POV-Ray swaps them)
         let mut height = [0.0, 1.0];
@@ -826,7 +837,7 @@ pub mod def {
 mod tests {
     use super::def::{outline, shape, stored_segments, OutlineProblem, Spline};
     use super::*;
-    use crate::shapes::{tag_kind, Shape};
+    use crate::shapes::{tag_kind, Shape, MAX_SHAPE_HITS};
     use crate::testing::prism::PrismOracle;
     use glam::{DVec2, DVec3};
 
@@ -849,13 +860,7 @@ mod tests {
 
     /// The f64 reference of a stored prism (exactly its f32 control points).
     fn oracle(s: &Shape) -> PrismOracle {
-        PrismOracle {
-            degree: s.params.y as u32,
-            segments: stored_segments(s),
-            h1: s.params.z as f64,
-            h2: s.params.w as f64,
-            open: s.flags & FLAG_OPEN != 0,
-        }
+        PrismOracle::from_shape(s)
     }
 
     /// POV-Ray's points for a closed loop through the knots `k` under
@@ -985,7 +990,10 @@ mod tests {
         let broken = [p[0], p[1], p[2], p[3], p[2], p[1], p[1], p[0]];
         assert_eq!(outline(Spline::Bezier, &broken), Err(OutlineProblem::Open { start: 0, first: 0 }));
         assert_eq!(outline(Spline::Bezier, &bez[..3]), Err(OutlineProblem::TooFew { needed: 4 }));
-        assert_eq!(outline(Spline::Linear, &[p[0], p[1], p[2], p[3]]), Err(OutlineProblem::Open { start: 0, first: 0 }));
+        assert_eq!(
+            outline(Spline::Linear, &[p[0], p[1], p[2], p[3]]),
+            Err(OutlineProblem::Open { start: 0, first: 0 })
+        );
         assert_eq!(
             outline(Spline::Cubic, &[p[0], p[1], p[2], p[3], p[0], p[1]]),
             Err(OutlineProblem::NoTrailingControl { close: 5 })
@@ -1000,6 +1008,7 @@ mod tests {
             for _ in 0..8 {
                 let s = random_prism(spline, &mut next);
                 let re = oracle(&s);
+                assert_eq!(re.segments, stored_segments(&s), "the reference reads the records as the routines do");
                 for k in 0..300 {
                     // From outside at the bounds, or one ray in three from a point inside
                     let mut o = DVec3::new(next() * 5.0, next() * 3.0 + 0.5, next() * 5.0);
@@ -1043,5 +1052,136 @@ mod tests {
         eprintln!("(prism: {hit_rays} hit, {miss_rays} missed, {skipped} within 1e-4 of a change of topology skipped)");
         assert!(hit_rays > 3000 && miss_rays > 300, "hits {hit_rays} misses {miss_rays}");
         assert!(max_t < 1e-4 && max_n < 1e-3);
+    }
+
+    /// A point of the outline of `re` (a joint when `at_joint`), as f32.
+    fn outline_point(re: &PrismOracle, next: &mut impl FnMut() -> f64, at_joint: bool) -> DVec2 {
+        let j = ((next() + 1.0) * 0.5 * re.segments.len() as f64) as usize % re.segments.len();
+        let s = if at_joint { 0.0 } else { (next() + 1.0) * 0.5 };
+        re.at(j, s).0.as_vec2().as_dvec2()
+    }
+
+    #[test]
+    fn enter_and_leave_alternate_from_outside_and_inside() {
+        let mut next = rng(17);
+        let (mut from_inside, mut from_outside, mut degenerate) = (0, 0, 0);
+        for spline in SPLINES {
+            for _ in 0..6 {
+                let s = random_prism(spline, &mut next);
+                let re = oracle(&s);
+                for k in 0..2000 {
+                    // Origins anywhere around the prism, aimed at a joint or a point of a
+                    // wall (exactly, at f32), at a rim height or between; or level, or
+                    // straight down, or exactly through the point along x; or anywhere
+                    let mut o = DVec3::new(next() * 2.5, re.h1 + (re.h2 - re.h1) * (0.5 + next() * 0.8), next() * 2.5);
+                    let q = outline_point(&re, &mut next, k % 2 == 0);
+                    let y = match k % 5 {
+                        0 => re.h1,
+                        1 => re.h2,
+                        _ => re.h1 + (re.h2 - re.h1) * (next() + 1.0) * 0.5,
+                    };
+                    let target = DVec3::new(q.x, y, q.y);
+                    let d = match k % 7 {
+                        0 => DVec3::new(next(), next(), next()),
+                        1 => DVec3::new(next(), 0.0, next()),
+                        2 => DVec3::NEG_Y,
+                        3 => {
+                            o.z = q.y;
+                            DVec3::X * (q.x - o.x).signum()
+                        }
+                        _ => target - o,
+                    };
+                    let o = o.as_vec3().as_dvec3();
+                    let depth = re.sd(o);
+                    if depth.abs() < 1e-4 {
+                        continue;
+                    }
+                    let (of, df) = (o.as_vec3(), d.as_vec3());
+                    let inside = depth < 0.0;
+                    let h = hit(&s, of, df);
+                    // Enter and leave alternate, from the state at the origin
+                    let first = if inside { HIT_LEAVE } else { HIT_ENTER };
+                    for i in 0..h.count as usize {
+                        let expected = if i % 2 == 0 { first } else { first ^ 1 };
+                        assert_eq!(tag_kind(h.tag[i]), expected, "{spline:?} o {o} d {d}: {h:?}");
+                        assert!(i == 0 || h.t[i] >= h.t[i - 1], "{spline:?} o {o} d {d}: {h:?}");
+                    }
+                    // And a list that is not cut short ends outside
+                    if (h.count as usize) < MAX_SHAPE_HITS {
+                        assert_eq!(h.count % 2 == 1, inside, "{spline:?} o {o} d {d}: {h:?}");
+                    }
+                    if inside {
+                        from_inside += 1;
+                    } else {
+                        from_outside += 1;
+                    }
+                    degenerate += usize::from(re.trace(o, df.as_dvec3()).margin < 1e-6);
+                }
+            }
+        }
+        eprintln!(
+            "FIGURE prism parity: rays_from_inside={from_inside} rays_from_outside={from_outside} \
+             within_1e-6_of_a_change_of_topology={degenerate}"
+        );
+        assert!(from_inside > 5000 && from_outside > 5000 && degenerate > 1000);
+    }
+
+    #[test]
+    fn normals_follow_non_uniform_scale_and_rotation() {
+        use glam::{DMat3, DMat4, DQuat};
+        let mut next = rng(23);
+        let (mut checked, mut caps, mut max_n) = (0, 0, 0.0f64);
+        for spline in SPLINES {
+            for _ in 0..4 {
+                let s = random_prism(spline, &mut next);
+                let re = oracle(&s);
+                for _ in 0..150 {
+                    // Place the prism with a non-uniform scale, a rotation and a move
+                    let axis = DVec3::new(next(), next(), next()).normalize();
+                    let world_from_object = DMat4::from_scale_rotation_translation(
+                        DVec3::new(1.0 + next().abs() * 2.0, 0.3 + next().abs(), 1.5 + next()),
+                        DQuat::from_axis_angle(axis, next() * 3.0),
+                        DVec3::new(next(), next(), next()) * 2.0,
+                    );
+                    let object_from_world = world_from_object.inverse();
+                    let normal_from_object = DMat3::from_mat4(object_from_world).transpose();
+                    // Shoot a world ray at a point near the placed prism
+                    let aim = DVec3::new(next() * 2.0, re.h1 + (re.h2 - re.h1) * (next() + 1.0) * 0.5, next() * 2.0);
+                    let target = world_from_object.transform_point3(aim);
+                    let wo = target + DVec3::new(next(), next(), next()).normalize() * 12.0;
+                    let wd = (target - wo).normalize();
+                    let (o, d) = (
+                        object_from_world.transform_point3(wo).as_vec3(),
+                        object_from_world.transform_vector3(wd).as_vec3(),
+                    );
+                    let trace = re.trace(o.as_dvec3(), d.as_dvec3());
+                    if trace.hits.is_empty() || trace.margin < 1e-4 {
+                        continue;
+                    }
+                    let h = hit(&s, o, d);
+                    assert!(h.count > 0, "{spline:?}: missed o {o} d {d}");
+                    let n = prism_surface(o + h.t[0] * d, tag_part(h.tag[0]), s.params, &s.data).n;
+                    let n = (normal_from_object * n.as_dvec3()).normalize();
+                    // Reference: the gradient of the world signed distance by central differences
+                    let p = o.as_dvec3() + trace.hits[0].t * d.as_dvec3();
+                    let wp = world_from_object.transform_point3(p);
+                    let world_sd = |x: DVec3| re.sd(object_from_world.transform_point3(x));
+                    let eps = 1e-6;
+                    let grad = DVec3::new(
+                        world_sd(wp + DVec3::X * eps) - world_sd(wp - DVec3::X * eps),
+                        world_sd(wp + DVec3::Y * eps) - world_sd(wp - DVec3::Y * eps),
+                        world_sd(wp + DVec3::Z * eps) - world_sd(wp - DVec3::Z * eps),
+                    )
+                    .normalize();
+                    let angle = n.dot(grad).clamp(-1.0, 1.0).acos();
+                    assert!(angle < 2e-3, "{spline:?}: normal off by {angle} (o {o} d {d})");
+                    max_n = max_n.max(angle);
+                    checked += 1;
+                    caps += usize::from(trace.hits[0].cap);
+                }
+            }
+        }
+        eprintln!("FIGURE prism transformed: max_normal_err={max_n:e} rays={checked} (on a cap: {caps})");
+        assert!(checked > 600 && caps > 100 && checked - caps > 300, "{checked} hits, {caps} on caps");
     }
 }

@@ -3,30 +3,42 @@
 //! swept between the heights) tested point by point, so that it shares no
 //! bookkeeping with the f32 routine, which counts crossings along the ray.
 //!
-//! A ray's crossings come from dense sampling of each segment's side of the
-//! ray's projected line, `g = d_xz x (B - o_xz)`, with bisection of every
-//! sign change, and golden-section refinement of every turn of `g` between
-//! samples (which finds the pairs of crossings a tangent ray makes within
-//! one sample step). Which of the candidate points (these crossings and the
-//! two cap planes) are real crossings, entering or leaving, is decided by
-//! the inside of the solid on each side of them, tested at midpoints by
-//! the parity of a half-line towards +x.
+//! Each segment's side of a line, `g = d_xz x (B - o_xz)` for the ray's
+//! projected line or `z - p.z` for the half-line of the inside test, is a
+//! Bernstein polynomial of the segment's degree (at most 3) with
+//! coefficients `g_i`, the sides of the control points. Its derivative, of
+//! degree 2 at most, has closed-form roots: between them and the segment's
+//! ends `g` is monotone, so each such piece holds a crossing exactly when
+//! its ends fall in different classes (negative, not negative), found by
+//! bisection, and no other. A tangent line's pair of crossings, however
+//! close, lies on two pieces. Which of the candidate points (the wall
+//! crossings and the two cap planes) are real crossings, entering or
+//! leaving, is decided by the inside of the solid on each side of them,
+//! tested at midpoints by the parity of a half-line towards +x.
 //!
 //! How close a ray comes to a change of topology, its *margin*, is the
-//! smallest of: the distance from the projected line of each refined turn
-//! of `g` (a tangency, or a corner where the outline turns back) between the
-//! heights; the distance of each crossing from the rims (its height's
-//! distance from `height1` or `height2`, times the ray's horizontal
-//! fraction); the distance along the ray from its origin to each crossing;
-//! and for a vertical ray, the distance of its `(x, z)` from the outline.
+//! smallest of: the distance from the projected line of each turn of `g`
+//! (a critical point inside a segment, a joint where the outline turns
+//! back across the line, or a segment parallel to it) between the heights;
+//! the distance of each crossing from the rims (its height's distance from
+//! `height1` or `height2`, times the ray's horizontal fraction); the
+//! distance along the ray from its origin to each crossing; and for a
+//! vertical ray, the distance of its `(x, z)` from the outline. A segment
+//! whose control points all lie farther than `PRUNE` of the outline's size
+//! on one side of the line is skipped (its curve lies in their hull), so a
+//! margin above that may miss the turns inside such segments.
 
-use glam::{DVec2, DVec3};
+use glam::{DVec2, DVec3, Vec4};
 
-use crate::shapes::{HIT_ENTER, HIT_LEAVE, HIT_OPEN};
+use crate::shapes::{Shape, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
 
-/// Samples of each segment's side of the line (and of each segment for
-/// the inside and distance tests).
-const SAMPLES: usize = 64;
+/// Samples of each curved segment from which the distance test refines
+/// its local minima.
+const SAMPLES: usize = 32;
+
+/// The distance from the line, as a fraction of the outline's size, beyond
+/// which a segment is skipped: far above the margins the tests use.
+const PRUNE: f64 = 0.01;
 
 /// A prism in f64: segments of Bernstein control points `b[0..=degree]`,
 /// the heights, and whether it is open.
@@ -81,14 +93,52 @@ pub fn bezier(b: &[DVec2; 4], degree: u32, s: f64) -> (DVec2, DVec2) {
 }
 
 impl PrismOracle {
+    /// The reference of a stored prism, read from its records exactly as
+    /// the f32 routines see them: `params = (segments, degree, height1,
+    /// height2)`, and each segment's control points as `(x, z)` pairs, one
+    /// `vec4` for a straight segment, two for a curved one.
+    pub fn from_records(params: Vec4, flags: u32, data: &[Vec4]) -> PrismOracle {
+        #[expect(clippy::cast_possible_truncation, reason = "whole numbers below 2^24, as validation leaves them")]
+        let (count, degree) = (params.x as usize, params.y as u32);
+        let point = |v: Vec4, high: bool| {
+            if high {
+                DVec2::new(v.z.into(), v.w.into())
+            } else {
+                DVec2::new(v.x.into(), v.y.into())
+            }
+        };
+        let segments = (0..count)
+            .map(|j| {
+                if degree == 1 {
+                    let (b0, b1) = (point(data[j], false), point(data[j], true));
+                    [b0, b1, b1, b1]
+                } else {
+                    let (e0, e1) = (data[2 * j], data[2 * j + 1]);
+                    [point(e0, false), point(e0, true), point(e1, false), point(e1, true)]
+                }
+            })
+            .collect();
+        PrismOracle { degree, segments, h1: params.z.into(), h2: params.w.into(), open: flags & FLAG_OPEN != 0 }
+    }
+
+    /// The reference of a prism shape (see [`PrismOracle::from_records`]).
+    pub fn from_shape(s: &Shape) -> PrismOracle {
+        PrismOracle::from_records(s.params, s.flags, &s.data)
+    }
+
     /// The point and derivative of segment `j` at `s`.
-    fn at(&self, j: usize, s: f64) -> (DVec2, DVec2) {
+    pub fn at(&self, j: usize, s: f64) -> (DVec2, DVec2) {
         bezier(&self.segments[j], self.degree, s)
+    }
+
+    /// The control points of segment `j`, `b[0..=degree]`.
+    fn controls(&self, j: usize) -> &[DVec2] {
+        &self.segments[j][..=self.degree as usize]
     }
 
     /// The segments' loops: runs of segments each starting where the last
     /// ended.
-    fn loops(&self) -> Vec<std::ops::Range<usize>> {
+    pub fn loops(&self) -> Vec<std::ops::Range<usize>> {
         let last = self.degree as usize;
         let mut loops = Vec::new();
         let mut start = 0;
@@ -102,37 +152,78 @@ impl PrismOracle {
         loops
     }
 
+    /// The roots of `side` on segment `j` (whose control values are `w`),
+    /// one per monotone piece whose ends fall in different classes.
+    fn roots(&self, w: [f64; 4], side: &dyn Fn(f64) -> f64) -> Vec<f64> {
+        let (critical, _) = critical_points(w, self.degree);
+        let mut ends = vec![0.0];
+        ends.extend(critical);
+        ends.push(1.0);
+        let mut roots = Vec::new();
+        let mut fa = side(0.0);
+        for k in 1..ends.len() {
+            let fb = side(ends[k]);
+            if (fa < 0.0) != (fb < 0.0) {
+                roots.push(bisect(side, ends[k - 1], ends[k], fa < 0.0));
+            }
+            fa = fb;
+        }
+        roots
+    }
+
     /// Whether `p` is inside the outline, by the parity of the crossings
-    /// of the half-line from it towards +x (sampled, with bisection).
+    /// of the half-line from it towards +x.
     pub fn inside_outline(&self, p: DVec2) -> bool {
         let mut inside = false;
         for j in 0..self.segments.len() {
-            let side = |s: f64| self.at(j, s).0.y - p.y;
-            let mut s0 = 0.0;
-            let mut f0 = side(0.0);
-            for k in 1..=SAMPLES {
-                let s1 = k as f64 / SAMPLES as f64;
-                let f1 = side(s1);
-                if (f0 < 0.0) != (f1 < 0.0) {
-                    let s = bisect(&side, s0, s1, f0 < 0.0);
-                    if self.at(j, s).0.x > p.x {
-                        inside = !inside;
-                    }
+            // Skip a segment whose control points lie all above, all below or all left of p
+            let b = self.controls(j);
+            if b.iter().all(|q| q.y < p.y) || b.iter().all(|q| q.y >= p.y) || b.iter().all(|q| q.x <= p.x) {
+                continue;
+            }
+            let mut w = [0.0; 4];
+            for (i, q) in b.iter().enumerate() {
+                w[i] = q.y - p.y;
+            }
+            for s in self.roots(w, &|s| self.at(j, s).0.y - p.y) {
+                if self.at(j, s).0.x > p.x {
+                    inside = !inside;
                 }
-                (s0, f0) = (s1, f1);
             }
         }
         inside
     }
 
-    /// The distance from `p` to the outline.
+    /// The distance from `p` to the outline: the exact projection onto a
+    /// straight segment; on a curve, each local minimum of the distance
+    /// among `SAMPLES + 1` samples refined by golden-section search over
+    /// the steps on both sides of it. A segment whose control points' box
+    /// lies farther than the best so far is skipped (the curve is in it).
     pub fn outline_distance(&self, p: DVec2) -> f64 {
         let mut best = f64::INFINITY;
         for j in 0..self.segments.len() {
+            let b = self.controls(j);
+            let (lo, hi) = b.iter().fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), &q| (lo.min(q), hi.max(q)));
+            if (p - p.clamp(lo, hi)).length() >= best {
+                continue;
+            }
+            if self.degree == 1 {
+                let e = b[1] - b[0];
+                let s = ((p - b[0]).dot(e) / e.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                best = best.min((b[0] + s * e - p).length());
+                continue;
+            }
             let dist = |s: f64| (self.at(j, s).0 - p).length();
-            for k in 0..SAMPLES {
-                let (a, b) = (k as f64 / SAMPLES as f64, (k + 1) as f64 / SAMPLES as f64);
-                best = best.min(dist(golden_min(&dist, a, b).0));
+            let step = 1.0 / SAMPLES as f64;
+            let f: Vec<f64> = (0..=SAMPLES).map(|k| dist(k as f64 * step)).collect();
+            for k in 0..=SAMPLES {
+                let left = k == 0 || f[k - 1] >= f[k];
+                let right = k == SAMPLES || f[k + 1] >= f[k];
+                if left && right {
+                    let a = k.saturating_sub(1) as f64 * step;
+                    let b = (k + 1).min(SAMPLES) as f64 * step;
+                    best = best.min(golden_min(&dist, a, b).1);
+                }
             }
         }
         best
@@ -155,69 +246,76 @@ impl PrismOracle {
     }
 
     /// The crossings of the line `o + t d` with the walls' curves: `(t,
-    /// segment, s)`, and how close the line comes to a tangency between the
-    /// heights.
+    /// segment, s)`, and how close the line comes to a turn of the side `g`
+    /// (see the module doc) between the heights.
     fn line_crossings(&self, o: DVec3, d: DVec3) -> (Vec<(f64, usize, f64)>, f64) {
         let (o2, d2) = (DVec2::new(o.x, o.z), DVec2::new(d.x, d.z));
         let dd = d2.length_squared();
         let t_of = |p: DVec2| (p - o2).dot(d2) / dd;
+        let between = |p: DVec2| {
+            let y = o.y + t_of(p) * d.y;
+            y >= self.h1 && y <= self.h2
+        };
+        let far = PRUNE * self.size() * dd.sqrt();
+        // Take each control point's side of the line
+        let n = self.degree as usize;
+        let sides: Vec<[f64; 4]> = (0..self.segments.len())
+            .map(|j| {
+                let mut w = [0.0; 4];
+                for (i, b) in self.controls(j).iter().enumerate() {
+                    w[i] = d2.perp_dot(*b - o2);
+                }
+                w
+            })
+            .collect();
         let mut crossings = Vec::new();
         let mut tangency = f64::INFINITY;
         for l in self.loops() {
-            // Walk the loop by one parameter, sigma in [0, segments), continuous across joints
-            let n = l.len();
-            let seg = |sigma: f64| {
-                let k = (sigma.floor().max(0.0) as usize).min(n - 1);
-                (l.start + k, sigma - k as f64)
-            };
-            let side = |sigma: f64| {
-                let (j, s) = seg(sigma);
-                d2.perp_dot(self.at(j, s).0 - o2)
-            };
-            let m = n * SAMPLES;
-            let sigma_of = |i: usize| (i % m) as f64 / SAMPLES as f64;
-            let f: Vec<f64> = (0..m).map(|i| side(sigma_of(i))).collect();
-            let push = |a: f64, b: f64, crossings: &mut Vec<(f64, usize, f64)>| {
-                let r = bisect(&side, a, b, side(a) < 0.0);
-                let (j, s) = seg(r);
-                crossings.push((t_of(self.at(j, s).0), j, s));
-            };
-            for i in 0..m {
-                let (fp, fi, fn_) = (f[(i + m - 1) % m], f[i], f[(i + 1) % m]);
-                // The step to the next sample (which ends the loop at its start)
-                let (a, b) = (i as f64 / SAMPLES as f64, (i + 1) as f64 / SAMPLES as f64);
-                let b_end = if i + 1 == m { b - 1e-300 } else { b };
-                if (fi < 0.0) != (fn_ < 0.0) {
-                    push(a, b_end, &mut crossings);
+            for j in l.clone() {
+                let w = sides[j];
+                // A joint where the outline turns back across the line's direction
+                let prev = if j == l.start { l.end - 1 } else { j - 1 };
+                let arrive = first_nonzero((0..n).map(|i| sides[prev][n] - sides[prev][n - 1 - i]));
+                let depart = first_nonzero((1..=n).map(|i| w[i] - w[0]));
+                if arrive * depart < 0.0 && between(self.segments[j][0]) {
+                    tangency = tangency.min(w[0].abs() / dd.sqrt());
                 }
-                // A turn of the side at this sample: refine it between its neighbours
-                if (fi - fp) * (fn_ - fi) < 0.0 {
-                    let sign = if fi < fp { 1.0 } else { -1.0 };
-                    let lo = if i == 0 { 0.0 } else { (i - 1) as f64 / SAMPLES as f64 };
-                    let hi = b_end;
-                    let (x, v) = golden_min(&|x| sign * side(x), lo, hi);
-                    let fx = sign * v;
-                    let (j, s) = seg(x);
-                    let y = o.y + t_of(self.at(j, s).0) * d.y;
-                    if y >= self.h1 && y <= self.h2 {
-                        tangency = tangency.min(fx.abs() / dd.sqrt());
+                // Skip a segment whose control points lie far on one side: so does its curve
+                if w[..=n].iter().all(|&x| x > far) || w[..=n].iter().all(|&x| x < -far) {
+                    continue;
+                }
+                let side = |s: f64| d2.perp_dot(self.at(j, s).0 - o2);
+                for s in self.roots(w, &side) {
+                    crossings.push((t_of(self.at(j, s).0), j, s));
+                }
+                // The turns inside the segment, or all of it along the line
+                let (critical, constant) = critical_points(w, self.degree);
+                if constant {
+                    let (a, b) = (self.segments[j][0], self.segments[j][n]);
+                    let (ya, yb) = (o.y + t_of(a) * d.y, o.y + t_of(b) * d.y);
+                    if ya.min(yb) <= self.h2 && ya.max(yb) >= self.h1 {
+                        tangency = tangency.min(w[0].abs() / dd.sqrt());
                     }
-                    // A pair of crossings hidden between three samples of one class
-                    let class = fi < 0.0;
-                    if (fx < 0.0) != class && (fp < 0.0) == class && (fn_ < 0.0) == class && x > lo && x < hi {
-                        if x < a {
-                            push(lo, x, &mut crossings);
-                            push(x, a, &mut crossings);
-                        } else {
-                            push(a, x, &mut crossings);
-                            push(x, hi, &mut crossings);
-                        }
+                }
+                for s in critical {
+                    if between(self.at(j, s).0) {
+                        tangency = tangency.min(side(s).abs() / dd.sqrt());
                     }
                 }
             }
         }
         crossings.sort_by(|a, b| a.0.total_cmp(&b.0));
         (crossings, tangency)
+    }
+
+    /// The size of the outline: the diagonal of its control points' box.
+    pub fn size(&self) -> f64 {
+        let (lo, hi) = self
+            .segments
+            .iter()
+            .flatten()
+            .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        (hi - lo).length()
     }
 
     /// The reference's crossings of the ray `o + t d` (t > 0) and its margin.
@@ -350,4 +448,127 @@ fn golden_min(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
         }
     }
     best
+}
+
+/// The first of `values` that is not 0 (0 when all are): the sign of a
+/// polynomial's change away from an end where its first derivatives vanish.
+fn first_nonzero(values: impl Iterator<Item = f64>) -> f64 {
+    values.into_iter().find(|&v| v != 0.0).unwrap_or(0.0)
+}
+
+/// Where in `(0, 1)` the derivative of the Bernstein polynomial of degree
+/// `degree` with coefficients `w` vanishes, in increasing order, and
+/// whether the polynomial is constant. The derivative's own Bernstein
+/// coefficients are the differences `h_i = w_{i+1} - w_i` (times the
+/// degree); its quadratic is solved in the stable form.
+fn critical_points(w: [f64; 4], degree: u32) -> (Vec<f64>, bool) {
+    let h: Vec<f64> = (0..degree as usize).map(|i| w[i + 1] - w[i]).collect();
+    let constant = h.iter().all(|&x| x == 0.0);
+    let mut roots = Vec::new();
+    if degree == 2 && h[0] != h[1] {
+        roots.push(h[0] / (h[0] - h[1]));
+    }
+    if degree == 3 {
+        // h0 (1-s)^2 + 2 h1 s (1-s) + h2 s^2 = a s^2 + b s + c
+        let (a, b, c) = (h[0] - 2.0 * h[1] + h[2], 2.0 * (h[1] - h[0]), h[0]);
+        if a == 0.0 {
+            if b != 0.0 {
+                roots.push(-c / b);
+            }
+        } else {
+            let disc = b * b - 4.0 * a * c;
+            if disc >= 0.0 {
+                let q = -0.5 * (b + disc.sqrt().copysign(b));
+                roots.push(q / a);
+                if q != 0.0 {
+                    roots.push(c / q);
+                }
+            }
+        }
+    }
+    roots.retain(|&s| s > 0.0 && s < 1.0);
+    roots.sort_by(f64::total_cmp);
+    (roots, constant)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reference of straight loops through the given corners.
+    fn polygons(loops: &[&[[f64; 2]]], h1: f64, h2: f64) -> PrismOracle {
+        let mut segments = Vec::new();
+        for l in loops {
+            for i in 0..l.len() {
+                let (a, b) = (DVec2::from(l[i]), DVec2::from(l[(i + 1) % l.len()]));
+                segments.push([a, b, b, b]);
+            }
+        }
+        PrismOracle { degree: 1, segments, h1, h2, open: false }
+    }
+
+    #[test]
+    fn the_reference_agrees_with_closed_forms() {
+        // A square ring, level along +x through it: enter, leave, enter, leave
+        let ring = polygons(
+            &[
+                &[[-2.0, -2.0], [2.0, -2.0], [2.0, 2.0], [-2.0, 2.0]],
+                &[[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]],
+            ],
+            0.0,
+            1.0,
+        );
+        let trace = ring.trace(DVec3::new(-3.0, 0.5, 0.25), DVec3::X);
+        let t: Vec<f64> = trace.hits.iter().map(|h| h.t).collect();
+        let kinds: Vec<u32> = trace.hits.iter().map(|h| h.kind).collect();
+        let normals: Vec<DVec3> = trace.hits.iter().map(|h| h.n).collect();
+        assert_eq!(t, [1.0, 2.0, 4.0, 5.0]);
+        assert_eq!(kinds, [HIT_ENTER, HIT_LEAVE, HIT_ENTER, HIT_LEAVE]);
+        assert_eq!(normals, [DVec3::NEG_X, DVec3::X, DVec3::NEG_X, DVec3::X]);
+        // Its margin: the rims, half a unit above and below (the walls along the ray are farther)
+        assert_eq!(trace.margin, 0.5);
+        // Straight down onto the ring: the top cap, then the bottom one; the margin is the
+        // distance to the outline
+        let trace = ring.trace(DVec3::new(1.5, 3.0, 0.2), DVec3::NEG_Y);
+        assert_eq!(
+            trace.hits.iter().map(|h| (h.t, h.cap, h.n)).collect::<Vec<_>>(),
+            [(2.0, true, DVec3::Y), (3.0, true, DVec3::NEG_Y)]
+        );
+        assert_eq!(trace.margin, 0.5);
+        assert!(ring.inside(DVec3::new(1.5, 0.5, 0.0)) && !ring.inside(DVec3::new(0.5, 0.5, 0.0)));
+        assert!((ring.sd(DVec3::new(1.5, 0.5, 0.0)) + 0.5).abs() < 1e-12);
+        assert!((ring.sd(DVec3::new(3.0, 2.0, 3.0)) - 3f64.sqrt()).abs() < 1e-12);
+        // A diamond, level just below its top corner: the corner turns the outline back
+        let diamond = polygons(&[&[[2.0, 0.0], [0.0, 2.0], [-2.0, 0.0], [0.0, -2.0]]], 0.0, 1.0);
+        let trace = diamond.trace(DVec3::new(-3.0, 0.5, 1.875), DVec3::X);
+        assert_eq!(trace.hits.iter().map(|h| h.t).collect::<Vec<_>>(), [2.875, 3.125]);
+        assert_eq!(trace.margin, 0.125);
+        // A parabola z = x^2 closed by a straight (degree-2) segment at z = 1
+        let cup = PrismOracle {
+            degree: 2,
+            segments: vec![
+                [DVec2::new(-1.0, 1.0), DVec2::new(0.0, -1.0), DVec2::new(1.0, 1.0), DVec2::new(1.0, 1.0)],
+                [DVec2::new(1.0, 1.0), DVec2::new(0.0, 1.0), DVec2::new(-1.0, 1.0), DVec2::new(-1.0, 1.0)],
+            ],
+            h1: 0.0,
+            h2: 1.0,
+            open: false,
+        };
+        // The distance from (0, 1) to the parabola alone: the minimum of x^2 + (x^2 - 1)^2, at x^2 = 1/2
+        let parabola = PrismOracle { segments: cup.segments[..1].to_vec(), ..cup.clone() };
+        assert!((parabola.outline_distance(DVec2::new(0.0, 1.0)) - 0.75f64.sqrt()).abs() < 1e-12);
+        assert!((cup.outline_distance(DVec2::new(0.0, 0.5)) - 0.5).abs() < 1e-12);
+        // Level rays tangent to its bottom from 0.01 inside and outside: a pair of crossings or none
+        let trace = cup.trace(DVec3::new(-2.0, 0.5, 0.01), DVec3::X);
+        assert_eq!(trace.hits.len(), 2);
+        assert!((trace.hits[0].t - 1.9).abs() < 1e-12 && (trace.hits[1].t - 2.1).abs() < 1e-12);
+        assert!((trace.margin - 0.01).abs() < 1e-15);
+        let trace = cup.trace(DVec3::new(-2.0, 0.5, -0.01), DVec3::X);
+        assert!(trace.hits.is_empty());
+        assert!((trace.margin - 0.01).abs() < 1e-15);
+        // A line 10^-9 from tangency still finds both crossings, however close
+        let trace = cup.trace(DVec3::new(-2.0, 0.5, 1e-9), DVec3::X);
+        assert_eq!(trace.hits.len(), 2);
+        assert!((trace.hits[1].t - trace.hits[0].t - 2.0 * 1e-9f64.sqrt()).abs() < 1e-12);
+    }
 }

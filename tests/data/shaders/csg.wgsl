@@ -12,6 +12,7 @@ const SHAPE_TORUS: u32 = 9u;
 const SHAPE_SUPERELLIPSOID: u32 = 10u;
 const SHAPE_TRIANGLE: u32 = 11u;
 const SHAPE_POLYGON: u32 = 12u;
+const SHAPE_PRISM: u32 = 15u;
 const FLAG_OPEN: u32 = 1u;
 const FLAG_CLIPPED: u32 = 2u;
 const FLAG_SMOOTH: u32 = 4u;
@@ -19,8 +20,8 @@ const HIT_LEAVE: u32 = 0u;
 const HIT_ENTER: u32 = 1u;
 const HIT_OPEN: u32 = 2u;
 const HIT_FLIP: u32 = 2147483648u;
-const SHAPE_CSG: u32 = 13u;
-const SHAPE_MESH: u32 = 14u;
+const SHAPE_CSG: u32 = 16u;
+const SHAPE_MESH: u32 = 17u;
 const FLAG_MESH_MATERIALS: u32 = 8u;
 const CSG_LEAF: u32 = 0u;
 const CSG_UNION: u32 = 1u;
@@ -445,6 +446,32 @@ fn insert_open_span(hits: ptr<function, HitList>, side_in: f32, side_out: f32, c
             hit_list_insert(hits, side_out, hit_tag(0u, HIT_OPEN));
         }
     }
+}
+
+// A ray moved along its line to its closest approach to the origin: oc = o + t_c d.
+struct NearOrigin {
+    t_c: f32,
+    oc: vec3<f32>,
+}
+
+// Formed plainly, t_c d rounds to an ulp of |o| (a thousandth of the shape's
+// size from 10^4 sizes away), and devices may split fma; so t_c and d are
+// split into 12-bit halves, whose four products are exact, and o + t_hi d_hi
+// cancels exactly. Twin of src/shapes/mod.rs (see its doc).
+fn ray_near_origin(o: vec3<f32>, d: vec3<f32>, len2: f32) -> NearOrigin {
+    let t_c = -dot(o, d) / len2;
+    let t_hi = high_bits(vec3<f32>(t_c)).x;
+    let t_lo = t_c - t_hi;
+    let d_hi = high_bits(d);
+    let d_lo = d - d_hi;
+    let oc = (o + t_hi * d_hi) + ((t_hi * d_lo + t_lo * d_hi) + t_lo * d_lo);
+    return NearOrigin(t_c, oc);
+}
+
+// x with the low 12 of its 23 mantissa bits cleared, so products of two such
+// numbers are exact; masking cannot be undone by fusing or reordering
+fn high_bits(x: vec3<f32>) -> vec3<f32> {
+    return bitcast<vec3<f32>>(bitcast<vec3<u32>>(x) & vec3<u32>(0xFFFFF000u));
 }
 
 // A world-space ray in a primitive's object space: the origin as a point,
@@ -1344,16 +1371,11 @@ fn intersect_torus(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>) -> HitList {
     }
     let len = sqrt(len2);
     let u = d / len;
-    // Move the origin to the closest approach to the centre. Formed plainly,
-    // t_c d rounds to an ulp of |o| (a thousandth of R from 10^4 radii away),
-    // and devices may split fma; so t_c and d are split into 12-bit halves,
-    // whose four products are exact, and o + t_hi d_hi cancels exactly
-    let t_c = -dot(o, d) / len2;
-    let t_hi = torus_high_bits(vec3<f32>(t_c)).x;
-    let t_lo = t_c - t_hi;
-    let d_hi = torus_high_bits(d);
-    let d_lo = d - d_hi;
-    let oc = (o + t_hi * d_hi) + ((t_hi * d_lo + t_lo * d_hi) + t_lo * d_lo);
+    // Move the origin to the closest approach to the centre, keeping the
+    // digits of the torus's scale (see ray_near_origin)
+    let near = ray_near_origin(o, d, len2);
+    let t_c = near.t_c;
+    let oc = near.oc;
     // Clip the line to the bounding sphere, s in [-h, h]
     let bound = (big_r + r) * (1.0 + TORUS_BOUND_MARGIN);
     let h2 = bound * bound - dot(oc, oc);
@@ -1425,12 +1447,6 @@ fn intersect_torus(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>) -> HitList {
         inside_prev = inside_next;
     }
     return hits;
-}
-
-// x with the low 12 of its 23 mantissa bits cleared, so products of two such
-// numbers are exact; masking cannot be undone by fusing or reordering
-fn torus_high_bits(x: vec3<f32>) -> vec3<f32> {
-    return bitcast<vec3<f32>>(bitcast<vec3<u32>>(x) & vec3<u32>(0xFFFFF000u));
 }
 
 // The value and the derivative along u of g(p) = (rho - R)^2 + y^2 - r^2
@@ -2025,6 +2041,277 @@ fn intersect_polygon(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, data_offset:
 
 fn polygon_surface(p: vec3<f32>) -> ShapeSurface {
     return ShapeSurface(vec3<f32>(p.x, 0.0, p.z), vec3<f32>(0.0, 1.0, 0.0));
+}
+
+// ---- shaders/shapes/prism.wgsl ----
+// POV-Ray's prism: an outline of spline segments in the xz plane (Bernstein
+// control points in shape_data, params = (segments, degree, height1,
+// height2)) swept along y, with caps unless FLAG_OPEN. Parts: 1 the cap
+// y = height1, 2 the cap y = height2, 3 + 2 j + f the wall of segment j
+// (normal reversed when f is 1). Twin: src/shapes/prism.rs (its module doc
+// states POV-Ray's splines, the even-odd count along the projected ray and
+// the half-open rule at joints).
+
+// The part of the cap at y = height1
+const PRISM_PART_BOTTOM: u32 = 1u;
+// The part of the cap at y = height2
+const PRISM_PART_TOP: u32 = 2u;
+// The part of the first segment's wall
+const PRISM_PART_WALL: u32 = 3u;
+// Root tolerance in the segment parameter, about two ulps of s
+const PRISM_ROOT_TOL: f32 = 1.0 / 4194304.0;
+// How near s = 1 a root must be to be the one rounding put across a joint
+const PRISM_JOINT_TOL: f32 = 1.0 / 1024.0;
+// Below this u.x^2 + u.z^2 the ray is taken as vertical
+const PRISM_MIN_XZ2: f32 = 1.0e-24;
+// The samples and Gauss-Newton steps of the surface record's projection
+const PRISM_PROJECT_SAMPLES: u32 = 16u;
+const PRISM_PROJECT_STEPS: u32 = 4u;
+
+// One segment's control points b[0..=degree] as (x, z); unused ones repeat the last
+struct PrismSegment {
+    b: array<vec2<f32>, 4>,
+}
+
+// Where a line crosses one segment: positions along it (times |u|^2), in
+// increasing segment parameter, and whether the first takes the side from
+// negative to not negative (they alternate from there)
+struct PrismCrossings {
+    count: u32,
+    r: array<f32, 4>,
+    first_rising: bool,
+}
+
+fn prism_segment(data_offset: u32, degree: u32, j: u32) -> PrismSegment {
+    if degree == 1u {
+        let e = shape_data[data_offset + j];
+        return PrismSegment(array<vec2<f32>, 4>(e.xy, e.zw, e.zw, e.zw));
+    }
+    let e0 = shape_data[data_offset + 2u * j];
+    let e1 = shape_data[data_offset + 2u * j + 1u];
+    return PrismSegment(array<vec2<f32>, 4>(e0.xy, e0.zw, e1.xy, e1.zw));
+}
+
+// One expression for every control point, so a shared joint gets bitwise
+// the same side in both segments
+fn prism_side(p: vec2<f32>, o: vec2<f32>, u: vec2<f32>) -> vec2<f32> {
+    let q = p - o;
+    return vec2<f32>(q.x * u.x + q.y * u.y, u.x * q.y - u.y * q.x);
+}
+
+fn prism_bezier(b: array<vec2<f32>, 4>, degree: u32, s: f32) -> vec4<f32> {
+    // Reduce to the two points whose difference is the tangent
+    var q = b;
+    for (var k = 1u; k < degree; k += 1u) {
+        for (var i = 0u; i <= degree - k; i += 1u) {
+            q[i] = q[i] * (1.0 - s) + q[i + 1u] * s;
+        }
+    }
+    let point = q[0] * (1.0 - s) + q[1] * s;
+    let tangent = (q[1] - q[0]) * f32(degree);
+    return vec4<f32>(point, tangent);
+}
+
+fn prism_crossings(seg: PrismSegment, degree: u32, o: vec2<f32>, u: vec2<f32>) -> PrismCrossings {
+    // Take each control point's position along the line and side of it
+    var w = array<vec2<f32>, 4>();
+    var all_negative = true;
+    var none_negative = true;
+    for (var i = 0u; i <= degree; i += 1u) {
+        w[i] = prism_side(seg.b[i], o, u);
+        all_negative = all_negative && w[i].y < 0.0;
+        none_negative = none_negative && w[i].y >= 0.0;
+    }
+    let g0 = w[0].y;
+    let g1 = w[degree].y;
+    var c = PrismCrossings(0u, array<f32, 4>(), g0 < 0.0);
+    // Skip a segment whose control points lie on one side: so does its curve
+    if all_negative || none_negative {
+        return c;
+    }
+    // Cross a straight segment where its ends' classes differ (they do, by the test above)
+    if degree == 1u {
+        let s = g0 / (g0 - g1);
+        c.r[0] = w[0].x + s * (w[1].x - w[0].x);
+        c.count = 1u;
+        return c;
+    }
+    // Solve the side's power-basis polynomial for its sign changes in [0, 1]
+    var coeffs = array<f32, 7>();
+    if degree == 2u {
+        coeffs[0] = g0;
+        coeffs[1] = 2.0 * (w[1].y - w[0].y);
+        coeffs[2] = (w[0].y - 2.0 * w[1].y) + w[2].y;
+    } else {
+        coeffs[0] = g0;
+        coeffs[1] = 3.0 * (w[1].y - w[0].y);
+        coeffs[2] = 3.0 * ((w[0].y - 2.0 * w[1].y) + w[2].y);
+        coeffs[3] = (w[3].y - w[0].y) + 3.0 * (w[1].y - w[2].y);
+    }
+    let roots = poly_roots(coeffs, degree, 0.0, 1.0, PRISM_ROOT_TOL);
+    var s = array<f32, 4>(1.0, 1.0, 1.0, 1.0);
+    var n = min(roots.count, 3u);
+    for (var k = 0u; k < n; k += 1u) {
+        s[k] = roots.t[k];
+    }
+    // Apply the half-open rule at s = 1: the parity must be that of the ends' own classes
+    if (n % 2u == 1u) != ((g0 < 0.0) != (g1 < 0.0)) {
+        if n > 0u && s[n - 1u] > 1.0 - PRISM_JOINT_TOL {
+            n -= 1u;
+        } else {
+            s[n] = 1.0;
+            n += 1u;
+        }
+    }
+    // Place each crossing along the line
+    for (var k = 0u; k < n; k += 1u) {
+        c.r[k] = prism_bezier(w, degree, s[k]).x;
+    }
+    c.count = n;
+    return c;
+}
+
+fn prism_inside(data_offset: u32, count: u32, degree: u32, p: vec2<f32>) -> bool {
+    var inside = false;
+    for (var j = 0u; j < count; j += 1u) {
+        let c = prism_crossings(prism_segment(data_offset, degree, j), degree, p, vec2<f32>(1.0, 0.0));
+        for (var k = 0u; k < c.count; k += 1u) {
+            if c.r[k] > 0.0 {
+                inside = !inside;
+            }
+        }
+    }
+    return inside;
+}
+
+fn intersect_prism(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32, data_offset: u32) -> HitList {
+    var hits: HitList;
+    let count = u32(params.x);
+    let degree = u32(params.y);
+    let len2 = dot(d, d);
+    if len2 == 0.0 {
+        return hits;
+    }
+    let len = sqrt(len2);
+    // Move the origin to the closest approach to the object's origin (see ray_near_origin)
+    let near = ray_near_origin(o, d, len2);
+    let oc = near.oc.xz;
+    let u = d / len;
+    let u_xz = u.xz;
+    let u2 = dot(u_xz, u_xz);
+    // Find the span between the cap planes, as the walls' crossings, in lengths along u from there
+    let slab = cap_slab(near.oc.y, u.y, params.z, params.w, PRISM_PART_BOTTOM, PRISM_PART_TOP);
+    // Count the crossings before the cap planes, keeping those on the walls; a
+    // crossing's t only orders the hits and says whether it is behind the origin
+    var odd_before_in = false;
+    var odd_before_out = false;
+    var inside = false;
+    if u2 < PRISM_MIN_XZ2 {
+        // A vertical ray crosses no wall: the caps where its one (x, z) is inside
+        let in_outline = prism_inside(data_offset, count, degree, oc);
+        odd_before_in = in_outline;
+        odd_before_out = in_outline;
+    } else {
+        for (var j = 0u; j < count; j += 1u) {
+            let c = prism_crossings(prism_segment(data_offset, degree, j), degree, oc, u_xz);
+            for (var k = 0u; k < c.count; k += 1u) {
+                let along = c.r[k] / u2;
+                odd_before_in = odd_before_in != (along < slab.t_in);
+                odd_before_out = odd_before_out != (along < slab.t_out);
+                if along >= slab.t_in && along < slab.t_out {
+                    // Tag the wall with its segment and the crossing's direction, to orient below
+                    let t = near.t_c + along / len;
+                    let rising = c.first_rising != (k % 2u == 1u);
+                    inside = inside != (t <= 0.0);
+                    hit_list_insert(&hits, t, hit_tag(PRISM_PART_WALL + 2u * j + select(0u, 1u, rising), HIT_OPEN));
+                }
+            }
+        }
+    }
+    if (flags & FLAG_OPEN) != 0u {
+        // An open prism's walls keep their raw normal, which the renderer turns to the ray
+        for (var i = 0u; i < hits.count; i += 1u) {
+            let part = tag_part(hits.tag[i]);
+            hits.tag[i] = hit_tag(part - (part - PRISM_PART_WALL) % 2u, HIT_OPEN);
+        }
+        return hits;
+    }
+    // Cross a cap plane where the parity of the crossings before it says inside
+    if slab.t_in > -T_FAR && slab.t_in < T_FAR && odd_before_in {
+        let t = near.t_c + slab.t_in / len;
+        inside = inside != (t <= 0.0);
+        hit_list_insert(&hits, t, hit_tag(slab.part_in, HIT_OPEN));
+    }
+    if slab.t_out > -T_FAR && slab.t_out < T_FAR && odd_before_out {
+        let t = near.t_c + slab.t_out / len;
+        inside = inside != (t <= 0.0);
+        hit_list_insert(&hits, t, hit_tag(slab.part_out, HIT_OPEN));
+    }
+    // Deal out enter and leave in t order from the state at the origin (after the crossings behind it), orienting the walls
+    for (var i = 0u; i < hits.count; i += 1u) {
+        var part = tag_part(hits.tag[i]);
+        let kind = select(HIT_ENTER, HIT_LEAVE, inside);
+        if part >= PRISM_PART_WALL {
+            // The raw normal points along the ray where the crossing rises: reversed entering there
+            let rising = (part - PRISM_PART_WALL) % 2u == 1u;
+            part = part - (part - PRISM_PART_WALL) % 2u + select(0u, 1u, (kind == HIT_ENTER) == rising);
+        }
+        hits.tag[i] = hit_tag(part, kind);
+        inside = !inside;
+    }
+    return hits;
+}
+
+fn prism_project(seg: PrismSegment, degree: u32, p: vec2<f32>) -> f32 {
+    if degree == 1u {
+        let e = seg.b[1] - seg.b[0];
+        return clamp(dot(p - seg.b[0], e) / max(dot(e, e), 1.17549435e-38), 0.0, 1.0);
+    }
+    // Start from the nearest sample
+    var s = 0.0;
+    var best = 3.40282347e38;
+    for (var k = 0u; k <= PRISM_PROJECT_SAMPLES; k += 1u) {
+        let sk = f32(k) / f32(PRISM_PROJECT_SAMPLES);
+        let q = prism_bezier(seg.b, degree, sk).xy - p;
+        if dot(q, q) < best {
+            best = dot(q, q);
+            s = sk;
+        }
+    }
+    // Step to the stationary point of the distance, staying on the segment
+    for (var i = 0u; i < PRISM_PROJECT_STEPS; i += 1u) {
+        let f = prism_bezier(seg.b, degree, s);
+        let q = f.xy - p;
+        let tangent = f.zw;
+        let tt = dot(tangent, tangent);
+        if tt > 0.0 {
+            s = clamp(s - dot(q, tangent) / tt, 0.0, 1.0);
+        }
+    }
+    return s;
+}
+
+fn prism_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
+    if part == PRISM_PART_BOTTOM {
+        return ShapeSurface(vec3<f32>(p.x, params.z, p.z), vec3<f32>(0.0, -1.0, 0.0));
+    }
+    if part == PRISM_PART_TOP {
+        return ShapeSurface(vec3<f32>(p.x, params.w, p.z), vec3<f32>(0.0, 1.0, 0.0));
+    }
+    // Find the wall's segment and the point on it
+    let degree = u32(params.y);
+    let j = (part - PRISM_PART_WALL) / 2u;
+    let seg = prism_segment(data_offset, degree, j);
+    let s = prism_project(seg, degree, p.xz);
+    let f = prism_bezier(seg.b, degree, s);
+    var tangent = f.zw;
+    // Where the curve stops (a cusp: coincident control points), take the chord around s
+    if dot(tangent, tangent) == 0.0 {
+        let step = 1.0 / 256.0;
+        tangent = prism_bezier(seg.b, degree, min(s + step, 1.0)).xy - prism_bezier(seg.b, degree, max(s - step, 0.0)).xy;
+    }
+    let sign = select(1.0, -1.0, (part - PRISM_PART_WALL) % 2u == 1u);
+    return ShapeSurface(vec3<f32>(f.x, clamp(p.y, params.z, params.w), f.y), vec3<f32>(tangent.y, 0.0, -tangent.x) * sign);
 }
 
 // ---- shaders/shapes/mesh.wgsl ----
@@ -2665,7 +2952,7 @@ fn hit_kind_4(i: u32, ray: Ray, closest: f32) -> Hit {
     return Hit(T_FAR, NO_PRIMITIVE, 0u);
 }
 
-fn hit_kind_13(i: u32, ray: Ray, closest: f32) -> Hit {
+fn hit_kind_16(i: u32, ray: Ray, closest: f32) -> Hit {
     return intersect_csg(i, ray);
 }
 
@@ -2824,10 +3111,10 @@ fn scene_hit(ray: Ray, t_max: f32, any: bool) -> Hit {
         }
     }
     {
-        let start = scene.kind_start[3].y;
-        let bounded = scene.kind_bounded[3].y;
-        let end = scene.kind_start[3].z;
-        let root = scene.kind_bvh[3].y;
+        let start = scene.kind_start[4].x;
+        let bounded = scene.kind_bounded[4].x;
+        let end = scene.kind_start[4].y;
+        let root = scene.kind_bvh[4].x;
         if start < end {
             stack_len = 0u;
             current = 0u;
@@ -2877,7 +3164,7 @@ fn scene_hit(ray: Ray, t_max: f32, any: bool) -> Hit {
                     break;
                 }
                 // A later primitive wins only if strictly nearer
-                let h = hit_kind_13(i, ray, best.t);
+                let h = hit_kind_16(i, ray, best.t);
                 if h.t > 0.0 && h.t < best.t {
                     best = h;
                     if any {
