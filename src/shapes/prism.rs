@@ -125,7 +125,9 @@
 //! way it crosses the segment, so the normal points out of the even-odd
 //! inside whatever the loops' windings and overlaps. The surface record
 //! projects the point onto the segment (the nearest of 17 samples, then
-//! Gauss-Newton) and clamps its height to the slab.
+//! Gauss-Newton) and clamps its height to the slab; where the tangent
+//! vanishes at an end (a Bezier handle on its end point), the normal is
+//! that of the direction the curve leaves or arrives in.
 
 use glam::{Vec2, Vec3, Vec4, Vec4Swizzles};
 
@@ -211,18 +213,30 @@ pub fn prism_side(p: Vec2, o: Vec2, u: Vec2) -> Vec2 {
 /// The point and the derivative at `s` of the Bezier curve of degree
 /// `degree` with control points `b` (`(point, derivative)` as `xy`, `zw`),
 /// by de Casteljau's steps in the form `a (1 - s) + b s`, exact at both
-/// ends.
+/// ends. The derivative is the hodograph's (the curve of the differences
+/// `b[i + 1] - b[i]`), which keeps its digits where it nearly vanishes (by
+/// a handle on an end point): the difference of two reduced points there
+/// cancels to the rounding of the points.
 pub fn prism_bezier(b: [Vec2; 4], degree: u32, s: f32) -> Vec4 {
-    // Reduce to the two points whose difference is the tangent
+    // Reduce the control points to the point
     let mut q = b;
-    for k in 1..degree {
+    for k in 1..=degree {
         for i in 0..=(degree - k) as usize {
             q[i] = q[i] * (1.0 - s) + q[i + 1] * s;
         }
     }
-    let point = q[0] * (1.0 - s) + q[1] * s;
-    let tangent = (q[1] - q[0]) * degree as f32;
-    Vec4::new(point.x, point.y, tangent.x, tangent.y)
+    // Reduce the hodograph's control points to the derivative
+    let mut h = [Vec2::ZERO; 3];
+    for i in 0..degree as usize {
+        h[i] = b[i + 1] - b[i];
+    }
+    for k in 1..degree {
+        for i in 0..(degree - k) as usize {
+            h[i] = h[i] * (1.0 - s) + h[i + 1] * s;
+        }
+    }
+    let tangent = h[0] * degree as f32;
+    Vec4::new(q[0].x, q[0].y, tangent.x, tangent.y)
 }
 
 /// Every crossing of the line `o + r u` (in the xz plane) with the segment
@@ -400,6 +414,22 @@ pub fn prism_project(seg: PrismSegment, degree: u32, p: Vec2) -> f32 {
             s = sk;
         }
     }
+    // Where the tangent vanishes at that sample (a handle on an end point), no step moves
+    // and steps from nearby only halve the way: start where the curve's leading term
+    // there, k r^2 (b2 - b0) at r = s from the start (k = 3 for a cubic, 1 for a
+    // quadratic; likewise from the end), comes nearest p
+    let start = prism_bezier(seg.b, degree, s).zw();
+    if start.dot(start) == 0.0 {
+        let k = if degree == 3 { 3.0 } else { 1.0 };
+        let at_start = s < 0.5;
+        let (end, e) = if at_start {
+            (seg.b[0], seg.b[2] - seg.b[0])
+        } else {
+            (seg.b[degree as usize], seg.b[degree as usize - 2] - seg.b[degree as usize])
+        };
+        let r = ((p - end).dot(e) / (k * e.dot(e)).max(f32::MIN_POSITIVE)).max(0.0).sqrt().min(1.0);
+        s = if at_start { r } else { 1.0 - r };
+    }
     // Step to the stationary point of the distance, staying on the segment
     for _ in 0..PRISM_PROJECT_STEPS {
         let f = prism_bezier(seg.b, degree, s);
@@ -431,7 +461,16 @@ pub fn prism_surface(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> ShapeSu
     let s = prism_project(seg, degree, Vec2::new(p.x, p.z));
     let f = prism_bezier(seg.b, degree, s);
     let mut tangent = f.zw();
-    // Where the curve stops (a cusp: coincident control points), take the chord around s
+    // Where the curve stops (a handle on an end point), take the direction it leaves or
+    // arrives in: the chord to the next control point (the limit of the tangent, where a
+    // chord along the curve would tilt by its curvature); elsewhere (a cusp) the chord around s
+    if tangent.dot(tangent) == 0.0 && degree > 1 {
+        if s == 0.0 {
+            tangent = seg.b[2] - seg.b[0];
+        } else if s == 1.0 {
+            tangent = seg.b[degree as usize] - seg.b[degree as usize - 2];
+        }
+    }
     if tangent.dot(tangent) == 0.0 {
         let step = 1.0 / 256.0;
         tangent = prism_bezier(seg.b, degree, (s + step).min(1.0)).xy()
@@ -1052,6 +1091,30 @@ mod tests {
         eprintln!("(prism: {hit_rays} hit, {miss_rays} missed, {skipped} within 1e-4 of a change of topology skipped)");
         assert!(hit_rays > 3000 && miss_rays > 300, "hits {hit_rays} misses {miss_rays}");
         assert!(max_t < 1e-4 && max_n < 1e-3);
+    }
+
+    #[test]
+    fn a_handle_on_an_end_point_keeps_the_normal() {
+        // A Bezier loop whose first segment has its first handle on its start point: the
+        // tangent vanishes there, and the curve leaves along b2 - b0
+        let points = [[1.0, -1.0], [1.0, -1.0], [1.6, 0.8], [1.0, 1.0], [0.0, 0.5], [-1.0, 1.0], [1.0, -1.0]];
+        let mut points: Vec<[f64; 2]> = points.to_vec();
+        points.insert(4, [1.0, 1.0]);
+        let s = prism(Spline::Bezier, &points, 0.0, 1.0, false);
+        let re = oracle(&s);
+        let mut max_n = 0.0f64;
+        for r in [0.0, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2] {
+            // The surface record of the curve's point at r (rounded to f32), against the exact normal there
+            let q = re.at(0, r).0.as_vec2();
+            let n = prism_surface(Vec3::new(q.x, 0.5, q.y), PRISM_PART_WALL, s.params, &s.data).n;
+            let exact = re.wall_normal(0, r);
+            let angle = n.as_dvec3().normalize().dot(DVec3::new(exact.x, 0.0, exact.y)).clamp(-1.0, 1.0).acos();
+            // Within 1e-5: rounding the point to f32 moves s by up to half of itself at 1e-4,
+            // where the normal turns by about s / 6
+            assert!(angle < 1e-5, "at s = {r}: normal off by {angle}");
+            max_n = max_n.max(angle);
+        }
+        eprintln!("FIGURE prism handle on an end point: max_normal_err={max_n:e}");
     }
 
     /// A point of the outline of `re` (a joint when `at_joint`), as f32.

@@ -19,7 +19,9 @@
 //! How close a ray comes to a change of topology, its *margin*, is the
 //! smallest of: the distance from the projected line of each turn of `g`
 //! (a critical point inside a segment, a joint where the outline turns
-//! back across the line, or a segment parallel to it) between the heights;
+//! back across the line) and of the farthest control point of each segment
+//! (a segment that runs along the line, wherever it crosses) between the
+//! heights;
 //! the distance of each crossing from the rims (its height's distance from
 //! `height1` or `height2`, times the ray's horizontal fraction); the
 //! distance along the ray from its origin to each crossing; and for a
@@ -68,6 +70,9 @@ pub struct OracleHit {
     pub n: DVec3,
     /// Whether it is on a cap.
     pub cap: bool,
+    /// The wall's segment and the crossing's parameter on it (`None` on a
+    /// cap).
+    pub segment: Option<(usize, f64)>,
 }
 
 /// The reference's answer for one ray.
@@ -80,16 +85,24 @@ pub struct OracleTrace {
 }
 
 /// The Bezier curve of degree `degree` with control points `b` at `s` and
-/// its derivative, in f64 (de Casteljau).
+/// its derivative, in f64 (de Casteljau; the derivative from the
+/// hodograph's control points `b[i + 1] - b[i]`, which keeps its digits
+/// where it nearly vanishes by a handle on an end point).
 pub fn bezier(b: &[DVec2; 4], degree: u32, s: f64) -> (DVec2, DVec2) {
-    let mut q = *b;
     let n = degree as usize;
-    for k in 1..n {
+    let mut q = *b;
+    for k in 1..=n {
         for i in 0..=n - k {
             q[i] = q[i] * (1.0 - s) + q[i + 1] * s;
         }
     }
-    (q[0] * (1.0 - s) + q[1] * s, (q[1] - q[0]) * f64::from(degree))
+    let mut h: Vec<DVec2> = (0..n).map(|i| b[i + 1] - b[i]).collect();
+    for k in 1..n {
+        for i in 0..n - k {
+            h[i] = h[i] * (1.0 - s) + h[i + 1] * s;
+        }
+    }
+    (q[0], h[0] * f64::from(degree))
 }
 
 impl PrismOracle {
@@ -155,7 +168,7 @@ impl PrismOracle {
     /// The roots of `side` on segment `j` (whose control values are `w`),
     /// one per monotone piece whose ends fall in different classes.
     fn roots(&self, w: [f64; 4], side: &dyn Fn(f64) -> f64) -> Vec<f64> {
-        let (critical, _) = critical_points(w, self.degree);
+        let critical = critical_points(w, self.degree);
         let mut ends = vec![0.0];
         ends.extend(critical);
         ends.push(1.0);
@@ -194,39 +207,57 @@ impl PrismOracle {
         inside
     }
 
-    /// The distance from `p` to the outline: the exact projection onto a
-    /// straight segment; on a curve, each local minimum of the distance
-    /// among `SAMPLES + 1` samples refined by golden-section search over
-    /// the steps on both sides of it. A segment whose control points' box
-    /// lies farther than the best so far is skipped (the curve is in it).
+    /// The parameter of the point of segment `j` nearest `p`, and its
+    /// distance: the exact projection onto a straight segment; on a curve,
+    /// each local minimum of the distance among `SAMPLES + 1` samples
+    /// refined by golden-section search over the steps on both sides of it.
+    pub fn project(&self, j: usize, p: DVec2) -> (f64, f64) {
+        let b = self.controls(j);
+        if self.degree == 1 {
+            let e = b[1] - b[0];
+            let s = ((p - b[0]).dot(e) / e.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+            return (s, (b[0] + s * e - p).length());
+        }
+        let dist = |s: f64| (self.at(j, s).0 - p).length();
+        let step = 1.0 / SAMPLES as f64;
+        let f: Vec<f64> = (0..=SAMPLES).map(|k| dist(k as f64 * step)).collect();
+        let mut best = (0.0, f64::INFINITY);
+        for k in 0..=SAMPLES {
+            let left = k == 0 || f[k - 1] >= f[k];
+            let right = k == SAMPLES || f[k + 1] >= f[k];
+            if left && right {
+                let a = k.saturating_sub(1) as f64 * step;
+                let b = (k + 1).min(SAMPLES) as f64 * step;
+                let m = golden_min(&dist, a, b);
+                if m.1 < best.1 {
+                    best = m;
+                }
+            }
+        }
+        best
+    }
+
+    /// The distance from `p` to the outline (see [`PrismOracle::project`]);
+    /// a segment whose control points' box lies farther than the best so
+    /// far is skipped (the curve is in it).
     pub fn outline_distance(&self, p: DVec2) -> f64 {
         let mut best = f64::INFINITY;
         for j in 0..self.segments.len() {
             let b = self.controls(j);
             let (lo, hi) = b.iter().fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), &q| (lo.min(q), hi.max(q)));
-            if (p - p.clamp(lo, hi)).length() >= best {
-                continue;
-            }
-            if self.degree == 1 {
-                let e = b[1] - b[0];
-                let s = ((p - b[0]).dot(e) / e.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
-                best = best.min((b[0] + s * e - p).length());
-                continue;
-            }
-            let dist = |s: f64| (self.at(j, s).0 - p).length();
-            let step = 1.0 / SAMPLES as f64;
-            let f: Vec<f64> = (0..=SAMPLES).map(|k| dist(k as f64 * step)).collect();
-            for k in 0..=SAMPLES {
-                let left = k == 0 || f[k - 1] >= f[k];
-                let right = k == SAMPLES || f[k + 1] >= f[k];
-                if left && right {
-                    let a = k.saturating_sub(1) as f64 * step;
-                    let b = (k + 1).min(SAMPLES) as f64 * step;
-                    best = best.min(golden_min(&dist, a, b).1);
-                }
+            if (p - p.clamp(lo, hi)).length() < best {
+                best = best.min(self.project(j, p).1);
             }
         }
         best
+    }
+
+    /// The unit normal `(dz/ds, -dx/ds)` of segment `j`'s wall at `s`
+    /// (as an `(x, z)` pair): at an end where a handle sits on the end
+    /// point, the limit of the direction the curve leaves or arrives in.
+    pub fn wall_normal(&self, j: usize, s: f64) -> DVec2 {
+        let tangent = self.at(j, s.clamp(1e-12, 1.0 - 1e-12)).1;
+        DVec2::new(tangent.y, -tangent.x).normalize()
     }
 
     /// Whether the point is inside the solid (strictly between the heights
@@ -243,6 +274,16 @@ impl PrismOracle {
         let dy = (p.y - 0.5 * (self.h1 + self.h2)).abs() - 0.5 * (self.h2 - self.h1);
         let w = DVec2::new(d2, dy);
         w.max_element().min(0.0) + w.max(DVec2::ZERO).length()
+    }
+
+    /// The distance from `p` to the surface: to the solid's boundary, or
+    /// for an open prism to its walls.
+    pub fn surface_distance(&self, p: DVec3) -> f64 {
+        if !self.open {
+            return self.sd(p).abs();
+        }
+        let beyond = (p.y - self.h2).max(self.h1 - p.y).max(0.0);
+        self.outline_distance(DVec2::new(p.x, p.z)).hypot(beyond)
     }
 
     /// The crossings of the line `o + t d` with the walls' curves: `(t,
@@ -288,15 +329,17 @@ impl PrismOracle {
                 for s in self.roots(w, &side) {
                     crossings.push((t_of(self.at(j, s).0), j, s));
                 }
-                // The turns inside the segment, or all of it along the line
-                let (critical, constant) = critical_points(w, self.degree);
-                if constant {
-                    let (a, b) = (self.segments[j][0], self.segments[j][n]);
-                    let (ya, yb) = (o.y + t_of(a) * d.y, o.y + t_of(b) * d.y);
-                    if ya.min(yb) <= self.h2 && ya.max(yb) >= self.h1 {
-                        tangency = tangency.min(w[0].abs() / dd.sqrt());
-                    }
+                // A segment all of whose control points lie near the line, so all
+                // of its curve does: the line runs along it (a straight wall
+                // nearly along the ray), and where it crosses is anywhere on it
+                let (a, b) = (self.segments[j][0], self.segments[j][n]);
+                let (ya, yb) = (o.y + t_of(a) * d.y, o.y + t_of(b) * d.y);
+                if ya.min(yb) <= self.h2 && ya.max(yb) >= self.h1 {
+                    let along = w[..=n].iter().fold(0.0f64, |m, &x| m.max(x.abs()));
+                    tangency = tangency.min(along / dd.sqrt());
                 }
+                // The turns inside the segment
+                let critical = critical_points(w, self.degree);
                 for s in critical {
                     if between(self.at(j, s).0) {
                         tangency = tangency.min(side(s).abs() / dd.sqrt());
@@ -349,9 +392,9 @@ impl PrismOracle {
             for (t, c) in candidates {
                 let (j, s) = c.expect("an open prism has wall candidates only");
                 margin = margin.min(t * len);
-                let tangent = self.at(j, s).1;
-                let n = DVec3::new(tangent.y, 0.0, -tangent.x).normalize();
-                hits.push(OracleHit { t, kind: HIT_OPEN, n, cap: false });
+                let n = self.wall_normal(j, s);
+                let n = DVec3::new(n.x, 0.0, n.y);
+                hits.push(OracleHit { t, kind: HIT_OPEN, n, cap: false, segment: Some((j, s)) });
             }
             return OracleTrace { hits, margin };
         }
@@ -365,21 +408,29 @@ impl PrismOracle {
             }
             margin = margin.min(t * len);
             let kind = if after { HIT_ENTER } else { HIT_LEAVE };
-            let (n, cap) = match c {
+            let n = match c {
                 Some((j, s)) => {
-                    let tangent = self.at(j, s).1;
-                    let n = DVec3::new(tangent.y, 0.0, -tangent.x).normalize();
+                    let n = self.wall_normal(j, s);
+                    let n = DVec3::new(n.x, 0.0, n.y);
                     // Outward: against the ray entering, along it leaving
                     let along = n.dot(d) > 0.0;
-                    (if along == after { -n } else { n }, false)
+                    if along == after {
+                        -n
+                    } else {
+                        n
+                    }
                 }
                 None => {
                     let y = o.y + t * d.y;
                     let top = (y - self.h2).abs() < (y - self.h1).abs();
-                    (if top { DVec3::Y } else { DVec3::NEG_Y }, true)
+                    if top {
+                        DVec3::Y
+                    } else {
+                        DVec3::NEG_Y
+                    }
                 }
             };
-            hits.push(OracleHit { t, kind, n, cap });
+            hits.push(OracleHit { t, kind, n, cap: c.is_none(), segment: c });
             inside = after;
         }
         OracleTrace { hits, margin }
@@ -457,13 +508,12 @@ fn first_nonzero(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// Where in `(0, 1)` the derivative of the Bernstein polynomial of degree
-/// `degree` with coefficients `w` vanishes, in increasing order, and
-/// whether the polynomial is constant. The derivative's own Bernstein
+/// `degree` with coefficients `w` vanishes, in increasing order (none where
+/// it vanishes everywhere: the polynomial is constant). Its own Bernstein
 /// coefficients are the differences `h_i = w_{i+1} - w_i` (times the
 /// degree); its quadratic is solved in the stable form.
-fn critical_points(w: [f64; 4], degree: u32) -> (Vec<f64>, bool) {
+fn critical_points(w: [f64; 4], degree: u32) -> Vec<f64> {
     let h: Vec<f64> = (0..degree as usize).map(|i| w[i + 1] - w[i]).collect();
-    let constant = h.iter().all(|&x| x == 0.0);
     let mut roots = Vec::new();
     if degree == 2 && h[0] != h[1] {
         roots.push(h[0] / (h[0] - h[1]));
@@ -488,7 +538,7 @@ fn critical_points(w: [f64; 4], degree: u32) -> (Vec<f64>, bool) {
     }
     roots.retain(|&s| s > 0.0 && s < 1.0);
     roots.sort_by(f64::total_cmp);
-    (roots, constant)
+    roots
 }
 
 #[cfg(test)]

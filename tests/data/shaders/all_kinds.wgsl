@@ -2100,16 +2100,25 @@ fn prism_side(p: vec2<f32>, o: vec2<f32>, u: vec2<f32>) -> vec2<f32> {
 }
 
 fn prism_bezier(b: array<vec2<f32>, 4>, degree: u32, s: f32) -> vec4<f32> {
-    // Reduce to the two points whose difference is the tangent
+    // Reduce the control points to the point
     var q = b;
-    for (var k = 1u; k < degree; k += 1u) {
+    for (var k = 1u; k <= degree; k += 1u) {
         for (var i = 0u; i <= degree - k; i += 1u) {
             q[i] = q[i] * (1.0 - s) + q[i + 1u] * s;
         }
     }
-    let point = q[0] * (1.0 - s) + q[1] * s;
-    let tangent = (q[1] - q[0]) * f32(degree);
-    return vec4<f32>(point, tangent);
+    // Reduce the hodograph's control points to the derivative
+    var h = array<vec2<f32>, 3>();
+    for (var i = 0u; i < degree; i += 1u) {
+        h[i] = b[i + 1u] - b[i];
+    }
+    for (var k = 1u; k < degree; k += 1u) {
+        for (var i = 0u; i < degree - k; i += 1u) {
+            h[i] = h[i] * (1.0 - s) + h[i + 1u] * s;
+        }
+    }
+    let tangent = h[0] * f32(degree);
+    return vec4<f32>(q[0], tangent);
 }
 
 fn prism_crossings(seg: PrismSegment, degree: u32, o: vec2<f32>, u: vec2<f32>) -> PrismCrossings {
@@ -2278,6 +2287,23 @@ fn prism_project(seg: PrismSegment, degree: u32, p: vec2<f32>) -> f32 {
             s = sk;
         }
     }
+    // Where the tangent vanishes at that sample (a handle on an end point), no step moves
+    // and steps from nearby only halve the way: start where the curve's leading term
+    // there, k r^2 (b2 - b0) at r = s from the start (k = 3 for a cubic, 1 for a
+    // quadratic; likewise from the end), comes nearest p
+    let start = prism_bezier(seg.b, degree, s).zw;
+    if dot(start, start) == 0.0 {
+        let k = select(1.0, 3.0, degree == 3u);
+        let at_start = s < 0.5;
+        var end = seg.b[degree];
+        var e = seg.b[degree - 2u] - seg.b[degree];
+        if at_start {
+            end = seg.b[0];
+            e = seg.b[2] - seg.b[0];
+        }
+        let r = min(sqrt(max(dot(p - end, e) / max(k * dot(e, e), 1.17549435e-38), 0.0)), 1.0);
+        s = select(1.0 - r, r, at_start);
+    }
     // Step to the stationary point of the distance, staying on the segment
     for (var i = 0u; i < PRISM_PROJECT_STEPS; i += 1u) {
         let f = prism_bezier(seg.b, degree, s);
@@ -2305,7 +2331,16 @@ fn prism_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -
     let s = prism_project(seg, degree, p.xz);
     let f = prism_bezier(seg.b, degree, s);
     var tangent = f.zw;
-    // Where the curve stops (a cusp: coincident control points), take the chord around s
+    // Where the curve stops (a handle on an end point), take the direction it leaves or
+    // arrives in: the chord to the next control point (the limit of the tangent, where a
+    // chord along the curve would tilt by its curvature); elsewhere (a cusp) the chord around s
+    if dot(tangent, tangent) == 0.0 && degree > 1u {
+        if s == 0.0 {
+            tangent = seg.b[2] - seg.b[0];
+        } else if s == 1.0 {
+            tangent = seg.b[degree] - seg.b[degree - 2u];
+        }
+    }
     if dot(tangent, tangent) == 0.0 {
         let step = 1.0 / 256.0;
         tangent = prism_bezier(seg.b, degree, min(s + step, 1.0)).xy - prism_bezier(seg.b, degree, max(s - step, 0.0)).xy;
