@@ -9,8 +9,11 @@
 //!   `gpu::context::acquire_for_tests` applies.
 //! - f64 reference oracles: [`pinhole_ray`], [`unit_sphere`],
 //!   [`unit_cube_chord`], [`torus_sd`] and [`sor_reference`], the closed
-//!   forms that the f32 routines and the rendered images are checked against,
-//!   and [`lathe_reference`], a line against a lathe's profile.
+//!   forms that the f32 routines and the rendered images are checked against;
+//!   [`lathe_reference`], a line against a lathe's profile; and
+//!   [`prism::PrismOracle`], the prism's (in its own file).
+
+pub mod prism;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -1023,7 +1023,7 @@ pub mod def {
     /// back at the height of its points.
     fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
         let label = a.label;
-        let spline = Spline::from_index(a.choice("spline", &SPLINE_NAMES, 0)?);
+        let spline = Spline::from_index(a.choice("spline", &SPLINE_NAMES)?.map_or(0, |(i, _)| i));
         let Some((points, span)) = a.number_lists::<2>("points")? else {
             return a.err(a.span.clone(), format!("{label}: a lathe needs `points`, [[r, y], ...]"));
         };

@@ -32,6 +32,7 @@ pub mod paraboloid;
 pub mod plane;
 pub mod poly;
 pub mod polygon;
+pub mod prism;
 pub mod quadric;
 pub mod registry;
 pub mod sor;
@@ -91,39 +92,24 @@ shape_registry! {
     SHAPE_SOR = 13 => sor,
     /// Kind tag of the lathe: a spline profile turned about +y (POV-Ray's `lathe`).
     SHAPE_LATHE = 14 => lathe,
+    /// Kind tag of POV-Ray's prism: a spline outline swept along y.
+    SHAPE_PRISM = 15 => prism,
 }
 
-// Tags increase along the registry, each below the kind tables' size. A tag
-// is a shape's for good, so a build may skip tags: those of shapes it does
-// not hold (see `SHAPE_INDEX`)
+// Each shape sits at the index of its tag, below the kind tables' size
 const _: () = {
     let mut i = 0;
     while i < SHAPES.len() {
-        assert!(i == 0 || SHAPES[i].tag > SHAPES[i - 1].tag);
+        assert!(SHAPES[i].tag as usize == i);
         assert!((SHAPES[i].tag as usize) < KIND_SLOTS);
         i += 1;
     }
 };
 
-/// Where each kind tag's shape sits in [`SHAPES`] (`u8::MAX` for a tag no
-/// registered shape holds), so that the dispatch finds a shape by its tag
-/// in one lookup even where tags are skipped.
-const SHAPE_INDEX: [u8; KIND_SLOTS] = {
-    let mut index = [u8::MAX; KIND_SLOTS];
-    let mut i = 0;
-    while i < SHAPES.len() {
-        #[expect(clippy::cast_possible_truncation, reason = "fewer than KIND_SLOTS (20) shapes, asserted above")]
-        let at = i as u8;
-        index[SHAPES[i].tag as usize] = at;
-        i += 1;
-    }
-    index
-};
-
-/// The registered shape of kind tag `kind`, if there is one (a CSG root, a
-/// mesh instance or a skipped tag has none).
+/// The registered shape of kind tag `kind`, if there is one (a CSG root or
+/// a mesh instance has none).
 pub fn registered(kind: u32) -> Option<&'static Registered> {
-    SHAPE_INDEX.get(kind as usize).and_then(|&i| SHAPES.get(i as usize))
+    SHAPES.get(kind as usize)
 }
 
 /// Kind tag of a CSG tree's root record (not a shape: its leaves are

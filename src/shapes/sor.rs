@@ -604,7 +604,7 @@ pub mod def {
     /// by a translation.
     fn parse(a: &ShapeArgs) -> Result<(Shape, DMat4), SceneError> {
         let label = a.label;
-        let Some((points, span)) = a.number_arrays::<2>("points")? else {
+        let Some((points, span)) = a.number_lists::<2>("points")? else {
             return a.err(a.span.clone(), format!("{label}: a sor needs `points`, an array of [r, y]"));
         };
         let n = points.len();
