@@ -400,7 +400,6 @@ pub fn sor_reference(profile: &SorProfile, o: DVec3, d: DVec3) -> SorReference {
     out
 }
 
-
 /// One segment of a lathe's profile in f64: the power-basis coefficients of
 /// `r(s)` and `y(s)` (increasing powers) and its knots.
 #[derive(Clone, Copy, Debug, PartialEq)]
