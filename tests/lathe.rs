@@ -33,7 +33,7 @@
 
 mod common;
 
-use glam::{DMat4, DVec2, DVec3};
+use glam::{DMat3, DMat4, DVec2, DVec3, Vec3};
 use glint::math::Ray;
 use glint::scene::build::SceneData;
 use glint::shapes::{
@@ -613,3 +613,109 @@ fn exact_axis_and_joint_rays() {
     eprintln!("FIGURE lathe exact axis and knot rays: compared={compared}");
     assert!(compared > 40, "only {compared} rays compared");
 }
+
+/// A seeded uniform number in [-1, 1).
+fn rng(seed: u32) -> impl FnMut() -> f64 {
+    let mut rng = Rng(seed);
+    move || rng.signed_f64()
+}
+
+/// The outward normal of the f64 profile at the reference's crossing `at`
+/// (segment, parameter) through the point `p`.
+fn normal_f64(s: &Shape, at: (usize, f64), p: DVec3) -> DVec3 {
+    let seg = profile_segments(&s.data)[at.0];
+    let tangent = seg.tangent(at.1);
+    let side = if s.params.z == 0.0 { 1.0 } else { f64::from(s.params.z) };
+    let rho = (p.x * p.x + p.z * p.z).sqrt();
+    let (cx, cz) = if rho > 0.0 { (p.x / rho, p.z / rho) } else { (0.0, 0.0) };
+    side * DVec3::new(tangent.y * cx, -tangent.x, tangent.y * cz)
+}
+
+#[test]
+fn the_scene_path_places_and_shades_it() {
+    // A lathe scaled unevenly in the scene: the world normals from the CPU
+    // ray batch against the f64 reference's, mapped by the inverse transpose
+    let src = "[camera]\nposition = [0, 0, 8]\n[[object]]\ntype = \"lathe\"\nspline = \"cubic\"\n\
+               points = [[0.4, 0.5], [1.0, 0.2], [1.4, 0.9], [0.9, 1.1], [0.6, 1.5], [0.4, 0.5], [1.0, 0.2], [1.4, 0.9]]\n\
+               transform = [{ scale = [1.5, 0.5, 0.8] }, { rotate_x = 30 }, { translate = [0.5, 0, 0] }]\n";
+    let scene = glint::scene::Scene::parse(std::path::Path::new("t.toml"), src).unwrap();
+    let options =
+        glint::scene::build::RenderOptions { width: Some(8), height: Some(8), spp: Some(1), max_depth: None };
+    let (data, _) = glint::scene::build::build(&scene, &options);
+    let object = &scene.objects[0];
+    let world_from_object = object.world_from_object;
+    let object_from_world = world_from_object.inverse();
+    let normal_from_object = DMat3::from_mat4(object_from_world).transpose();
+    let mut next = rng(4);
+    let (mut checked, mut max_n) = (0, 0.0f64);
+    let rays: Vec<Ray> = (0..2000)
+        .map(|_| {
+            let o = Vec3::new(next() as f32 * 4.0, next() as f32 * 4.0, 8.0);
+            let target = Vec3::new(next() as f32 * 1.5 + 0.5, next() as f32, next() as f32 * 0.5);
+            Ray::new(o, (target - o).normalize())
+        })
+        .collect();
+    let hits = glint::cpu::ray_batch::intersect_rays(&data, &rays);
+    for (ray, h) in rays.iter().zip(&hits) {
+        let (o, d) = (
+            object_from_world.transform_point3(ray.origin.as_dvec3()),
+            object_from_world.transform_vector3(ray.direction.as_dvec3()),
+        );
+        let s = &object.shape;
+        let re = lathe_reference(&profile_segments(&s.data), true, o, d);
+        let robust = lathe_robust(&profile_segments(&s.data), true, o, d, &re, 1e-4);
+        if !robust || re.t.is_empty() != (h.prim == NO_PRIMITIVE) {
+            assert!(!robust, "hit {} vs reference {:?}", h.prim, re.t);
+            continue;
+        }
+        if re.t.is_empty() {
+            continue;
+        }
+        let p_ref = o + re.t[0] * d;
+        let n_ref = (normal_from_object * normal_f64(s, re.at[0], p_ref)).normalize();
+        let angle = h.n.truncate().as_dvec3().dot(n_ref).clamp(-1.0, 1.0).acos();
+        assert!(angle < 2e-3, "normal off by {angle}");
+        max_n = max_n.max(angle);
+        checked += 1;
+    }
+    eprintln!("FIGURE lathe scene: max_world_normal_err={max_n:e} hits={checked}");
+    assert!(checked > 300, "only {checked} hits");
+}
+
+#[test]
+fn parse_errors_are_located_and_say_what_to_change() {
+    let object = |body: &str| {
+        let src = format!("[camera]\n[[object]]\ntype = \"lathe\"\n{body}\n");
+        glint::scene::Scene::parse(std::path::Path::new("t.toml"), &src).map_err(|e| e.to_string())
+    };
+    for (body, located, needle) in [
+        ("", "t.toml:2:1", "a lathe needs `points`"),
+        ("points = [[0, 0]]", "t.toml:4:10", "a linear lathe needs at least 2 points, not 1"),
+        ("spline = \"cubic\"\npoints = [[0, 0], [1, 1], [1, 2]]", "t.toml:5:10", "a cubic lathe needs at least 4"),
+        ("spline = \"bezier\"\npoints = [[0, 0], [1, 1], [1, 2], [0, 3], [1, 3]]", "t.toml:5:10", "groups of 4"),
+        (
+            "spline = \"spiral\"\npoints = [[0, 0], [1, 1]]",
+            "t.toml:4:10",
+            "must be one of \"linear\", \"quadratic\"",
+        ),
+        ("spline = 3\npoints = [[0, 0], [1, 1]]", "t.toml:4:10", "must be one of"),
+        ("points = [[0, 0, 0], [1, 1, 1]]", "t.toml:4:10", "`points` must be an array of arrays of 2 numbers"),
+        ("points = [[0, 0], [1, nan]]", "t.toml:4:10", "points[1] must be finite"),
+        ("points = [[0, 0], [-0.5, 1], [1, 2]]", "t.toml:4:10", "points[1] lies on the curve and has radius -0.5"),
+        (
+            "spline = \"bezier\"\npoints = [[0.1, 0], [-2, 0.3], [-2, 0.6], [0.1, 1]]",
+            "t.toml:5:10",
+            "the bezier segment from points[0] swings below the axis",
+        ),
+        ("points = [[0, 0], [0, 1]]", "t.toml:4:10", "every point of the profile is on the axis"),
+        ("points = [[0, 0], [1, 1], [0, 0]]", "t.toml:4:10", "encloses no area"),
+        ("radius = 1\npoints = [[0, 0], [1, 1]]", "t.toml:4:10", "`radius` is not a key of a lathe"),
+    ] {
+        let e = object(body).expect_err(body);
+        assert!(e.starts_with(located) && e.contains(needle), "{body}: {e}");
+    }
+    // A quadratic's first point and a cubic's first and last are controls: they may be below the axis
+    assert!(object("spline = \"quadratic\"\npoints = [[-1, 0], [0.5, 0.5], [0.5, 1]]").is_ok());
+    assert!(object("spline = \"cubic\"\npoints = [[-1, 0], [0.5, 0.5], [0.5, 1], [-1, 2]]").is_ok());
+}
+

@@ -40,7 +40,7 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     ("bvh",      &["shapes", "shared", "math", "sampling", "error"], &["testing"]),
     ("csg",      &["shapes", "shared", "math", "sampling", "error"], &[]),
     // Mesh importers and generators
-    ("mesh",     &["shared", "math", "error"], &[]),
+    ("mesh",     &["shared", "math", "error"], &["testing"]),
     // The scene: format, validation, build
     ("scene",    &["shared", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling"], &[]),
     // The two renderers, which never import each other

@@ -41,7 +41,7 @@ use glam::{DVec2, DVec3, Vec3};
 use glint::math::Ray;
 use glint::shapes::prism::intersect_prism;
 use glint::shapes::prism::prism_surface;
-use glint::shapes::{data_of, tag_kind, tag_part, HitList, HIT_ENTER, HIT_OPEN, MAX_SHAPE_HITS};
+use glint::shapes::{data_of, tag_kind, tag_part, HitList, FLAG_OPEN, HIT_ENTER, HIT_OPEN, MAX_SHAPE_HITS};
 use glint::shared::NO_PRIMITIVE;
 use glint::testing::prism::{OracleHit, OracleTrace, PrismOracle};
 use glint::testing::Rng;
@@ -205,7 +205,7 @@ impl Built {
         assert_eq!(data.primitives.len(), 1);
         let prim = &data.primitives[0];
         assert_eq!(prim.object_from_world, glam::Mat4::IDENTITY, "a prism is placed by the identity");
-        let re = PrismOracle::from_records(prim.params, prim.flags, data_of(prim, &data.shape_data));
+        let re = PrismOracle::from_records(prim.params, prim.flags & FLAG_OPEN != 0, data_of(prim, &data.shape_data));
         Built { data, re }
     }
 

@@ -93,7 +93,7 @@
 //! joints, from outside or inside. A ray with no xz motion (`|u_xz|^2 <
 //! PRISM_MIN_XZ2`) meets only the caps: both where the one point `(x, z)`
 //! of the ray is inside, by the parity of a half-line towards +x
-//! ([`prism_inside`], the same crossing routine). A line crosses an outline
+//! (the same crossing routine, at the same call). A line crosses an outline
 //! of `n` segments of degree `k` up to `n k` times; the first
 //! [`MAX_SHAPE_HITS`](super::MAX_SHAPE_HITS) hits ahead of the origin are
 //! reported, and the count decides the tags of those kept.
@@ -298,22 +298,6 @@ pub fn prism_crossings(seg: PrismSegment, degree: u32, o: Vec2, u: Vec2) -> Pris
     c
 }
 
-/// Whether the point `p` is inside the outline of the `count` segments of
-/// degree `degree` in `data`: an odd number of crossings ahead on the
-/// half-line from `p` towards +x.
-pub fn prism_inside(data: &[Vec4], count: u32, degree: u32, p: Vec2) -> bool {
-    let mut inside = false;
-    for j in 0..count {
-        let c = prism_crossings(prism_segment(data, degree, j), degree, p, Vec2::X);
-        for k in 0..c.count as usize {
-            if c.r[k] > 0.0 {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
-
 /// Every crossing of the object-space ray `o + t d` with the prism whose
 /// `params = (segments, degree, height1, height2)` and segment records
 /// `data` (see the module doc), the first four ahead of the origin.
@@ -339,27 +323,34 @@ pub fn intersect_prism(o: Vec3, d: Vec3, params: Vec4, flags: u32, data: &[Vec4]
     let mut odd_before_in = false;
     let mut odd_before_out = false;
     let mut inside = false;
-    if u2 < PRISM_MIN_XZ2 {
-        // A vertical ray crosses no wall: the caps where its one (x, z) is inside
-        let in_outline = prism_inside(data, count, degree, oc);
-        odd_before_in = in_outline;
-        odd_before_out = in_outline;
-    } else {
-        for j in 0..count {
-            let c = prism_crossings(prism_segment(data, degree, j), degree, oc, u_xz);
-            for k in 0..c.count as usize {
-                let along = c.r[k] / u2;
-                odd_before_in = odd_before_in != (along < slab.t_in);
-                odd_before_out = odd_before_out != (along < slab.t_out);
-                if along >= slab.t_in && along < slab.t_out {
-                    // Tag the wall with its segment and the crossing's direction, to orient below
-                    let t = near.t_c + along / len;
-                    let rising = c.first_rising != (k % 2 == 1);
-                    inside = inside != (t <= 0.0);
-                    hits.insert(t, hit_tag(PRISM_PART_WALL + 2 * j + rising as u32, HIT_OPEN));
-                }
+    // A vertical ray crosses no wall: it meets the caps where its one (x, z)
+    // is inside, by the parity of the half-line from there towards +x. One
+    // call of the crossing routine serves both (the GPU compiles it once)
+    let vertical = u2 < PRISM_MIN_XZ2;
+    let line = if vertical { Vec2::X } else { u_xz };
+    let mut in_outline = false;
+    for j in 0..count {
+        let c = prism_crossings(prism_segment(data, degree, j), degree, oc, line);
+        for k in 0..c.count as usize {
+            if vertical {
+                in_outline = in_outline != (c.r[k] > 0.0);
+                continue;
+            }
+            let along = c.r[k] / u2;
+            odd_before_in = odd_before_in != (along < slab.t_in);
+            odd_before_out = odd_before_out != (along < slab.t_out);
+            if along >= slab.t_in && along < slab.t_out {
+                // Tag the wall with its segment and the crossing's direction, to orient below
+                let t = near.t_c + along / len;
+                let rising = c.first_rising != (k % 2 == 1);
+                inside = inside != (t <= 0.0);
+                hits.insert(t, hit_tag(PRISM_PART_WALL + 2 * j + rising as u32, HIT_OPEN));
             }
         }
+    }
+    if vertical {
+        odd_before_in = in_outline;
+        odd_before_out = in_outline;
     }
     if flags & FLAG_OPEN != 0 {
         // An open prism's walls keep their raw normal, which the renderer turns to the ray
@@ -880,6 +871,13 @@ mod tests {
     use crate::testing::prism::PrismOracle;
     use glam::{DVec2, DVec3};
 
+    // The reference's crossing kinds are the hit kinds (it sits below the shapes)
+    const _: () = assert!(
+        crate::testing::prism::HIT_LEAVE == HIT_LEAVE
+            && crate::testing::prism::HIT_ENTER == HIT_ENTER
+            && crate::testing::prism::HIT_OPEN == HIT_OPEN
+    );
+
     /// A seeded stream of numbers in [-1, 1).
     fn rng(seed: u32) -> impl FnMut() -> f64 {
         let mut rng = crate::testing::Rng(seed);
@@ -899,7 +897,7 @@ mod tests {
 
     /// The f64 reference of a stored prism (exactly its f32 control points).
     fn oracle(s: &Shape) -> PrismOracle {
-        PrismOracle::from_shape(s)
+        PrismOracle::from_records(s.params, s.flags & FLAG_OPEN != 0, &s.data)
     }
 
     /// POV-Ray's points for a closed loop through the knots `k` under

@@ -32,7 +32,14 @@
 
 use glam::{DVec2, DVec3, Vec4};
 
-use crate::shapes::{Shape, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
+/// The kinds of a crossing, with the values of `shapes::HIT_LEAVE`,
+/// `HIT_ENTER` and `HIT_OPEN` (this reference sits below the shapes it
+/// checks, and `shapes::prism`'s tests assert that the values agree).
+pub const HIT_LEAVE: u32 = 0;
+/// See [`HIT_LEAVE`].
+pub const HIT_ENTER: u32 = 1;
+/// See [`HIT_LEAVE`].
+pub const HIT_OPEN: u32 = 2;
 
 /// Samples of each curved segment from which the distance test refines
 /// its local minima.
@@ -63,7 +70,7 @@ pub struct PrismOracle {
 pub struct OracleHit {
     /// The ray parameter.
     pub t: f64,
-    /// `HIT_ENTER`, `HIT_LEAVE` or `HIT_OPEN`.
+    /// [`HIT_ENTER`], [`HIT_LEAVE`] or [`HIT_OPEN`].
     pub kind: u32,
     /// The unit normal: outward for a solid, the segment's
     /// `(dz/ds, 0, -dx/ds)` direction for an open one.
@@ -110,7 +117,7 @@ impl PrismOracle {
     /// the f32 routines see them: `params = (segments, degree, height1,
     /// height2)`, and each segment's control points as `(x, z)` pairs, one
     /// `vec4` for a straight segment, two for a curved one.
-    pub fn from_records(params: Vec4, flags: u32, data: &[Vec4]) -> PrismOracle {
+    pub fn from_records(params: Vec4, open: bool, data: &[Vec4]) -> PrismOracle {
         #[expect(clippy::cast_possible_truncation, reason = "whole numbers below 2^24, as validation leaves them")]
         let (count, degree) = (params.x as usize, params.y as u32);
         let point = |v: Vec4, high: bool| {
@@ -131,12 +138,7 @@ impl PrismOracle {
                 }
             })
             .collect();
-        PrismOracle { degree, segments, h1: params.z.into(), h2: params.w.into(), open: flags & FLAG_OPEN != 0 }
-    }
-
-    /// The reference of a prism shape (see [`PrismOracle::from_records`]).
-    pub fn from_shape(s: &Shape) -> PrismOracle {
-        PrismOracle::from_records(s.params, s.flags, &s.data)
+        PrismOracle { degree, segments, h1: params.z.into(), h2: params.w.into(), open }
     }
 
     /// The point and derivative of segment `j` at `s`.

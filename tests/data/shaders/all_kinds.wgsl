@@ -2970,19 +2970,6 @@ fn prism_crossings(seg: PrismSegment, degree: u32, o: vec2<f32>, u: vec2<f32>) -
     return c;
 }
 
-fn prism_inside(data_offset: u32, count: u32, degree: u32, p: vec2<f32>) -> bool {
-    var inside = false;
-    for (var j = 0u; j < count; j += 1u) {
-        let c = prism_crossings(prism_segment(data_offset, degree, j), degree, p, vec2<f32>(1.0, 0.0));
-        for (var k = 0u; k < c.count; k += 1u) {
-            if c.r[k] > 0.0 {
-                inside = !inside;
-            }
-        }
-    }
-    return inside;
-}
-
 fn intersect_prism(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32, data_offset: u32) -> HitList {
     var hits: HitList;
     let count = u32(params.x);
@@ -3005,27 +2992,34 @@ fn intersect_prism(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32, da
     var odd_before_in = false;
     var odd_before_out = false;
     var inside = false;
-    if u2 < PRISM_MIN_XZ2 {
-        // A vertical ray crosses no wall: the caps where its one (x, z) is inside
-        let in_outline = prism_inside(data_offset, count, degree, oc);
-        odd_before_in = in_outline;
-        odd_before_out = in_outline;
-    } else {
-        for (var j = 0u; j < count; j += 1u) {
-            let c = prism_crossings(prism_segment(data_offset, degree, j), degree, oc, u_xz);
-            for (var k = 0u; k < c.count; k += 1u) {
-                let along = c.r[k] / u2;
-                odd_before_in = odd_before_in != (along < slab.t_in);
-                odd_before_out = odd_before_out != (along < slab.t_out);
-                if along >= slab.t_in && along < slab.t_out {
-                    // Tag the wall with its segment and the crossing's direction, to orient below
-                    let t = near.t_c + along / len;
-                    let rising = c.first_rising != (k % 2u == 1u);
-                    inside = inside != (t <= 0.0);
-                    hit_list_insert(&hits, t, hit_tag(PRISM_PART_WALL + 2u * j + select(0u, 1u, rising), HIT_OPEN));
-                }
+    // A vertical ray crosses no wall: it meets the caps where its one (x, z)
+    // is inside, by the parity of the half-line from there towards +x. One
+    // call of the crossing routine serves both (the GPU compiles it once)
+    let vertical = u2 < PRISM_MIN_XZ2;
+    let line = select(u_xz, vec2<f32>(1.0, 0.0), vertical);
+    var in_outline = false;
+    for (var j = 0u; j < count; j += 1u) {
+        let c = prism_crossings(prism_segment(data_offset, degree, j), degree, oc, line);
+        for (var k = 0u; k < c.count; k += 1u) {
+            if vertical {
+                in_outline = in_outline != (c.r[k] > 0.0);
+                continue;
+            }
+            let along = c.r[k] / u2;
+            odd_before_in = odd_before_in != (along < slab.t_in);
+            odd_before_out = odd_before_out != (along < slab.t_out);
+            if along >= slab.t_in && along < slab.t_out {
+                // Tag the wall with its segment and the crossing's direction, to orient below
+                let t = near.t_c + along / len;
+                let rising = c.first_rising != (k % 2u == 1u);
+                inside = inside != (t <= 0.0);
+                hit_list_insert(&hits, t, hit_tag(PRISM_PART_WALL + 2u * j + select(0u, 1u, rising), HIT_OPEN));
             }
         }
+    }
+    if vertical {
+        odd_before_in = in_outline;
+        odd_before_out = in_outline;
     }
     if (flags & FLAG_OPEN) != 0u {
         // An open prism's walls keep their raw normal, which the renderer turns to the ray
