@@ -2440,10 +2440,20 @@ fn intersect_lathe(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, data_offset: u
         if lathe_segment_missed(ray, seg, l_floor, params.w * LATHE_REJECT_PAD) {
             continue;
         }
+        // Split [0, 1] at the critical points of the crossing polynomial (a
+        // steep ray's Q, a flat ray's P), so it is monotone on each piece: one
+        // call of the solver serves both (the GPU compiles it once)
+        var c: array<f32, 7>;
         if ray.steep {
-            lathe_cross_steep(&hits, &behind, ray, seg, degree, i);
+            c = lathe_steep_poly(ray, seg);
         } else {
-            lathe_cross_flat(&hits, &behind, ray, seg, degree, i);
+            c = lathe_flat_poly(ray, seg);
+        }
+        let crit = poly_roots(lathe_derivative(c), 2u * degree - 1u, 0.0, 1.0, LATHE_SPLIT_TOL);
+        if ray.steep {
+            lathe_cross_steep(&hits, &behind, ray, seg, crit, i);
+        } else {
+            lathe_cross_flat(&hits, &behind, ray, seg, degree, crit, i);
         }
     }
     // Tag the kinds: a solid's crossings alternate from the parity of those behind the origin
@@ -2526,16 +2536,9 @@ fn lathe_steep_side(ray: LatheRay, r: f32, y: f32) -> f32 {
     return (x * x + z * z) - r * r;
 }
 
-fn lathe_cross_steep(
-    hits: ptr<function, HitList>,
-    behind: ptr<function, u32>,
-    ray: LatheRay,
-    seg: LatheSegment,
-    degree: u32,
-    part: u32,
-) {
-    // Compute the coefficients of Q(s) = x(s)^2 + z(s)^2 - r(s)^2, with
-    // (x, z) the line's point at the height y(s)
+// The coefficients of a steep ray's Q(s) = x(s)^2 + z(s)^2 - r(s)^2 on the
+// segment, with (x, z) the line's point at the height y(s)
+fn lathe_steep_poly(ray: LatheRay, seg: LatheSegment) -> array<f32, 7> {
     let lc = (seg.y - vec4<f32>(ray.p.y, 0.0, 0.0, 0.0)) / ray.u.y;
     let xc = vec4<f32>(ray.p.x, 0.0, 0.0, 0.0) + ray.u.x * lc;
     let zc = vec4<f32>(ray.p.z, 0.0, 0.0, 0.0) + ray.u.z * lc;
@@ -2546,9 +2549,19 @@ fn lathe_cross_steep(
     for (var i = 0u; i < 7u; i += 1u) {
         q[i] = xx[i] + zz[i] - rr[i];
     }
-    let n = 2u * degree;
-    // Split [0, 1] at the critical points of Q, so it is monotone on each piece
-    let crit = poly_roots(lathe_derivative(q), n - 1u, 0.0, 1.0, LATHE_SPLIT_TOL);
+    return q;
+}
+
+// The crossings of a steep ray with the segment, from the critical points
+// crit of its Q (lathe_steep_poly)
+fn lathe_cross_steep(
+    hits: ptr<function, HitList>,
+    behind: ptr<function, u32>,
+    ray: LatheRay,
+    seg: LatheSegment,
+    crit: PolyRoots,
+    part: u32,
+) {
     // Refine a root on each piece whose ends differ in sign, Q evaluated from
     // the cubics r, x and z rather than from its expanded coefficients (whose
     // terms are of the shape's size where Q is of the size of r^2, near the
@@ -2591,15 +2604,9 @@ fn lathe_branches(ray: LatheRay, r: f32, y: f32, edge: bool) -> vec2<f32> {
     return vec2<f32>(h - w, h + w);
 }
 
-fn lathe_cross_flat(
-    hits: ptr<function, HitList>,
-    behind: ptr<function, u32>,
-    ray: LatheRay,
-    seg: LatheSegment,
-    degree: u32,
-    part: u32,
-) {
-    // Compute the coefficients of P(s) = (y(s) - y0)^2 - k^2 (r(s)^2 - rho_min^2)
+// The coefficients of a flat ray's P(s) = (y(s) - y0)^2 - k^2 (r(s)^2 -
+// rho_min^2) on the segment: the product of its branch functions
+fn lathe_flat_poly(ray: LatheRay, seg: LatheSegment) -> array<f32, 7> {
     let yc = seg.y - vec4<f32>(ray.y0, 0.0, 0.0, 0.0);
     let yy = lathe_product(yc, yc);
     let rr = lathe_product(seg.r, seg.r);
@@ -2609,9 +2616,21 @@ fn lathe_cross_flat(
         p[i] = yy[i] - k2 * rr[i];
     }
     p[0] += k2 * ray.rho_min * ray.rho_min;
-    let n = 2u * degree;
-    // Split [0, 1] at the critical points of P, and where r(s) passes rho_min
-    let crit = poly_roots(lathe_derivative(p), n - 1u, 0.0, 1.0, LATHE_SPLIT_TOL);
+    return p;
+}
+
+// The crossings of a flat ray with the segment of degree degree, from the
+// critical points crit of its P (lathe_flat_poly)
+fn lathe_cross_flat(
+    hits: ptr<function, HitList>,
+    behind: ptr<function, u32>,
+    ray: LatheRay,
+    seg: LatheSegment,
+    degree: u32,
+    crit: PolyRoots,
+    part: u32,
+) {
+    // Split [0, 1] further where r(s) passes rho_min
     let edge_c = array<f32, 7>(seg.r.x - ray.rho_min, seg.r.y, seg.r.z, seg.r.w, 0.0, 0.0, 0.0);
     let edge = poly_roots(edge_c, degree, 0.0, 1.0, LATHE_SPLIT_TOL);
     // Walk the pieces in order, merging the two lists of split points
