@@ -632,6 +632,7 @@ fn normal_f64(s: &Shape, at: (usize, f64), p: DVec3) -> DVec3 {
 }
 
 #[test]
+#[expect(clippy::cast_possible_truncation, reason = "seeded numbers in [-1, 1), rounded to the rays' f32")]
 fn the_scene_path_places_and_shades_it() {
     // A lathe scaled unevenly in the scene: the world normals from the CPU
     // ray batch against the f64 reference's, mapped by the inverse transpose
@@ -639,8 +640,7 @@ fn the_scene_path_places_and_shades_it() {
                points = [[0.4, 0.5], [1.0, 0.2], [1.4, 0.9], [0.9, 1.1], [0.6, 1.5], [0.4, 0.5], [1.0, 0.2], [1.4, 0.9]]\n\
                transform = [{ scale = [1.5, 0.5, 0.8] }, { rotate_x = 30 }, { translate = [0.5, 0, 0] }]\n";
     let scene = glint::scene::Scene::parse(std::path::Path::new("t.toml"), src).unwrap();
-    let options =
-        glint::scene::build::RenderOptions { width: Some(8), height: Some(8), spp: Some(1), max_depth: None };
+    let options = glint::scene::build::RenderOptions { width: Some(8), height: Some(8), spp: Some(1), max_depth: None };
     let (data, _) = glint::scene::build::build(&scene, &options);
     let object = &scene.objects[0];
     let world_from_object = object.world_from_object;
@@ -693,11 +693,7 @@ fn parse_errors_are_located_and_say_what_to_change() {
         ("points = [[0, 0]]", "t.toml:4:10", "a linear lathe needs at least 2 points, not 1"),
         ("spline = \"cubic\"\npoints = [[0, 0], [1, 1], [1, 2]]", "t.toml:5:10", "a cubic lathe needs at least 4"),
         ("spline = \"bezier\"\npoints = [[0, 0], [1, 1], [1, 2], [0, 3], [1, 3]]", "t.toml:5:10", "groups of 4"),
-        (
-            "spline = \"spiral\"\npoints = [[0, 0], [1, 1]]",
-            "t.toml:4:10",
-            "must be one of \"linear\", \"quadratic\"",
-        ),
+        ("spline = \"spiral\"\npoints = [[0, 0], [1, 1]]", "t.toml:4:10", "must be one of \"linear\", \"quadratic\""),
         ("spline = 3\npoints = [[0, 0], [1, 1]]", "t.toml:4:10", "must be one of"),
         ("points = [[0, 0, 0], [1, 1, 1]]", "t.toml:4:10", "`points` must be an array of arrays of 2 numbers"),
         ("points = [[0, 0], [1, nan]]", "t.toml:4:10", "points[1] must be finite"),
@@ -718,4 +714,3 @@ fn parse_errors_are_located_and_say_what_to_change() {
     assert!(object("spline = \"quadratic\"\npoints = [[-1, 0], [0.5, 0.5], [0.5, 1]]").is_ok());
     assert!(object("spline = \"cubic\"\npoints = [[-1, 0], [0.5, 0.5], [0.5, 1], [-1, 2]]").is_ok());
 }
-

@@ -400,7 +400,14 @@ fn lathe_steep_poly(ray: &LatheRay, seg: &LatheSegment) -> [f32; 7] {
 
 /// The crossings of a steep ray with the segment, from the critical points
 /// `crit` of its `Q` ([`lathe_steep_poly`]).
-fn lathe_cross_steep(hits: &mut HitList, behind: &mut u32, ray: &LatheRay, seg: &LatheSegment, crit: &PolyRoots, part: u32) {
+fn lathe_cross_steep(
+    hits: &mut HitList,
+    behind: &mut u32,
+    ray: &LatheRay,
+    seg: &LatheSegment,
+    crit: &PolyRoots,
+    part: u32,
+) {
     // Refine a root on each piece whose ends differ in sign, Q evaluated from
     // the cubics r, x and z rather than from its expanded coefficients (whose
     // terms are of the shape's size where Q is of the size of r^2, near the
