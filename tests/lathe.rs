@@ -305,18 +305,9 @@ impl Tally {
     }
 }
 
-/// The nearest hit on the GPU of each ray it traced (`None` without a
-/// GPU). A CPU adapter (llvmpipe) traces every eighth ray, in a staggered
-/// pattern, to keep the test quick; a real GPU traces them all.
+/// The GPU's nearest hits for the grid (see `common::gpu_grid`).
 fn gpu_nearest(rays: &[Ray], l: &Lathe) -> Option<Vec<Option<Option<f32>>>> {
-    let gpu = common::gpu()?;
-    let stride = if gpu.ctx.info.device_type == wgpu::DeviceType::Cpu { 8 } else { 1 };
-    let traced = |i: usize| (i + i / N) % stride == 0;
-    let batch = common::ray_batch_for(gpu, &l.data);
-    let subset: Vec<Ray> = rays.iter().enumerate().filter(|&(i, _)| traced(i)).map(|(_, r)| *r).collect();
-    let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &l.data, &subset).expect("GPU ray batch");
-    let mut hits = hits.iter().map(|h| (h.prim != NO_PRIMITIVE).then_some(h.t));
-    Some((0..rays.len()).map(|i| if traced(i) { hits.next() } else { None }).collect())
+    common::gpu_grid_t(&l.data, rays, N)
 }
 
 /// Whether the reference hits (ahead of the origin) for the ray and for

@@ -538,20 +538,15 @@ impl Tally {
 /// The GPU's nearest hit of a ray: `(t, tag, unit normal)`.
 type GpuHit = Option<(f32, u32, DVec3)>;
 
-/// The GPU's nearest hit of each ray it traced (`None` without a GPU). A
-/// CPU adapter (llvmpipe) traces every eighth ray, in a staggered pattern,
-/// to keep the test quick; a real GPU traces them all.
+/// The GPU's nearest hits for the grid (see `common::gpu_grid`): `t`, tag
+/// and unit normal.
 fn gpu_nearest(rays: &[(Vec3, Vec3)], built: &Built) -> Option<Vec<Option<GpuHit>>> {
-    let gpu = common::gpu()?;
-    let stride = if gpu.ctx.info.device_type == wgpu::DeviceType::Cpu { 8 } else { 1 };
-    let traced = |i: usize| (i + i / N) % stride == 0;
-    let batch = common::ray_batch_for(gpu, &built.data);
-    let subset: Vec<Ray> =
-        rays.iter().enumerate().filter(|&(i, _)| traced(i)).map(|(_, &(o, d))| Ray::new(o, d)).collect();
-    let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &built.data, &subset).expect("GPU ray batch");
-    let mut hits =
-        hits.iter().map(|h| (h.prim != NO_PRIMITIVE).then(|| (h.t, h.tag, h.n.truncate().as_dvec3().normalize())));
-    Some((0..rays.len()).map(|i| if traced(i) { hits.next() } else { None }).collect())
+    let rays: Vec<Ray> = rays.iter().map(|&(o, d)| Ray::new(o, d)).collect();
+    let hits = common::gpu_grid(&built.data, &rays, N)?;
+    let hit = |h: glint::shared::BatchHitRecord| {
+        (h.prim != NO_PRIMITIVE).then(|| (h.t, h.tag, h.n.truncate().as_dvec3().normalize()))
+    };
+    Some(hits.into_iter().map(|h| h.map(hit)).collect())
 }
 
 /// The tolerance on a crossing's `t` (see `T_TOL`) in units of the size,

@@ -33,7 +33,6 @@ use glint::math::Ray;
 use glint::shapes::sor::def::shape;
 use glint::shapes::sor::intersect_sor;
 use glint::shapes::{tag_kind, tag_part, Shape, HIT_ENTER, HIT_LEAVE, HIT_OPEN, MAX_SHAPE_HITS};
-use glint::shared::NO_PRIMITIVE;
 use glint::testing::{sor_reference, Rng, SorProfile, SorReference};
 use rayon::prelude::*;
 
@@ -287,21 +286,11 @@ fn scene_source(p: Profile) -> String {
     format!("[camera]\n[[object]]\ntype = \"sor\"\npoints = [{}]\nopen = {}\n", points.join(", "), p.open)
 }
 
-/// The nearest hit on the GPU of each ray it traced (`None` without a
-/// GPU). A CPU adapter (llvmpipe) traces every eighth ray, in a staggered
-/// pattern, to keep the test quick; a real GPU traces them all.
+/// The GPU's nearest hits for the grid (see `common::gpu_grid`).
 fn gpu_nearest(rays: &[(Vec3, Vec3)], p: Profile) -> Option<Vec<Option<Option<f32>>>> {
-    let gpu = common::gpu()?;
-    let stride = if gpu.ctx.info.device_type == wgpu::DeviceType::Cpu { 8 } else { 1 };
-    let traced = |i: usize| (i + i / N) % stride == 0;
-    let scene = common::parse(&scene_source(p));
-    let (data, _) = common::build(&scene, 16, 16, 1);
-    let batch = common::ray_batch_for(gpu, &data);
-    let subset: Vec<Ray> =
-        rays.iter().enumerate().filter(|&(i, _)| traced(i)).map(|(_, &(o, d))| Ray::new(o, d)).collect();
-    let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &data, &subset).expect("GPU ray batch");
-    let mut hits = hits.iter().map(|h| (h.prim != NO_PRIMITIVE).then_some(h.t));
-    Some((0..rays.len()).map(|i| if traced(i) { hits.next() } else { None }).collect())
+    let (data, _) = common::build(&common::parse(&scene_source(p)), 16, 16, 1);
+    let rays: Vec<Ray> = rays.iter().map(|&(o, d)| Ray::new(o, d)).collect();
+    common::gpu_grid_t(&data, &rays, N)
 }
 
 /// Whether the f32 list is the reference's: the same crossings (at most

@@ -26,7 +26,6 @@ mod common;
 use glam::{DVec3, DVec4, Vec3};
 use glint::math::Ray;
 use glint::shapes::torus::intersect_torus;
-use glint::shared::NO_PRIMITIVE;
 use glint::testing::{torus_sd, Rng};
 use rayon::prelude::*;
 
@@ -216,23 +215,13 @@ impl Tally {
     }
 }
 
-/// The nearest hit on the GPU of each ray it traced (`None` without a
-/// GPU): the torus alone, placed with the identity, so world and object
-/// space coincide. A CPU adapter (llvmpipe) traces every eighth ray, in a
-/// staggered pattern, to keep the test quick; a real GPU traces them all.
+/// The GPU's nearest hits for the grid (see `common::gpu_grid`).
 fn gpu_nearest(rays: &[(Vec3, Vec3)], big_r: f64, r: f64) -> Option<Vec<Option<Option<f32>>>> {
-    let gpu = common::gpu()?;
-    let stride = if gpu.ctx.info.device_type == wgpu::DeviceType::Cpu { 8 } else { 1 };
-    let traced = |i: usize| (i + i / N) % stride == 0;
     let scene =
         common::parse(&format!("[camera]\n[[object]]\ntype = \"torus\"\nmajor_radius = {big_r}\nminor_radius = {r}\n"));
     let (data, _) = common::build(&scene, 16, 16, 1);
-    let batch = common::ray_batch_for(gpu, &data);
-    let subset: Vec<Ray> =
-        rays.iter().enumerate().filter(|&(i, _)| traced(i)).map(|(_, &(o, d))| Ray::new(o, d)).collect();
-    let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, &data, &subset).expect("GPU ray batch");
-    let mut hits = hits.iter().map(|h| (h.prim != NO_PRIMITIVE).then_some(h.t));
-    Some((0..rays.len()).map(|i| if traced(i) { hits.next() } else { None }).collect())
+    let rays: Vec<Ray> = rays.iter().map(|&(o, d)| Ray::new(o, d)).collect();
+    common::gpu_grid_t(&data, &rays, N)
 }
 
 fn check(view: View, big_r: f64, r: f64) -> Tally {

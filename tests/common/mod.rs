@@ -13,9 +13,10 @@ use glint::gpu::ray_batch::RayBatch;
 use glint::gpu::renderer::GpuRenderer;
 use glint::gpu::shader::ProgramKinds;
 use glint::image::Image;
+use glint::math::Ray;
 use glint::scene::build::{RenderOptions, SceneData};
 use glint::scene::Scene;
-use glint::shared::FrameRecord;
+use glint::shared::{BatchHitRecord, FrameRecord, NO_PRIMITIVE};
 
 /// A device (pipelines are built per set of shape kinds: see
 /// [`renderer_for`] and [`ray_batch_for`]; the program for every kind takes
@@ -103,6 +104,28 @@ pub fn bench_scenes() -> Vec<PathBuf> {
         .collect();
     v.sort();
     v
+}
+
+/// The rays of a dense grid (`row` rays a row) through the GPU's ray-batch
+/// kernel: every ray on a hardware adapter, every 8th on a software one
+/// (staggered from row to row, so every column is sampled); per ray `None`
+/// where it was not traced, else its record. `None` without a GPU.
+pub fn gpu_grid(data: &SceneData, rays: &[Ray], row: usize) -> Option<Vec<Option<BatchHitRecord>>> {
+    let gpu = gpu()?;
+    let stride = if gpu.ctx.info.device_type == wgpu::DeviceType::Cpu { 8 } else { 1 };
+    let traced = |i: usize| (i + i / row) % stride == 0;
+    let batch = ray_batch_for(gpu, data);
+    let subset: Vec<Ray> = rays.iter().enumerate().filter(|&(i, _)| traced(i)).map(|(_, r)| *r).collect();
+    let hits = batch.intersect_rays(&gpu.ctx.device, &gpu.ctx.queue, data, &subset).expect("GPU ray batch");
+    let mut hits = hits.into_iter();
+    Some((0..rays.len()).map(|i| if traced(i) { hits.next() } else { None }).collect())
+}
+
+/// The nearest hits' `t` of [`gpu_grid`]: per ray `None` where it was not
+/// traced, `Some(None)` where it missed.
+pub fn gpu_grid_t(data: &SceneData, rays: &[Ray], row: usize) -> Option<Vec<Option<Option<f32>>>> {
+    let hits = gpu_grid(data, rays, row)?;
+    Some(hits.into_iter().map(|h| h.map(|h| (h.prim != NO_PRIMITIVE).then_some(h.t))).collect())
 }
 
 /// Parses a scene from a string.
