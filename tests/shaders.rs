@@ -22,7 +22,7 @@ fn capabilities() -> naga::valid::Capabilities {
 #[test]
 fn every_shipped_scene_program_validates() {
     let mut failures = Vec::new();
-    for path in shipped_scenes().into_iter().chain(common::bench_scenes()) {
+    for path in shipped_scenes().into_iter().chain(common::bench_scenes()).chain(common::twin_scenes()) {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let started = Instant::now();
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));

@@ -97,7 +97,17 @@ pub fn shipped_scenes() -> Vec<PathBuf> {
 
 /// The benchmark's scenes, `scenes/bench/*.toml`, in name order.
 pub fn bench_scenes() -> Vec<PathBuf> {
-    let mut v: Vec<_> = std::fs::read_dir(scenes_dir().join("bench"))
+    scenes_in("bench")
+}
+
+/// The POV-Ray twins' glint halves, `scenes/pov/*.toml`, in name order.
+pub fn twin_scenes() -> Vec<PathBuf> {
+    scenes_in("pov")
+}
+
+/// The `.toml` files of a folder of `scenes/`, in name order.
+fn scenes_in(folder: &str) -> Vec<PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(scenes_dir().join(folder))
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
