@@ -207,6 +207,37 @@ pub fn round_down(x: f64) -> f32 {
     }
 }
 
+/// The least and greatest values over `[0, h]` of the cubic `c[0] + c[1] s
+/// + c[2] s^2 + c[3] s^3`, in f64 (for the bounds of spline shapes on the
+/// host): at an end or at a root of its derivative `3 c[3] s^2 + 2 c[2] s +
+/// c[1]`, solved in the stable form of [`solve_quadratic`].
+pub fn cubic_range(c: [f64; 4], h: f64) -> (f64, f64) {
+    let at = |s: f64| ((c[3] * s + c[2]) * s + c[1]) * s + c[0];
+    let (mut lo, mut hi) = (at(0.0).min(at(h)), at(0.0).max(at(h)));
+    // The derivative's roots (a linear one when c[3] = 0)
+    let (a, half_b, k) = (c[3], c[2], c[1]);
+    let mut roots = [f64::NAN; 2];
+    if a != 0.0 {
+        let disc = half_b * half_b - 3.0 * a * k;
+        if disc >= 0.0 {
+            let q = -(half_b + half_b.signum() * disc.sqrt());
+            roots[0] = q / (3.0 * a);
+            if q != 0.0 {
+                roots[1] = k / q;
+            }
+        }
+    } else if half_b != 0.0 {
+        roots[0] = -k / (2.0 * half_b);
+    }
+    for s in roots {
+        if s > 0.0 && s < h {
+            lo = lo.min(at(s));
+            hi = hi.max(at(s));
+        }
+    }
+    (lo, hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -500,7 +500,7 @@ fn poly64_eval(c: &[f64], s: f64) -> f64 {
 /// The root in the bracket (`a`, `b`) of `f`, whose signs differ there
 /// ("negative" against "not negative"), by bisection to the last bits of
 /// f64.
-fn bisect64(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+pub(crate) fn bisect64(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     let (mut lo, mut hi) = if f(a) < 0.0 { (a, b) } else { (b, a) };
     for _ in 0..64 {
         let m = 0.5 * (lo + hi);

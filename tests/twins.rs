@@ -59,6 +59,7 @@ const FIXED_TWINS: &[Twins] = &[
             ("next_up", Side::Rust, "rounds the boxes the host builds (BVH nodes, shape bounds)"),
             ("round_up", Side::Rust, "rounds the f64 radii of shape bounds on the host"),
             ("round_down", Side::Rust, "rounds the f64 corners of world bounds on the host"),
+            ("cubic_range", Side::Rust, "bounds the f64 spline cubics of sor and lathe records on the host"),
         ],
     },
     Twins {

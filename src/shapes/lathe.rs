@@ -714,7 +714,7 @@ pub mod def {
 
     use super::{intersect_lathe, lathe_surface, LATHE_BOUND_MARGIN};
     use crate::error::SceneError;
-    use crate::math::{round_down, round_up, Aabb};
+    use crate::math::{cubic_range, round_down, round_up, Aabb};
     use crate::shapes::{data_of, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_LATHE};
 
     /// The registry entry.
@@ -837,32 +837,6 @@ pub mod def {
         (3.0 * c[3] * s + 2.0 * c[2]) * s + c[1]
     }
 
-    /// The least and greatest values of the cubic `c` over `[0, 1]`: at
-    /// the ends or at a root of its derivative.
-    pub fn cubic_range(c: &[f64; 4]) -> (f64, f64) {
-        let (mut lo, mut hi) = (c[0].min(cubic(c, 1.0)), c[0].max(cubic(c, 1.0)));
-        // The roots of 3 c3 s^2 + 2 c2 s + c1
-        let (qa, qb, qc) = (3.0 * c[3], 2.0 * c[2], c[1]);
-        let mut roots = Vec::new();
-        if qa != 0.0 {
-            let disc = qb * qb - 4.0 * qa * qc;
-            if disc >= 0.0 {
-                let q = -0.5 * (qb + qb.signum() * disc.sqrt());
-                roots.push(q / qa);
-                if q != 0.0 {
-                    roots.push(qc / q);
-                }
-            }
-        } else if qb != 0.0 {
-            roots.push(-qc / qb);
-        }
-        for s in roots.into_iter().filter(|s| *s > 0.0 && *s < 1.0) {
-            lo = lo.min(cubic(c, s));
-            hi = hi.max(cubic(c, s));
-        }
-        (lo, hi)
-    }
-
     /// The segments the points make (the count must suit the spline).
     pub fn segments(spline: Spline, points: &[DVec2]) -> Vec<Segment> {
         let n = points.len();
@@ -967,7 +941,7 @@ pub mod def {
         }
         // The extent of the curve, its y range and its radii
         let ranges: Vec<((f64, f64), (f64, f64))> =
-            segments.iter().map(|s| (cubic_range(&s.r), cubic_range(&s.y))).collect();
+            segments.iter().map(|s| (cubic_range(s.r, 1.0), cubic_range(s.y, 1.0))).collect();
         let r_max = ranges.iter().map(|(r, _)| r.1).fold(0.0, f64::max);
         let y_lo = ranges.iter().map(|(_, y)| y.0).fold(f64::INFINITY, f64::min);
         let y_hi = ranges.iter().map(|(_, y)| y.1).fold(f64::NEG_INFINITY, f64::max);
@@ -1008,7 +982,7 @@ pub mod def {
         let f = |c: [f64; 4]| Vec4::new(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32);
         // The bound radius first: the widening of the stored bounds is relative to it
         let (mut r_max, mut h) = (0.0f64, 0.0f64);
-        let ranges: Vec<_> = profile.segments.iter().map(|s| (cubic_range(&s.r), cubic_range(&s.y))).collect();
+        let ranges: Vec<_> = profile.segments.iter().map(|s| (cubic_range(s.r, 1.0), cubic_range(s.y, 1.0))).collect();
         for ((_, r1), (y0, y1)) in ranges.iter().map(|(r, y)| (*r, *y)) {
             r_max = r_max.max(r1);
             h = h.max((y0 - cy).abs()).max((y1 - cy).abs());

@@ -67,8 +67,8 @@
 //! rays at a bulge's silhouette, which shows as speckles; instead every
 //! root is bracketed, as the torus's are, so none can be missed:
 //! 1. the direction is normalised and the origin moved to the ray's
-//!    closest approach to the object origin with the torus's split
-//!    products (see `intersect_torus`), so the parameter `s` and the
+//!    closest approach to the object origin with split products
+//!    (`shapes::ray_near_origin`), so the parameter `s` and the
 //!    values are of the shape's own size even from far away;
 //! 2. the line is clipped to a bounding sphere, to the cylinder of radius
 //!    `R (1 + 1/1024)` (outside which `F > 0` by `R^2 / 512`), to the slab
@@ -125,7 +125,10 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::{cap_slab, hit_tag, HitList, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN, MAX_SHAPE_HITS};
+use super::{
+    cap_slab, hit_tag, ray_near_origin, HitList, NearOrigin, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN,
+    MAX_SHAPE_HITS,
+};
 use crate::math::solve_quadratic;
 
 /// How much larger than the largest radius the bounding cylinders are: on
@@ -157,15 +160,10 @@ pub fn intersect_sor(o: Vec3, d: Vec3, params: Vec4, flags: u32, data: &[Vec4]) 
     }
     let len = len2.sqrt();
     let u = d / len;
-    // Move the origin to the closest approach to the object origin, with
-    // split products whose sum keeps its digits at the shape's scale (see
-    // intersect_torus); an error in t_c only slides the origin along the line
-    let t_c = -o.dot(d) / len2;
-    let t_hi = sor_high_bits(t_c);
-    let t_lo = t_c - t_hi;
-    let d_hi = Vec3::new(sor_high_bits(d.x), sor_high_bits(d.y), sor_high_bits(d.z));
-    let d_lo = d - d_hi;
-    let oc = (o + t_hi * d_hi) + ((t_hi * d_lo + t_lo * d_hi) + t_lo * d_lo);
+    // Move the origin to the closest approach to the object origin, keeping
+    // the digits of the shape's scale (see ray_near_origin); an error in t_c
+    // only slides the origin along the line
+    let NearOrigin { t_c, oc } = ray_near_origin(o, d, len2);
     // Clip the line to the bounding sphere, s in [-h, h]
     let radius = params.w * (1.0 + SOR_BOUND_MARGIN);
     let y_far = params.y.abs().max(params.z.abs());
@@ -295,13 +293,6 @@ pub fn intersect_sor(o: Vec3, d: Vec3, params: Vec4, flags: u32, data: &[Vec4]) 
         j = if up { j + 1 } else { j - 1 };
     }
     hits
-}
-
-/// `x` with the low 12 of its 23 mantissa bits cleared, so that products
-/// of two such numbers are exact (the torus's `torus_high_bits`, which this
-/// shape's WGSL cannot call: the program holds only the scene's kinds).
-fn sor_high_bits(x: f32) -> f32 {
-    f32::from_bits(x.to_bits() & 0xFFFF_F000)
 }
 
 /// The segment whose heights `[y_j, y_(j+1))` hold `y` (the half-open
@@ -474,7 +465,7 @@ pub mod def {
 
     use super::{intersect_sor, sor_surface};
     use crate::error::SceneError;
-    use crate::math::round_up;
+    use crate::math::{cubic_range, round_up};
     use crate::shapes::{data_of, revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_SOR};
 
     /// The registry entry.
@@ -537,44 +528,11 @@ pub mod def {
                 let (v0, v1, s0, s1) = (r0 * r0, r1 * r1, slope(k), slope(k + 1));
                 let secant = (v1 - v0) / h;
                 let cubic = [(s0 + s1 - 2.0 * secant) / (h * h), (3.0 * secant - 2.0 * s0 - s1) / h, s0, v0];
-                let radius = largest(cubic, h).max(0.0).sqrt();
+                let [a, b, c, d] = cubic;
+                let radius = cubic_range([d, c, b, a], h).1.max(0.0).sqrt();
                 Segment { y0, y1, cubic, r2_top: v1, radius }
             })
             .collect()
-    }
-
-    /// The largest value of the cubic `[a, b, c, d]` on `[0, h]`: at an end
-    /// or at a root of its derivative `3 a v^2 + 2 b v + c`.
-    fn largest(cubic: [f64; 4], h: f64) -> f64 {
-        let [a, b, c, d] = cubic;
-        let at = |v: f64| ((a * v + b) * v + c) * v + d;
-        let mut best = at(0.0).max(at(h));
-        // Solve 3 a v^2 + 2 b v + c = 0 (the linear case when a = 0)
-        let roots: Vec<f64> = if a == 0.0 {
-            if b == 0.0 {
-                Vec::new()
-            } else {
-                vec![-c / (2.0 * b)]
-            }
-        } else {
-            let disc = b * b - 3.0 * a * c;
-            if disc < 0.0 {
-                Vec::new()
-            } else {
-                let q = -(b + b.signum() * disc.sqrt());
-                let mut r = vec![q / (3.0 * a)];
-                if q != 0.0 {
-                    r.push(c / q);
-                }
-                r
-            }
-        };
-        for v in roots {
-            if v > 0.0 && v < h {
-                best = best.max(at(v));
-            }
-        }
-        best
     }
 
     /// The surface of revolution through `points` (`[r, y]`, checked as

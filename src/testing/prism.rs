@@ -179,7 +179,7 @@ impl PrismOracle {
         for k in 1..ends.len() {
             let fb = side(ends[k]);
             if (fa < 0.0) != (fb < 0.0) {
-                roots.push(bisect(side, ends[k - 1], ends[k], fa < 0.0));
+                roots.push(super::bisect64(side, ends[k - 1], ends[k]));
             }
             fa = fb;
         }
@@ -456,21 +456,6 @@ impl PrismOracle {
         }
         deepest
     }
-}
-
-/// The root of `f` in `[a, b]` where it changes class (negative at `a`
-/// when `neg_at_a`), by bisection to f64 precision.
-fn bisect(f: &dyn Fn(f64) -> f64, a: f64, b: f64, neg_at_a: bool) -> f64 {
-    let (mut a, mut b) = (a, b);
-    for _ in 0..64 {
-        let m = 0.5 * (a + b);
-        if (f(m) < 0.0) == neg_at_a {
-            a = m;
-        } else {
-            b = m;
-        }
-    }
-    0.5 * (a + b)
 }
 
 /// The minimum of `f` on `[a, b]` by golden-section search (the argument

@@ -2074,15 +2074,12 @@ fn intersect_sor(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32, data
     }
     let len = sqrt(len2);
     let u = d / len;
-    // Move the origin to the closest approach to the object origin, with
-    // split products whose sum keeps its digits at the shape's scale (see
-    // intersect_torus); an error in t_c only slides the origin along the line
-    let t_c = -dot(o, d) / len2;
-    let t_hi = sor_high_bits(vec3<f32>(t_c)).x;
-    let t_lo = t_c - t_hi;
-    let d_hi = sor_high_bits(d);
-    let d_lo = d - d_hi;
-    let oc = (o + t_hi * d_hi) + ((t_hi * d_lo + t_lo * d_hi) + t_lo * d_lo);
+    // Move the origin to the closest approach to the object origin, keeping
+    // the digits of the shape's scale (see ray_near_origin); an error in t_c
+    // only slides the origin along the line
+    let near = ray_near_origin(o, d, len2);
+    let t_c = near.t_c;
+    let oc = near.oc;
     // Clip the line to the bounding sphere, s in [-h, h]
     let radius = params.w * (1.0 + SOR_BOUND_MARGIN);
     let y_far = max(abs(params.y), abs(params.z));
@@ -2212,12 +2209,6 @@ fn intersect_sor(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32, data
         j = select(j - 1u, j + 1u, up);
     }
     return hits;
-}
-
-// x with the low 12 of its 23 mantissa bits cleared, so products of two such
-// numbers are exact (the torus's helper: the program holds only the scene's kinds)
-fn sor_high_bits(x: vec3<f32>) -> vec3<f32> {
-    return bitcast<vec3<f32>>(bitcast<vec3<u32>>(x) & vec3<u32>(0xFFFFF000u));
 }
 
 // The segment whose heights [y_j, y_(j+1)) hold y (the half-open rule), by
