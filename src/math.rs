@@ -207,10 +207,10 @@ pub fn round_down(x: f64) -> f32 {
     }
 }
 
-/// The least and greatest values over `[0, h]` of the cubic `c[0] + c[1] s
-/// + c[2] s^2 + c[3] s^3`, in f64 (for the bounds of spline shapes on the
-/// host): at an end or at a root of its derivative `3 c[3] s^2 + 2 c[2] s +
-/// c[1]`, solved in the stable form of [`solve_quadratic`].
+/// The least and greatest values over `[0, h]` of the cubic with the
+/// coefficients `c` (increasing powers), in f64, for the bounds of spline
+/// shapes on the host: at an end or at a root of its derivative, solved in
+/// the stable form of [`solve_quadratic`].
 pub fn cubic_range(c: [f64; 4], h: f64) -> (f64, f64) {
     let at = |s: f64| ((c[3] * s + c[2]) * s + c[1]) * s + c[0];
     let (mut lo, mut hi) = (at(0.0).min(at(h)), at(0.0).max(at(h)));
