@@ -140,27 +140,8 @@ fn csg_first_boundary(list: u32) -> Hit {
     return Hit(T_FAR, NO_PRIMITIVE, 0u);
 }
 
-// Runs the postfix program of CSG root `root` (see src/csg.rs, `program`)
-// on the stack of interval lists; csg_leaf_hits is generated per scene
-fn intersect_csg(root: u32, ray: Ray) -> Hit {
-    let base = primitives[root].data_offset;
-    let n = u32(shape_data[base].x);
-    var sp = 0u;
-    for (var k = 0u; k < n; k++) {
-        let ins = shape_data[base + 1u + k];
-        let op = u32(ins.x);
-        if op == CSG_LEAF {
-            // Push the leaf's intervals
-            let leaf = u32(ins.y);
-            if sp < CSG_MAX_STACK {
-                leaf_intervals(sp, csg_leaf_hits(leaf, ray), leaf);
-                sp += 1u;
-            }
-        } else if sp >= 2u {
-            // Combine the two lists on top
-            csg_combine(sp - 2u, sp - 1u, op);
-            sp -= 1u;
-        }
-    }
-    return csg_first_boundary(0u);
-}
+// The postfix program of a CSG root (see src/csg.rs, `program`) runs inside
+// the generated scene_hit (src/gpu/shader.rs, scene_hit_csg_*.wgsl), whose
+// one call of leaf_hits tests top-level primitives and CSG leaves alike: a
+// driver that inlines every call (lavapipe) then compiles each kind's
+// intersection code once, not again for the leaves.

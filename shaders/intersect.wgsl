@@ -15,11 +15,12 @@ struct Surface {
 }
 
 // scene_hit (with closest_hit and any_hit over it) is generated per scene by
-// src/gpu/shader.rs: per shape kind present, one loop over the kind's
-// primitives in the order of its BVH walk, then its unbounded ones, so each
-// test runs only its own shape's code (lavapipe runs every branch of a
-// dispatch under a mask) and calls it from one place (lavapipe inlines
-// every call).
+// src/gpu/shader.rs: one loop visits the kinds present in the order of their
+// tags, each kind's primitives in the order of its BVH walk, then its
+// unbounded ones, and runs each CSG tree it meets, so every primitive and
+// every CSG leaf is tested at one call of the generated leaf_hits (lavapipe
+// inlines every call, and would otherwise compile a kind's code once per
+// call site).
 
 // intersect_mesh, the walk of a mesh instance's BVH, is generated with the
 // same walk as the per-kind ones (src/gpu/shader.rs, bvh_walk).

@@ -94,11 +94,11 @@ const FIXED_TWINS: &[Twins] = &[
         one_sided: &[
             ("registered", Side::Rust, "finds a kind's registry entry; WGSL dispatches on the kind tags inline"),
             ("data_of", Side::Rust, "slices the shape data; WGSL indexes the shape_data binding at data_offset"),
-            ("intersect_primitive", Side::Rust, "WGSL inlines it in the generated hit_kind_* and csg_leaf_hits"),
+            ("intersect_primitive", Side::Rust, "WGSL inlines it in the generated leaf_hits"),
             (
                 "intersect_shape",
                 Side::Rust,
-                "WGSL dispatches on the kind inline, in the generated hit_kind_* and csg_leaf_hits",
+                "WGSL dispatches on the kind inline, in the generated leaf_hits",
             ),
             ("shape_surface", Side::Generated, "dispatches on the kinds a scene holds"),
             ("shading_normal", Side::Generated, "dispatches on the kinds a scene holds"),
@@ -116,7 +116,11 @@ const FIXED_TWINS: &[Twins] = &[
         wgsl: "intersect.wgsl",
         state: &[SCENE],
         one_sided: &[
-            ("hit_primitive", Side::Rust, "WGSL generates one hit_kind_<kind> per kind a scene holds instead"),
+            (
+                "hit_primitive",
+                Side::Rust,
+                "the generated scene_hit sorts each primitive inline: a CSG tree to run, a mesh to walk, a leaf_hits test",
+            ),
             ("scene_hit", Side::Generated, "walks and loops over the kinds a scene holds"),
             ("closest_hit", Side::Generated, "over scene_hit, generated with it"),
             ("any_hit", Side::Generated, "over scene_hit, generated with it"),
@@ -131,7 +135,14 @@ const FIXED_TWINS: &[Twins] = &[
             ("shape_data", "the shape_data binding"),
             ("s", "WGSL's private csg stack"),
         ],
-        one_sided: &[("leaf_interval_bound", Side::Rust, "a bound for scene validation on the host")],
+        one_sided: &[
+            (
+                "intersect_csg",
+                Side::Rust,
+                "the generated scene_hit runs a tree's program in its own loop, whose one leaf_hits call serves leaves too",
+            ),
+            ("leaf_interval_bound", Side::Rust, "a bound for scene validation on the host"),
+        ],
     },
     Twins { rust: "src/cpu/shade.rs", wgsl: "shade.wgsl", state: &[SCENE], one_sided: &[] },
     Twins {

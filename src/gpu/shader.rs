@@ -155,11 +155,16 @@ fn simple_kinds() -> impl Iterator<Item = SimpleKind> {
 }
 
 /// The kinds whose primitives hold others, in the order of their tags:
-/// each with the WGSL call that tests one of its primitives (`i`, `ray` and
-/// `closest` in scope). Twin of the compound cases of
+/// each with what `scene_hit` does with one of its top-level primitives
+/// `i`: a CSG root starts the evaluation of its tree (whose leaves the
+/// loop then tests), a mesh instance walks its mesh (`ray`, `best` and
+/// `any` in scope). Twin of the compound cases of
 /// `cpu::intersect::hit_primitive`.
-const COMPOUND_HITS: &[(u32, &str)] =
-    &[(SHAPE_CSG, "intersect_csg(i, ray)"), (SHAPE_MESH, "intersect_mesh(i, ray, closest, any)")];
+const COMPOUND_HITS: &[(u32, &str, Template)] =
+    &[(SHAPE_CSG, "SHAPE_CSG", CSG_START), (SHAPE_MESH, "SHAPE_MESH", MESH_HIT)];
+
+// scene_hit keeps the kinds still to visit as the bits of a u32
+const _: () = assert!(KIND_SLOTS <= 32, "scene_hit's mask of kinds has 32 bits");
 
 /// The WGSL surface call of a mesh instance, in `shape_surface`.
 const MESH_SURFACE: &str = "mesh_surface(p, part, data_offset)";
@@ -232,17 +237,19 @@ macro_rules! template {
     };
 }
 
-const HIT_KIND: Template = template!("hit_kind.wgsl");
-const HIT_KIND_COMPOUND: Template = template!("hit_kind_compound.wgsl");
 const INTERSECT_MESH: Template = template!("intersect_mesh.wgsl");
 const INTERSECT_MESH_LEAF: Template = template!("intersect_mesh_leaf.wgsl");
 const CLOSEST_HIT: Template = template!("closest_hit.wgsl");
 const ANY_HIT: Template = template!("any_hit.wgsl");
 const SCENE_HIT: Template = template!("scene_hit.wgsl");
-const KIND_LOOP: Template = template!("kind_loop.wgsl");
+const SCENE_HIT_CSG_STATE: Template = template!("scene_hit_csg_state.wgsl");
+const SCENE_HIT_CSG_RESUME: Template = template!("scene_hit_csg_resume.wgsl");
+const SCENE_HIT_CSG_LEAF: Template = template!("scene_hit_csg_leaf.wgsl");
+const CSG_START: Template = template!("scene_hit_csg_start.wgsl");
+const COMPOUND_BRANCH: Template = template!("compound_branch.wgsl");
+const MESH_HIT: Template = template!("scene_hit_mesh.wgsl");
 const BVH_STEP: Template = template!("bvh_step.wgsl");
-const CSG_LEAF_HITS: Template = template!("csg_leaf_hits.wgsl");
-const CSG_LEAF_HITS_NONE: Template = template!("csg_leaf_hits_none.wgsl");
+const LEAF_HITS: Template = template!("leaf_hits.wgsl");
 const KIND_BRANCH: Template = template!("kind_branch.wgsl");
 const SHAPE_SURFACE: Template = template!("shape_surface.wgsl");
 const SHADING_NORMAL: Template = template!("shading_normal.wgsl");
@@ -253,17 +260,19 @@ const BVH_WALK: Template = template!("bvh_walk.wgsl");
 /// one of them.
 #[cfg(test)]
 const TEMPLATES: &[Template] = &[
-    HIT_KIND,
-    HIT_KIND_COMPOUND,
     INTERSECT_MESH,
     INTERSECT_MESH_LEAF,
     CLOSEST_HIT,
     ANY_HIT,
     SCENE_HIT,
-    KIND_LOOP,
+    SCENE_HIT_CSG_STATE,
+    SCENE_HIT_CSG_RESUME,
+    SCENE_HIT_CSG_LEAF,
+    CSG_START,
+    COMPOUND_BRANCH,
+    MESH_HIT,
     BVH_STEP,
-    CSG_LEAF_HITS,
-    CSG_LEAF_HITS_NONE,
+    LEAF_HITS,
     KIND_BRANCH,
     SHAPE_SURFACE,
     SHADING_NORMAL,
@@ -329,24 +338,22 @@ fn fill(template: Template, values: &[(&str, &str)]) -> String {
 }
 
 /// The generated code that depends on the shape kinds, for the kinds in
-/// `kinds` only: `scene_hit` (with `closest_hit` and `any_hit` over it)
-/// with, per top-level kind, one loop over its primitives in the order of
-/// the walk of its BVH (only for the kinds walked, those that have one), then
-/// its other primitives (twins of `cpu::intersect`, which visits the
-/// primitives in the same order), each kind's intersection called at one
-/// place, the mesh walk, and the dispatch of
+/// `kinds` only: `scene_hit` (with `closest_hit` and `any_hit` over it),
+/// one loop that visits the top-level kinds in the order of their tags,
+/// each kind's primitives in the order of the walk of its BVH (for the
+/// kinds walked, those that have one), then its other primitives (twins of
+/// `cpu::intersect`, which visits the primitives in the same order), and
+/// runs each CSG tree it meets; one call of `leaf_hits` in that loop tests
+/// top-level primitives and CSG leaves alike, so each kind's intersection
+/// code is in the program once. Then the mesh walk, and the dispatch of
 /// `shape_surface` and `shading_normal`. A kind the scene lacks is left out
-/// altogether (its functions stay, unused): drivers that run every branch
-/// under a mask, lavapipe among them, would otherwise run each shape's code
-/// for every primitive tested, and even a walk that never runs costs
-/// lavapipe a third of the showcase's tracing time. Each function comes
-/// from its template in `shaders/templates/`.
+/// altogether (its functions stay, unused): lavapipe compiles every copy of
+/// a kind's code, called or not, and even a walk that never runs costs it
+/// a third of the showcase's tracing time. Each function comes from its
+/// template in `shaders/templates/`.
 pub fn dispatch(kinds: &ProgramKinds) -> String {
-    let walked = &kinds.walked;
     let has = |k: u32| kinds.top.contains(&k) || kinds.leaves.contains(&k);
     let at_top = |k: u32| kinds.top.contains(&k);
-    let simple: Vec<SimpleKind> = simple_kinds().filter(|k| at_top(k.tag)).collect();
-    let compound: Vec<(u32, &str)> = COMPOUND_HITS.iter().copied().filter(|k| at_top(k.0)).collect();
     // A dispatch on `kind` over the simple kinds that `wanted` keeps, each
     // branch returning `call` of its kind, chained by `else`
     let branches = |wanted: &dyn Fn(u32) -> bool, call: fn(&SimpleKind) -> &'static str| {
@@ -356,52 +363,44 @@ pub fn dispatch(kinds: &ProgramKinds) -> String {
     };
     let mut functions = Vec::new();
 
-    // Each kind's test of one top-level primitive, as a Hit
-    for k in &simple {
-        functions.push(fill(HIT_KIND, &[("kind", &k.tag.to_string()), ("intersect_call", k.intersect)]));
-    }
-    for &(tag, hit_call) in &compound {
-        functions.push(fill(HIT_KIND_COMPOUND, &[("kind", &tag.to_string()), ("hit_call", hit_call)]));
-    }
+    // The hit list of one primitive of a simple kind, top-level or a leaf
+    functions.push(fill(LEAF_HITS, &[("branches", &branches(&has, |k| k.intersect))]));
     if has(SHAPE_MESH) {
         let walk = bvh_walk(0, "root", "best.t", &fill(INTERSECT_MESH_LEAF, &[]));
         functions.push(fill(INTERSECT_MESH, &[("walk", &walk)]));
     }
 
-    // Per kind, in the order of the kind tags (the CPU's order): the walk of
-    // its BVH, then its unbounded primitives
-    let tested: Vec<u32> = simple.iter().map(|k| k.tag).chain(compound.iter().map(|k| k.0)).collect();
-    let at = |field: &str, k: u32| format!("scene.{field}[{}].{}", k / 4, ["x", "y", "z", "w"][(k % 4) as usize]);
-    let kind_loop = |k: u32| {
-        let end =
-            if (k as usize) + 1 < KIND_SLOTS { at("kind_start", k + 1) } else { "scene.num_primitives".to_owned() };
-        // A kind the program walks for no scene gets no walk at all
-        let walking = if walked.contains(&k) { "bounded > start" } else { "false" };
-        let step = if walked.contains(&k) { fill(BVH_STEP, &[]) } else { String::new() };
-        fill(
-            KIND_LOOP,
-            &[
-                ("kind", &k.to_string()),
-                ("start", &at("kind_start", k)),
-                ("bounded", &at("kind_bounded", k)),
-                ("end", &end),
-                ("root", &at("kind_bvh", k)),
-                ("walking", walking),
-                ("step", &step),
-            ],
-        )
+    // The one loop over the top-level kinds, in the order of their tags (the
+    // CPU's order): a bit per kind
+    let mask: u32 = kinds.top.iter().map(|&k| 1u32 << k).fold(0, |m, b| m | b);
+    let walks = kinds.walked.iter().any(|&k| at_top(k));
+    let csg = at_top(SHAPE_CSG);
+    let compound: Vec<String> = COMPOUND_HITS
+        .iter()
+        .filter(|k| at_top(k.0))
+        .map(|&(_, name, body)| fill(COMPOUND_BRANCH, &[("kind", name), ("body", &fill(body, &[]))]))
+        .map(|b| b.trim_end_matches('\n').to_owned())
+        .collect();
+    let select = if compound.is_empty() {
+        "test = i;".to_owned()
+    } else {
+        format!("{} else {{\n    test = i;\n}}", compound.join(" else "))
     };
-    let kind_loops: String = tested.iter().map(|&k| kind_loop(k)).collect();
-    functions.push(fill(SCENE_HIT, &[("kind_loops", &kind_loops)]));
+    let part = |t: Template| if csg { fill(t, &[]) } else { String::new() };
+    functions.push(fill(
+        SCENE_HIT,
+        &[
+            ("kinds", &format!("{mask:#x}u")),
+            ("walking", if walks { "bounded > start" } else { "false" }),
+            ("step", &if walks { fill(BVH_STEP, &[]) } else { String::new() }),
+            ("csg_state", &part(SCENE_HIT_CSG_STATE)),
+            ("csg_resume", &part(SCENE_HIT_CSG_RESUME)),
+            ("csg_leaf", &part(SCENE_HIT_CSG_LEAF)),
+            ("select", &select),
+        ],
+    ));
     functions.push(fill(CLOSEST_HIT, &[]));
     functions.push(fill(ANY_HIT, &[]));
-
-    // The leaves of CSG trees, dispatched on their kind
-    functions.push(if has(SHAPE_CSG) {
-        fill(CSG_LEAF_HITS, &[("branches", &branches(&|k| kinds.leaves.contains(&k), |k| k.intersect))])
-    } else {
-        fill(CSG_LEAF_HITS_NONE, &[])
-    });
 
     // The surface record and shading normal of the hit that is shaded
     let mesh_branch = if has(SHAPE_MESH) {
