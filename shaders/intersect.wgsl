@@ -12,6 +12,7 @@ struct Surface {
     p_mag: vec3<f32>,
     n: vec3<f32>,
     ns: vec3<f32>,
+    p_object: vec3<f32>,
 }
 
 // scene_hit (with closest_hit and any_hit over it) is generated per scene by
@@ -53,5 +54,5 @@ fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
         n = -n;
         ns = -ns;
     }
-    return Surface(p, p_mag, n, ns);
+    return Surface(p, p_mag, n, ns, p_object);
 }

@@ -22,7 +22,7 @@ struct Material {
     reflection: f32,
     transparency: f32,
     ior: f32,
-    _pad: f32,
+    pattern: u32,
 }
 
 struct Light {
@@ -96,3 +96,5 @@ struct RayCounters {
 @group(0) @binding(10) var<storage, read> mesh_vertices: array<vec4<f32>>;
 // Mesh triangles: three absolute vertex indices and a material index
 @group(0) @binding(11) var<storage, read> mesh_triangles: array<vec4<u32>>;
+// Materials' colour patterns, PATTERN_WORDS vec4s each (see texture.wgsl)
+@group(0) @binding(13) var<storage, read> texture_data: array<vec4<f32>>;

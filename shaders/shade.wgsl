@@ -14,9 +14,19 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
     return LightSample(lights[light].vector.xyz, T_FAR);
 }
 
+// The colour of material `material` at object-space point p_object: its
+// pattern's there, or its constant colour.
+fn surface_color(material: u32, p_object: vec3<f32>) -> vec3<f32> {
+    let mat = materials[material];
+    if mat.pattern == NO_PATTERN {
+        return mat.color.xyz;
+    }
+    return pattern_color(mat.pattern, p_object);
+}
+
 // A surface being shaded while the shadow rays of its lights are traced:
 // where it is, its normals facing the ray that found it, that ray's
-// direction, its material, the weight and depth of that ray, the light
+// direction, its material and its colour there, the weight and depth of that ray, the light
 // whose shadow ray is next with the unit direction to it, and the lights'
 // terms summed so far.
 struct Shading {
@@ -27,6 +37,7 @@ struct Shading {
     direction: vec3<f32>,
     entering: bool,
     material: u32,
+    color: vec3<f32>,
     weight: vec3<f32>,
     depth: u32,
     light: u32,
@@ -74,7 +85,7 @@ fn shade_light(sh: ptr<function, Shading>) {
 // (1 - kt) (ka c ambient + sum kd c I N.L) + sum ks I (R.V)^n.
 fn shade_finish(sh: Shading) -> vec3<f32> {
     let mat = materials[sh.material];
-    let color = mat.color.xyz;
+    let color = sh.color;
     let ambient = mat.ambient * color * scene.ambient_light.xyz;
     return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum;
 }

@@ -128,6 +128,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         let entering = dot(surf.n, ray.direction) < 0.0;
         let n = select(-surf.n, surf.n, entering);
         let ns = select(surf.ns, -surf.ns, dot(surf.ns, n) < 0.0);
+        let material = hit_material(hit.prim, hit.tag);
         sh = Shading(
             surf.p,
             surf.p_mag,
@@ -135,7 +136,8 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             ns,
             ray.direction,
             entering,
-            hit_material(hit.prim, hit.tag),
+            material,
+            surface_color(material, surf.p_object),
             sh.weight,
             sh.depth,
             0u,

@@ -25,6 +25,7 @@ pub mod shapes;
 pub mod shared;
 #[doc(hidden)]
 pub mod testing;
+pub mod texture;
 pub mod viewer;
 
 pub use error::Error;

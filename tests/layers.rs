@@ -33,6 +33,8 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     ("image",    &["error"], &[]),
     // The records both renderers read
     ("shared",   &["math"], &[]),
+    // Colour patterns over the records' vocabulary
+    ("texture",  &["shared", "math"], &["testing"]),
     // One file per primitive, each parsing its own scene keys (with
     // located errors); their tests draw seeded rays
     ("shapes",   &["shared", "math", "error"], &["sampling", "testing"]),
@@ -42,10 +44,10 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     // Mesh importers and generators
     ("mesh",     &["shared", "math", "error"], &["testing"]),
     // The scene: format, validation, build
-    ("scene",    &["shared", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling"], &[]),
+    ("scene",    &["shared", "texture", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling"], &[]),
     // The two renderers, which never import each other
-    ("cpu",      &["scene", "shared", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling", "image"], &[]),
-    ("gpu",      &["scene", "shared", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling", "image", "testing"], &[]),
+    ("cpu",      &["scene", "shared", "texture", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling", "image"], &[]),
+    ("gpu",      &["scene", "shared", "texture", "shapes", "bvh", "csg", "mesh", "math", "error", "sampling", "image", "testing"], &[]),
     // Image comparison
     ("compare",  &["image"], &[]),
     // The top: the viewer, the benchmark, the binary and the crate root

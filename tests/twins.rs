@@ -144,6 +144,15 @@ const FIXED_TWINS: &[Twins] = &[
             ("leaf_interval_bound", Side::Rust, "a bound for scene validation on the host"),
         ],
     },
+    Twins {
+        rust: "src/texture.rs",
+        wgsl: "texture.wgsl",
+        state: &[("data", "the texture_data binding")],
+        one_sided: &[
+            ("encode", Side::Rust, "writes a pattern's record on the host"),
+            ("lattice", Side::Rust, "a saturating f32 -> i32 cast; WGSL converts with vec3<i32>"),
+        ],
+    },
     Twins { rust: "src/cpu/shade.rs", wgsl: "shade.wgsl", state: &[SCENE], one_sided: &[] },
     Twins {
         rust: "src/cpu/trace.rs",

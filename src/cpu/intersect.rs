@@ -35,6 +35,9 @@ pub struct Surface {
     /// Unit world-space shading normal, on the same side as `n` (it differs
     /// from `n` only where a shape interpolates normals).
     pub ns: Vec3,
+    /// The hit point in the primitive's object space, where colour
+    /// patterns are evaluated.
+    pub p_object: Vec3,
 }
 
 /// The nearest hit of top-level primitive `i` along `ray`, or a hit at
@@ -169,5 +172,5 @@ pub fn surface_at(data: &SceneData, prim: &PrimitiveRecord, ray: &Ray, t: f32, t
         n = -n;
         ns = -ns;
     }
-    Surface { p, p_mag, n, ns }
+    Surface { p, p_mag, n, ns, p_object }
 }

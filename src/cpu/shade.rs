@@ -7,6 +7,7 @@ use glam::Vec3;
 use crate::math::T_FAR;
 use crate::scene::build::SceneData;
 use crate::shared::{LightRecord, LIGHT_POINT};
+use crate::texture::{pattern_color, NO_PATTERN};
 
 /// Unit direction from `p` towards the light, and the distance to it
 /// (`T_FAR` for a directional light).
@@ -19,9 +20,19 @@ pub fn light_direction(light: &LightRecord, p: Vec3) -> (Vec3, f32) {
     (light.vector.truncate(), T_FAR)
 }
 
+/// The colour of material `material` at object-space point `p_object`:
+/// its pattern's there, or its constant colour.
+pub fn surface_color(data: &SceneData, material: u32, p_object: Vec3) -> Vec3 {
+    let mat = &data.materials[material as usize];
+    if mat.pattern == NO_PATTERN {
+        return mat.color.truncate();
+    }
+    pattern_color(&data.texture_data, mat.pattern, p_object)
+}
+
 /// A surface being shaded while the shadow rays of its lights are traced:
 /// where it is, its normals facing the ray that found it, that ray's
-/// direction, its material, the weight and depth of that ray, the light
+/// direction, its material and its colour there, the weight and depth of that ray, the light
 /// whose shadow ray is next with the unit direction to it, and the lights'
 /// terms summed so far.
 #[derive(Debug, Clone, Copy, Default)]
@@ -40,6 +51,8 @@ pub struct Shading {
     pub entering: bool,
     /// Index of the surface's material.
     pub material: u32,
+    /// The material's colour at the surface point.
+    pub color: Vec3,
     /// Weight of the ray that found the surface.
     pub weight: Vec3,
     /// Depth of that ray (the primary ray is 1).
@@ -88,7 +101,7 @@ pub fn shade_light(data: &SceneData, sh: &mut Shading) {
 /// over the lights whose shadow ray reached them.
 pub fn shade_finish(data: &SceneData, sh: &Shading) -> Vec3 {
     let mat = &data.materials[sh.material as usize];
-    let color = mat.color.truncate();
+    let color = sh.color;
     let ambient = mat.ambient * color * data.scene.ambient_light.truncate();
     (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum
 }

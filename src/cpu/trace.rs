@@ -5,7 +5,7 @@ use glam::Vec3;
 
 use super::camera::camera_ray;
 use super::intersect::{hit_material, scene_hit, surface_at};
-use super::shade::{next_light, shade_finish, shade_light, Shading};
+use super::shade::{next_light, shade_finish, shade_light, surface_color, Shading};
 use crate::math::{max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
 use crate::sampling::sample_offset;
 use crate::scene::build::SceneData;
@@ -142,6 +142,7 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
         let entering = surf.n.dot(ray.direction) < 0.0;
         let n = if entering { surf.n } else { -surf.n };
         let ns = if surf.ns.dot(n) < 0.0 { -surf.ns } else { surf.ns };
+        let material = hit_material(data, prim, hit.tag);
         sh = Shading {
             p: surf.p,
             p_mag: surf.p_mag,
@@ -149,7 +150,8 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
             ns,
             direction: ray.direction,
             entering,
-            material: hit_material(data, prim, hit.tag),
+            material,
+            color: surface_color(data, material, surf.p_object),
             weight: sh.weight,
             depth: sh.depth,
             light: 0,

@@ -124,6 +124,7 @@ impl GpuRenderer {
             bvh_nodes: Vec::new(),
             mesh_vertices: Vec::new(),
             mesh_triangles: Vec::new(),
+            texture_data: Vec::new(),
             scene: SceneRecord::zeroed(),
         };
         let buffers = renderer.upload(device, &empty, 16)?;
@@ -144,6 +145,7 @@ impl GpuRenderer {
             ("BVH node", std::mem::size_of_val(data.bvh_nodes.as_slice()) as u64),
             ("mesh vertex", std::mem::size_of_val(data.mesh_vertices.as_slice()) as u64),
             ("mesh triangle", std::mem::size_of_val(data.mesh_triangles.as_slice()) as u64),
+            ("texture", std::mem::size_of_val(data.texture_data.as_slice()) as u64),
             ("tile", tile_bytes),
         ];
         for (what, size) in sizes {
@@ -176,6 +178,7 @@ impl GpuRenderer {
         let bvh_nodes = storage("BVH nodes", bytemuck::cast_slice(&data.bvh_nodes), 32);
         let mesh_vertices = storage("mesh vertices", bytemuck::cast_slice(&data.mesh_vertices), 16);
         let mesh_triangles = storage("mesh triangles", bytemuck::cast_slice(&data.mesh_triangles), 16);
+        let texture_data = storage("texture data", bytemuck::cast_slice(&data.texture_data), 16);
         let scene = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scene"),
             contents: bytemuck::bytes_of(&data.scene),
@@ -213,6 +216,7 @@ impl GpuRenderer {
             ("bvh_nodes", bvh_nodes),
             ("mesh_vertices", mesh_vertices),
             ("mesh_triangles", mesh_triangles),
+            ("texture_data", texture_data),
         ];
         let bind_group = self.bind(device, &scene_buffers, &tile_pixels)?;
         Ok(SceneBuffers { scene: scene_buffers, tile_pixels, tile_readback, counters_readback, bind_group })

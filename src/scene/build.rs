@@ -5,18 +5,19 @@
 //! CPU reference path reads the very same records that are uploaded to the
 //! GPU, so the two consume identical data.
 
-use glam::{Mat4, UVec4, Vec4};
+use glam::{DMat4, Mat4, UVec4, Vec4};
 
 use super::transform::normal_from_object;
-use super::{Camera, CsgNode, Light, Object, Scene};
+use super::{Camera, CsgNode, Light, Material, Object, Scene};
 use crate::bvh::bounds::{object_bounds, world_bounds};
 use crate::bvh::{Aabb, Bvh, BvhNode};
 use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
-    kind_range, FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord, SceneRecord, KIND_SLOTS, LIGHT_DIRECTIONAL,
-    LIGHT_POINT,
+    kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
+    LIGHT_DIRECTIONAL, LIGHT_POINT,
 };
+use crate::texture::{encode, NO_PATTERN};
 
 /// Kinds with fewer bounded primitives than this get no BVH (CSG trees
 /// excepted): their primitives are all tested in the plain loop (on
@@ -47,7 +48,7 @@ fn index(n: usize) -> u32 {
 }
 
 /// The GPU record of a placed primitive, appending its shape data.
-fn primitive(o: &Object, shape_data: &mut Vec<Vec4>) -> PrimitiveRecord {
+fn primitive(o: &Object, shape_data: &mut Vec<Vec4>, materials: &mut MaterialTable) -> PrimitiveRecord {
     let object_from_world = o.world_from_object.inverse();
     let n = normal_from_object(&object_from_world).as_mat3();
     let data_offset = index(shape_data.len());
@@ -57,10 +58,65 @@ fn primitive(o: &Object, shape_data: &mut Vec<Vec4>) -> PrimitiveRecord {
         world_from_object: o.world_from_object.as_mat4(),
         normal_from_object: [n.x_axis.extend(0.0), n.y_axis.extend(0.0), n.z_axis.extend(0.0)],
         kind: o.shape.kind,
-        material: o.material,
+        material: materials.for_object(o),
         flags: o.shape.flags,
         data_offset,
         params: o.shape.params,
+    }
+}
+
+/// The material records, and the colour patterns they point at in
+/// `texture_data`. Each scene material has its record, a pattern placed in
+/// model space as it is; a primitive placed in its model space by more than
+/// the identity, whose material has a pattern, gets a copy of that record
+/// whose pattern is placed by that primitive's `model_from_object` (see
+/// `texture`).
+struct MaterialTable {
+    records: Vec<MaterialRecord>,
+    texture_data: Vec<Vec4>,
+    patterns: Vec<Option<Pattern>>,
+}
+
+impl MaterialTable {
+    fn new(materials: &[Material]) -> Self {
+        let mut table = MaterialTable { records: Vec::new(), texture_data: Vec::new(), patterns: Vec::new() };
+        for m in materials {
+            let pattern = m.pattern.map_or(NO_PATTERN, |p| table.pattern(&p, DMat4::IDENTITY));
+            table.records.push(MaterialRecord {
+                color: m.color.extend(0.0),
+                ambient: m.ambient,
+                diffuse: m.diffuse,
+                specular: m.specular,
+                shininess: m.shininess,
+                reflection: m.reflection,
+                transparency: m.transparency,
+                ior: m.ior,
+                pattern,
+            });
+            table.patterns.push(m.pattern);
+        }
+        table
+    }
+
+    /// Appends a pattern's record for a primitive placed by
+    /// `model_from_object`, returning its offset.
+    fn pattern(&mut self, p: &Pattern, model_from_object: DMat4) -> u32 {
+        let offset = index(self.texture_data.len());
+        self.texture_data.extend(encode(p, model_from_object));
+        offset
+    }
+
+    /// The material record index for primitive `o`.
+    fn for_object(&mut self, o: &Object) -> u32 {
+        match self.patterns[o.material as usize] {
+            Some(p) if o.model_from_object != DMat4::IDENTITY => {
+                let mut record = self.records[o.material as usize];
+                record.pattern = self.pattern(&p, o.model_from_object);
+                self.records.push(record);
+                index(self.records.len() - 1)
+            }
+            _ => o.material,
+        }
     }
 }
 
@@ -177,6 +233,9 @@ pub struct SceneData {
     pub mesh_vertices: Vec<Vec4>,
     /// Mesh triangles: three absolute vertex indices and a material index.
     pub mesh_triangles: Vec<UVec4>,
+    /// The materials' colour patterns, `texture::PATTERN_WORDS` vec4s
+    /// each, at the offsets their materials hold (see `texture::encode`).
+    pub texture_data: Vec<Vec4>,
     /// The lighting settings and the kind tables.
     pub scene: SceneRecord,
 }
@@ -191,10 +250,11 @@ impl SceneData {
         // SHAPE_MESH; the CSG leaves follow all of them, visited only
         // through their trees
         let mut shape_data = Vec::new();
+        let mut materials = MaterialTable::new(&scene.materials);
         let mut by_kind: Vec<Vec<(PrimitiveRecord, Option<Aabb>)>> = vec![Vec::new(); KIND_SLOTS];
         for o in &scene.objects {
             let bounds = object_bounds(&o.shape).map(|b| world_bounds(&b, &o.world_from_object));
-            by_kind[o.shape.kind as usize].push((primitive(o, &mut shape_data), bounds));
+            by_kind[o.shape.kind as usize].push((primitive(o, &mut shape_data, &mut materials), bounds));
         }
         let top_level = index(scene.objects.len() + scene.csg.len() + scene.instances.len());
         let mut leaves: Vec<&Object> = Vec::new();
@@ -304,24 +364,10 @@ impl SceneData {
             kind_bvh: quads(&kind_bvh),
         };
         for leaf in leaves {
-            primitives.push(primitive(leaf, &mut shape_data));
+            primitives.push(primitive(leaf, &mut shape_data, &mut materials));
         }
 
-        let materials = scene
-            .materials
-            .iter()
-            .map(|m| MaterialRecord {
-                color: m.color.extend(0.0),
-                ambient: m.ambient,
-                diffuse: m.diffuse,
-                specular: m.specular,
-                shininess: m.shininess,
-                reflection: m.reflection,
-                transparency: m.transparency,
-                ior: m.ior,
-                _pad: 0.0,
-            })
-            .collect();
+        let MaterialTable { records: materials, texture_data, .. } = materials;
 
         let lights = scene
             .lights
@@ -342,7 +388,17 @@ impl SceneData {
             })
             .collect();
 
-        SceneData { primitives, materials, lights, shape_data, bvh_nodes, mesh_vertices, mesh_triangles, scene: record }
+        SceneData {
+            primitives,
+            materials,
+            lights,
+            shape_data,
+            bvh_nodes,
+            mesh_vertices,
+            mesh_triangles,
+            texture_data,
+            scene: record,
+        }
     }
 
     /// The shape kind tags present (top-level or CSG leaves), sorted, each

@@ -86,8 +86,8 @@ pub struct LightDesc {
 #[derive(Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialDesc {
-    /// Linear RGB surface colour.
-    pub color: Option<Spanned<Color>>,
+    /// Linear RGB surface colour, or a colour pattern.
+    pub color: Option<Spanned<ColorDesc>>,
     /// Ambient coefficient.
     pub ambient: Option<Spanned<f64>>,
     /// Diffuse (Lambert) coefficient.
@@ -191,6 +191,63 @@ pub enum MaterialRef {
     Name(String),
     /// `material = { color = [1, 0, 0] }`.
     Inline(Box<MaterialDesc>),
+}
+
+/// A material's `color`: a constant colour, or a table naming a pattern.
+#[derive(Debug)]
+pub enum ColorDesc {
+    /// `color = [r, g, b]` or `color = grey`.
+    Constant(Color),
+    /// `color = { pattern = "checker", ... }`.
+    Pattern(Box<PatternDesc>),
+}
+
+/// `color = { pattern = "...", ... }`: a procedural colour pattern.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PatternDesc {
+    /// `"checker"`, `"stripes"`, `"gradient"`, `"noise"`, `"marble"` or
+    /// `"wood"`.
+    pub pattern: Spanned<String>,
+    /// The two colours the pattern blends (white and black by default).
+    pub colors: Option<Spanned<[Color; 2]>>,
+    /// Size of one cell, stripe, ramp or noise feature, in object units.
+    pub scale: Option<Spanned<Triple>>,
+    /// Placement of the pattern in object space, after `scale`.
+    pub transform: Option<Vec<Spanned<TransformOp>>>,
+    /// How far turbulence moves `marble` and `wood`.
+    pub turbulence: Option<Spanned<f64>>,
+    /// Octaves of noise in the turbulence.
+    pub octaves: Option<Spanned<i64>>,
+    /// Seed of the noise of `noise`, `marble` and `wood`.
+    pub seed: Option<Spanned<i64>>,
+}
+
+impl<'de> Deserialize<'de> for ColorDesc {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct ColorVisitor;
+        impl<'de> Visitor<'de> for ColorVisitor {
+            type Value = ColorDesc;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a colour (a number or an array of three numbers) or a pattern table")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<ColorDesc, E> {
+                Ok(ColorDesc::Constant(Triple([v; 3])))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<ColorDesc, E> {
+                Ok(ColorDesc::Constant(Triple([v as f64; 3])))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<ColorDesc, A::Error> {
+                let v = <[f64; 3]>::deserialize(de::value::SeqAccessDeserializer::new(seq))?;
+                Ok(ColorDesc::Constant(Triple(v)))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<ColorDesc, A::Error> {
+                let p = PatternDesc::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(ColorDesc::Pattern(Box::new(p)))
+            }
+        }
+        deserializer.deserialize_any(ColorVisitor)
+    }
 }
 
 /// One step of a transform list: a single-key table.

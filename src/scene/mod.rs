@@ -136,6 +136,10 @@ pub struct Object {
     pub material: u32,
     /// Placement of the canonical shape.
     pub world_from_object: DMat4,
+    /// The placement the shape's own keys give (before the `transform`
+    /// list): object space to the model space colour patterns are
+    /// evaluated in.
+    pub model_from_object: DMat4,
 }
 
 /// A CSG tree placed in the world, its leaves placed and with their
@@ -153,7 +157,7 @@ pub struct CsgObject {
 pub enum CsgNode {
     /// A closed primitive, with the transforms of the nodes above composed
     /// into its placement.
-    Leaf(Object),
+    Leaf(Box<Object>),
     /// An operation over two or more children.
     Node {
         /// The operation.

@@ -7,7 +7,7 @@
 
 pub mod records;
 
-use glam::{UVec4, Vec3};
+use glam::{DMat4, UVec4, Vec3};
 
 pub use records::{
     normal_from_object, BatchHitRecord, BvhNode, FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord,
@@ -80,6 +80,29 @@ pub struct Material {
     pub transparency: f32,
     /// Index of refraction inside the object.
     pub ior: f32,
+    /// A colour pattern in place of `color`, if any.
+    pub pattern: Option<Pattern>,
+}
+
+/// A procedural colour pattern (see `texture`): its kind, its two colours,
+/// the map from the model space of the surface it colours (the shape's own
+/// space before its object's `transform` list) to the pattern's space (its
+/// scale and transform, inverted), and its turbulence, octaves and noise
+/// seed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pattern {
+    /// The pattern's tag (`texture::PATTERN_*`).
+    pub kind: u32,
+    /// The colours blended by the pattern's value: the first at 0.
+    pub colors: [Vec3; 2],
+    /// Model space to pattern space.
+    pub texture_from_model: DMat4,
+    /// How far turbulence moves `marble` and `wood`.
+    pub turbulence: f32,
+    /// Octaves of noise in the turbulence.
+    pub octaves: u32,
+    /// Seed of the noise.
+    pub seed: u32,
 }
 
 impl Default for Material {
@@ -93,6 +116,7 @@ impl Default for Material {
             reflection: 0.0,
             transparency: 0.0,
             ior: 1.0,
+            pattern: None,
         }
     }
 }

@@ -64,8 +64,9 @@ pub struct MaterialRecord {
     pub transparency: f32,
     /// Index of refraction.
     pub ior: f32,
-    /// Padding.
-    pub _pad: f32,
+    /// Offset of the material's colour pattern in `texture_data`
+    /// (`texture::NO_PATTERN` for a constant colour).
+    pub pattern: u32,
 }
 
 /// One light.
@@ -285,7 +286,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
         ),
         layout_of!(
             "Material",
-            MaterialRecord { color, ambient, diffuse, specular, shininess, reflection, transparency, ior, _pad }
+            MaterialRecord { color, ambient, diffuse, specular, shininess, reflection, transparency, ior, pattern }
         ),
         layout_of!("Light", LightRecord { vector, radiance, kind, _pad }),
         layout_of!(

@@ -88,7 +88,7 @@ pub(super) fn validate_csg(
         }
         place_leaf(ctx, label, obj, &mut object, inherited)?;
         let bound = TreeBound::leaf(leaf_interval_bound(&object.shape));
-        return Ok((CsgNode::Leaf(object), bound));
+        return Ok((CsgNode::Leaf(Box::new(object)), bound));
     };
     let NodeParts { children, mut down, own } = validate_node_keys(ctx, label, obj, inherited, mats)?;
     let mut nodes = Vec::with_capacity(children.len());

@@ -70,7 +70,7 @@ pub(super) fn validate_object(
 
     let world_from_object = transform_matrix(ctx, label, obj, shape_placement)?;
     let material = object_material(ctx, label, o, mats)?.unwrap_or(default_material);
-    Ok(Object { shape, material, world_from_object })
+    Ok(Object { shape, material, world_from_object, model_from_object: shape_placement })
 }
 
 /// The object's transform list applied in the order written to `initial`.

@@ -1,12 +1,16 @@
 //! The camera, render settings, lights and materials.
 
-use glam::{DVec3, Vec3};
+use glam::{DMat4, DVec3, Vec3};
 use toml::Spanned;
 
+use super::objects::describe;
 use super::{Ctx, MAX_IMAGE_SIDE};
 use crate::error::SceneError;
-use crate::scene::format::{LightDesc, MaterialDesc, SceneFile};
+use crate::scene::format::{ColorDesc, LightDesc, MaterialDesc, PatternDesc, SceneFile};
+use crate::scene::transform::{check_placement, op_matrix};
 use crate::scene::{Camera, Light, Material, RenderSettings, MAX_TRACE_DEPTH};
+use crate::shared::Pattern;
+use crate::texture::{DEFAULT_OCTAVES, MAX_OCTAVES, PATTERN_MARBLE, PATTERN_NAMES, PATTERN_NOISE};
 
 pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
     let Some(cam) = &file.camera else {
@@ -153,11 +157,19 @@ pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Li
 pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material, SceneError> {
     let d = Material::default();
     let inf = f64::INFINITY;
-    Ok(Material {
-        color: match &m.color {
-            Some(c) => ctx.color(c, "material color")?,
-            None => d.color,
+    let (color, pattern) = match &m.color {
+        Some(c) => match c.get_ref() {
+            ColorDesc::Constant(k) => (ctx.color(&Spanned::new(c.span(), *k), "material color")?, None),
+            ColorDesc::Pattern(p) => {
+                let pattern = validate_pattern(ctx, p)?;
+                ((pattern.colors[0] + pattern.colors[1]) * 0.5, Some(pattern))
+            }
         },
+        None => (d.color, None),
+    };
+    Ok(Material {
+        color,
+        pattern,
         ambient: ctx.number_f32(&m.ambient, "ambient", d.ambient as f64, 0.0, inf)?,
         diffuse: ctx.number_f32(&m.diffuse, "diffuse", d.diffuse as f64, 0.0, inf)?,
         specular: ctx.number_f32(&m.specular, "specular", d.specular as f64, 0.0, inf)?,
@@ -166,4 +178,72 @@ pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material,
         transparency: ctx.number_f32(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)?,
         ior: ctx.number_f32(&m.ior, "ior", d.ior as f64, 0.01, 100.0)?,
     })
+}
+
+/// A colour pattern: its name, colours, placement (`scale` first, then
+/// `transform`, inverted into `texture_from_object`) and, for the noisy
+/// ones, turbulence, octaves and seed.
+fn validate_pattern(ctx: &Ctx, p: &PatternDesc) -> Result<Pattern, SceneError> {
+    let name = p.pattern.get_ref();
+    let Some(kind) = (0u32..).zip(PATTERN_NAMES).find_map(|(k, n)| (n == name).then_some(k)) else {
+        return ctx
+            .err(p.pattern.span(), format!("unknown pattern `{name}`; the patterns are {}", PATTERN_NAMES.join(", ")));
+    };
+    let colors = match &p.colors {
+        Some(c) => {
+            let [a, b] = c.get_ref();
+            [
+                ctx.color(&Spanned::new(c.span(), *a), "pattern colors")?,
+                ctx.color(&Spanned::new(c.span(), *b), "pattern colors")?,
+            ]
+        }
+        None => [Vec3::ONE, Vec3::ZERO],
+    };
+    // Only the noisy patterns read a seed, and only marble and wood turbulence
+    let noisy = kind >= PATTERN_NOISE;
+    let turbulent = kind >= PATTERN_MARBLE;
+    for (key, span, allowed) in [
+        ("turbulence", p.turbulence.as_ref().map(Spanned::span), turbulent),
+        ("octaves", p.octaves.as_ref().map(Spanned::span), turbulent),
+        ("seed", p.seed.as_ref().map(Spanned::span), noisy),
+    ] {
+        if let (Some(span), false) = (span, allowed) {
+            return ctx.err(span, format!("pattern `{name}` has no `{key}`"));
+        }
+    }
+    let turbulence = ctx.number_f32(&p.turbulence, "turbulence", 0.0, 0.0, 1e3)?;
+    let octaves = match &p.octaves {
+        Some(o) => match u32::try_from(*o.get_ref()) {
+            Ok(n) if (1..=MAX_OCTAVES).contains(&n) => n,
+            _ => return ctx.err(o.span(), format!("octaves must be between 1 and {MAX_OCTAVES}")),
+        },
+        None => DEFAULT_OCTAVES,
+    };
+    let seed = match &p.seed {
+        Some(s) => match u32::try_from(*s.get_ref()) {
+            Ok(n) => n,
+            Err(_) => return ctx.err(s.span(), "seed must be a whole number from 0 to 4294967295"),
+        },
+        None => 0,
+    };
+
+    // Object space from pattern space: the scale, then the transform
+    let mut m = DMat4::IDENTITY;
+    if let Some(s) = &p.scale {
+        let v = DVec3::from(s.get_ref().0);
+        if !v.is_finite() || v.min_element() <= 0.0 {
+            return ctx.err(s.span(), "pattern scale must be finite and positive");
+        }
+        m = DMat4::from_scale(v);
+    }
+    for op in p.transform.iter().flatten() {
+        m = op_matrix(op.get_ref()) * m;
+        if let Err(problem) = check_placement(&m) {
+            return ctx.err(op.span(), format!("pattern transform: {}", describe(problem)));
+        }
+    }
+    if let Err(problem) = check_placement(&m) {
+        return ctx.err(p.pattern.span(), format!("pattern placement: {}", describe(problem)));
+    }
+    Ok(Pattern { kind, colors, texture_from_model: m.inverse(), turbulence, octaves, seed })
 }

@@ -45,6 +45,14 @@ const NO_PRIMITIVE: u32 = 4294967295u;
 const WORKGROUP_SIZE_X: u32 = 8u;
 const WORKGROUP_SIZE_Y: u32 = 8u;
 const KIND_TABLE_VEC4S: u32 = 5u;
+const PATTERN_CHECKER: u32 = 0u;
+const PATTERN_STRIPES: u32 = 1u;
+const PATTERN_GRADIENT: u32 = 2u;
+const PATTERN_NOISE: u32 = 3u;
+const PATTERN_MARBLE: u32 = 4u;
+const PATTERN_WOOD: u32 = 5u;
+const NO_PATTERN: u32 = 4294967295u;
+const MAX_OCTAVES: u32 = 8u;
 const T_FAR: f32 = 1e30;
 const NO_HIT: f32 = -1e0;
 const OFFSET_SCALE: f32 = 6.1035156e-5;
@@ -52,6 +60,7 @@ const CSG_EPSILON: f32 = 1.2207031e-4;
 const BVH_MIN_DIR: f32 = 1e-30;
 const BVH_BOX_MISS: f32 = 3e38;
 const BVH_FAR_SCALE: f32 = 1.0000004e0;
+const PATTERN_EDGE: f32 = 1e-4;
 
 // ---- shaders/layout.wgsl ----
 // Shared records and bindings. Twin: src/shared/records.rs, where each struct is
@@ -78,7 +87,7 @@ struct Material {
     reflection: f32,
     transparency: f32,
     ior: f32,
-    _pad: f32,
+    pattern: u32,
 }
 
 struct Light {
@@ -152,6 +161,8 @@ struct RayCounters {
 @group(0) @binding(10) var<storage, read> mesh_vertices: array<vec4<f32>>;
 // Mesh triangles: three absolute vertex indices and a material index
 @group(0) @binding(11) var<storage, read> mesh_triangles: array<vec4<u32>>;
+// Materials' colour patterns, PATTERN_WORDS vec4s each (see texture.wgsl)
+@group(0) @binding(13) var<storage, read> texture_data: array<vec4<f32>>;
 
 // ---- shaders/math.wgsl ----
 // Ray and scalar helpers. Twin: src/math.rs (same names, same operations in
@@ -3201,6 +3212,7 @@ struct Surface {
     p_mag: vec3<f32>,
     n: vec3<f32>,
     ns: vec3<f32>,
+    p_object: vec3<f32>,
 }
 
 // scene_hit (with closest_hit and any_hit over it) is generated per scene by
@@ -3242,7 +3254,7 @@ fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
         n = -n;
         ns = -ns;
     }
-    return Surface(p, p_mag, n, ns);
+    return Surface(p, p_mag, n, ns, p_object);
 }
 
 // ---- shaders/csg.wgsl ----
@@ -3394,6 +3406,112 @@ fn csg_first_boundary(list: u32) -> Hit {
 // driver that inlines every call (lavapipe) then compiles each kind's
 // intersection code once, not again for the leaves.
 
+// ---- shaders/texture.wgsl ----
+// Procedural colour patterns, evaluated in the object space of the surface
+// they colour. Twin: src/texture.rs (the patterns, the noise and the record
+// layout are described there).
+
+fn fade(t: f32) -> f32 {
+    return t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
+}
+
+fn lattice_hash(x: i32, y: i32, z: i32, seed: u32) -> u32 {
+    var h = seed ^ (bitcast<u32>(x) * 0x8da6b343u) ^ (bitcast<u32>(y) * 0xd8163841u) ^ (bitcast<u32>(z) * 0xcb1ab31fu);
+    h ^= h >> 16u;
+    h *= 0x85ebca6bu;
+    h ^= h >> 13u;
+    h *= 0xc2b2ae35u;
+    h ^= h >> 16u;
+    return h;
+}
+
+fn gradient_dot(h: u32, x: f32, y: f32, z: f32) -> f32 {
+    let k = h & 15u;
+    var u = select(y, x, k < 8u);
+    var v = z;
+    if k < 4u {
+        v = y;
+    } else if k == 12u || k == 14u {
+        v = x;
+    }
+    u = select(-u, u, (k & 1u) == 0u);
+    v = select(-v, v, (k & 2u) == 0u);
+    return u + v;
+}
+
+fn noise(q: vec3<f32>, seed: u32) -> f32 {
+    let cell = floor(q);
+    let f = q - cell;
+    let c = vec3<i32>(cell);
+    let c1 = c + vec3<i32>(1);
+    let n000 = gradient_dot(lattice_hash(c.x, c.y, c.z, seed), f.x, f.y, f.z);
+    let n100 = gradient_dot(lattice_hash(c1.x, c.y, c.z, seed), f.x - 1.0, f.y, f.z);
+    let n010 = gradient_dot(lattice_hash(c.x, c1.y, c.z, seed), f.x, f.y - 1.0, f.z);
+    let n110 = gradient_dot(lattice_hash(c1.x, c1.y, c.z, seed), f.x - 1.0, f.y - 1.0, f.z);
+    let n001 = gradient_dot(lattice_hash(c.x, c.y, c1.z, seed), f.x, f.y, f.z - 1.0);
+    let n101 = gradient_dot(lattice_hash(c1.x, c.y, c1.z, seed), f.x - 1.0, f.y, f.z - 1.0);
+    let n011 = gradient_dot(lattice_hash(c.x, c1.y, c1.z, seed), f.x, f.y - 1.0, f.z - 1.0);
+    let n111 = gradient_dot(lattice_hash(c1.x, c1.y, c1.z, seed), f.x - 1.0, f.y - 1.0, f.z - 1.0);
+    let u = fade(f.x);
+    let v = fade(f.y);
+    let w = fade(f.z);
+    let nx00 = n000 + u * (n100 - n000);
+    let nx10 = n010 + u * (n110 - n010);
+    let nx01 = n001 + u * (n101 - n001);
+    let nx11 = n011 + u * (n111 - n011);
+    let ny0 = nx00 + v * (nx10 - nx00);
+    let ny1 = nx01 + v * (nx11 - nx01);
+    return ny0 + w * (ny1 - ny0);
+}
+
+fn turbulence(q: vec3<f32>, octaves: u32, seed: u32) -> f32 {
+    var sum = 0.0;
+    var scale = 1.0;
+    for (var i = 0u; i < min(octaves, MAX_OCTAVES); i++) {
+        sum += abs(noise(q * scale, seed)) / scale;
+        scale *= 2.0;
+    }
+    return sum;
+}
+
+fn triangle_wave(x: f32) -> f32 {
+    return 1.0 - abs(2.0 * (x - floor(x)) - 1.0);
+}
+
+fn parity(x: f32) -> f32 {
+    return f32(i32(x) & 1);
+}
+
+fn pattern_value(kind: u32, q: vec3<f32>, turb: f32, octaves: u32, seed: u32) -> f32 {
+    if kind == PATTERN_CHECKER {
+        let c = floor(q + vec3<f32>(PATTERN_EDGE));
+        return parity(c.x + c.y + c.z);
+    }
+    if kind == PATTERN_STRIPES {
+        return parity(floor(q.x + PATTERN_EDGE));
+    }
+    if kind == PATTERN_GRADIENT {
+        return q.x - floor(q.x);
+    }
+    if kind == PATTERN_NOISE {
+        return clamp(0.5 + 0.5 * noise(q, seed), 0.0, 1.0);
+    }
+    if kind == PATTERN_MARBLE {
+        return triangle_wave(q.x + turb * turbulence(q, octaves, seed));
+    }
+    return triangle_wave(sqrt(q.x * q.x + q.y * q.y) + turb * turbulence(q, octaves, seed));
+}
+
+fn pattern_color(offset: u32, p: vec3<f32>) -> vec3<f32> {
+    let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
+    let q = (m * vec4<f32>(p, 1.0)).xyz;
+    let a = texture_data[offset + 4u];
+    let b = texture_data[offset + 5u];
+    let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
+    let v = pattern_value(word.x, q, a.w, word.y, word.z);
+    return a.xyz * (1.0 - v) + b.xyz * v;
+}
+
 // ---- shaders/shade.wgsl ----
 // Phong shading with shadow rays. Twin: src/cpu/shade.rs.
 
@@ -3411,9 +3529,19 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
     return LightSample(lights[light].vector.xyz, T_FAR);
 }
 
+// The colour of material `material` at object-space point p_object: its
+// pattern's there, or its constant colour.
+fn surface_color(material: u32, p_object: vec3<f32>) -> vec3<f32> {
+    let mat = materials[material];
+    if mat.pattern == NO_PATTERN {
+        return mat.color.xyz;
+    }
+    return pattern_color(mat.pattern, p_object);
+}
+
 // A surface being shaded while the shadow rays of its lights are traced:
 // where it is, its normals facing the ray that found it, that ray's
-// direction, its material, the weight and depth of that ray, the light
+// direction, its material and its colour there, the weight and depth of that ray, the light
 // whose shadow ray is next with the unit direction to it, and the lights'
 // terms summed so far.
 struct Shading {
@@ -3424,6 +3552,7 @@ struct Shading {
     direction: vec3<f32>,
     entering: bool,
     material: u32,
+    color: vec3<f32>,
     weight: vec3<f32>,
     depth: u32,
     light: u32,
@@ -3471,7 +3600,7 @@ fn shade_light(sh: ptr<function, Shading>) {
 // (1 - kt) (ka c ambient + sum kd c I N.L) + sum ks I (R.V)^n.
 fn shade_finish(sh: Shading) -> vec3<f32> {
     let mat = materials[sh.material];
-    let color = mat.color.xyz;
+    let color = sh.color;
     let ambient = mat.ambient * color * scene.ambient_light.xyz;
     return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum;
 }
@@ -3607,6 +3736,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         let entering = dot(surf.n, ray.direction) < 0.0;
         let n = select(-surf.n, surf.n, entering);
         let ns = select(surf.ns, -surf.ns, dot(surf.ns, n) < 0.0);
+        let material = hit_material(hit.prim, hit.tag);
         sh = Shading(
             surf.p,
             surf.p_mag,
@@ -3614,7 +3744,8 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             ns,
             ray.direction,
             entering,
-            hit_material(hit.prim, hit.tag),
+            material,
+            surface_color(material, surf.p_object),
             sh.weight,
             sh.depth,
             0u,

@@ -1,0 +1,104 @@
+// Procedural colour patterns, evaluated in the object space of the surface
+// they colour. Twin: src/texture.rs (the patterns, the noise and the record
+// layout are described there).
+
+fn fade(t: f32) -> f32 {
+    return t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
+}
+
+fn lattice_hash(x: i32, y: i32, z: i32, seed: u32) -> u32 {
+    var h = seed ^ (bitcast<u32>(x) * 0x8da6b343u) ^ (bitcast<u32>(y) * 0xd8163841u) ^ (bitcast<u32>(z) * 0xcb1ab31fu);
+    h ^= h >> 16u;
+    h *= 0x85ebca6bu;
+    h ^= h >> 13u;
+    h *= 0xc2b2ae35u;
+    h ^= h >> 16u;
+    return h;
+}
+
+fn gradient_dot(h: u32, x: f32, y: f32, z: f32) -> f32 {
+    let k = h & 15u;
+    var u = select(y, x, k < 8u);
+    var v = z;
+    if k < 4u {
+        v = y;
+    } else if k == 12u || k == 14u {
+        v = x;
+    }
+    u = select(-u, u, (k & 1u) == 0u);
+    v = select(-v, v, (k & 2u) == 0u);
+    return u + v;
+}
+
+fn noise(q: vec3<f32>, seed: u32) -> f32 {
+    let cell = floor(q);
+    let f = q - cell;
+    let c = vec3<i32>(cell);
+    let c1 = c + vec3<i32>(1);
+    let n000 = gradient_dot(lattice_hash(c.x, c.y, c.z, seed), f.x, f.y, f.z);
+    let n100 = gradient_dot(lattice_hash(c1.x, c.y, c.z, seed), f.x - 1.0, f.y, f.z);
+    let n010 = gradient_dot(lattice_hash(c.x, c1.y, c.z, seed), f.x, f.y - 1.0, f.z);
+    let n110 = gradient_dot(lattice_hash(c1.x, c1.y, c.z, seed), f.x - 1.0, f.y - 1.0, f.z);
+    let n001 = gradient_dot(lattice_hash(c.x, c.y, c1.z, seed), f.x, f.y, f.z - 1.0);
+    let n101 = gradient_dot(lattice_hash(c1.x, c.y, c1.z, seed), f.x - 1.0, f.y, f.z - 1.0);
+    let n011 = gradient_dot(lattice_hash(c.x, c1.y, c1.z, seed), f.x, f.y - 1.0, f.z - 1.0);
+    let n111 = gradient_dot(lattice_hash(c1.x, c1.y, c1.z, seed), f.x - 1.0, f.y - 1.0, f.z - 1.0);
+    let u = fade(f.x);
+    let v = fade(f.y);
+    let w = fade(f.z);
+    let nx00 = n000 + u * (n100 - n000);
+    let nx10 = n010 + u * (n110 - n010);
+    let nx01 = n001 + u * (n101 - n001);
+    let nx11 = n011 + u * (n111 - n011);
+    let ny0 = nx00 + v * (nx10 - nx00);
+    let ny1 = nx01 + v * (nx11 - nx01);
+    return ny0 + w * (ny1 - ny0);
+}
+
+fn turbulence(q: vec3<f32>, octaves: u32, seed: u32) -> f32 {
+    var sum = 0.0;
+    var scale = 1.0;
+    for (var i = 0u; i < min(octaves, MAX_OCTAVES); i++) {
+        sum += abs(noise(q * scale, seed)) / scale;
+        scale *= 2.0;
+    }
+    return sum;
+}
+
+fn triangle_wave(x: f32) -> f32 {
+    return 1.0 - abs(2.0 * (x - floor(x)) - 1.0);
+}
+
+fn parity(x: f32) -> f32 {
+    return f32(i32(x) & 1);
+}
+
+fn pattern_value(kind: u32, q: vec3<f32>, turb: f32, octaves: u32, seed: u32) -> f32 {
+    if kind == PATTERN_CHECKER {
+        let c = floor(q + vec3<f32>(PATTERN_EDGE));
+        return parity(c.x + c.y + c.z);
+    }
+    if kind == PATTERN_STRIPES {
+        return parity(floor(q.x + PATTERN_EDGE));
+    }
+    if kind == PATTERN_GRADIENT {
+        return q.x - floor(q.x);
+    }
+    if kind == PATTERN_NOISE {
+        return clamp(0.5 + 0.5 * noise(q, seed), 0.0, 1.0);
+    }
+    if kind == PATTERN_MARBLE {
+        return triangle_wave(q.x + turb * turbulence(q, octaves, seed));
+    }
+    return triangle_wave(sqrt(q.x * q.x + q.y * q.y) + turb * turbulence(q, octaves, seed));
+}
+
+fn pattern_color(offset: u32, p: vec3<f32>) -> vec3<f32> {
+    let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
+    let q = (m * vec4<f32>(p, 1.0)).xyz;
+    let a = texture_data[offset + 4u];
+    let b = texture_data[offset + 5u];
+    let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
+    let v = pattern_value(word.x, q, a.w, word.y, word.z);
+    return a.xyz * (1.0 - v) + b.xyz * v;
+}

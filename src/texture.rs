@@ -1,0 +1,305 @@
+//! Procedural colour patterns: the value of a pattern at a point of its own
+//! space, and the colour a material with a pattern gives a surface point.
+//! Twin: `shaders/texture.wgsl`.
+//!
+//! A pattern is evaluated in the model space of the primitive it colours:
+//! the space its shape's own keys are written in (a sphere's `center` and
+//! `radius`, a box's `min` and `max`), before the object's `transform` list,
+//! so it moves with its object and keeps its size on a shape of any size; a
+//! mesh instance's model space is its mesh's, a CSG leaf's is the leaf's
+//! own. The pattern's `scale` and `transform` place it there. Each
+//! primitive's record holds the map from its object space (the canonical
+//! shape's) to pattern space, `texture_from_model * model_from_object`. Each pattern gives a value
+//! in `[0, 1]` that blends its two colours, `a (1 - v) + b v`: `checker`
+//! and `stripes` give exactly 0 or 1, the others ramps.
+//!
+//! `noise` is gradient noise (Perlin's improved noise, its twelve gradient
+//! directions) on the integer lattice, each lattice point's gradient chosen
+//! by a hash of its coordinates and the pattern's seed, so no permutation
+//! table is needed and both paths compute the same numbers. `marble` and
+//! `wood` are triangle waves across x and around the z axis, disturbed by
+//! turbulence (a sum of octaves of the noise's magnitude).
+//!
+//! Patterns are stored in the scene's `texture_data` (vec4s), one
+//! [`PATTERN_WORDS`]-vec4 record each (see [`encode`]).
+
+use glam::{DMat4, Mat4, Vec3, Vec4};
+
+use crate::shared::Pattern;
+
+/// `checker`: parity of the cell `floor(x) + floor(y) + floor(z)`.
+pub const PATTERN_CHECKER: u32 = 0;
+/// `stripes`: parity of `floor(x)`.
+pub const PATTERN_STRIPES: u32 = 1;
+/// `gradient`: the fraction of `x`, a ramp repeating every unit.
+pub const PATTERN_GRADIENT: u32 = 2;
+/// `noise`: gradient noise mapped to `[0, 1]`.
+pub const PATTERN_NOISE: u32 = 3;
+/// `marble`: a triangle wave across `x`, disturbed by turbulence.
+pub const PATTERN_MARBLE: u32 = 4;
+/// `wood`: a triangle wave of the distance to the z axis (rings), disturbed
+/// by turbulence.
+pub const PATTERN_WOOD: u32 = 5;
+
+/// The pattern names of the scene format, by tag.
+pub const PATTERN_NAMES: [&str; 6] = ["checker", "stripes", "gradient", "noise", "marble", "wood"];
+
+/// `MaterialRecord::pattern` of a material without a pattern.
+pub const NO_PATTERN: u32 = u32::MAX;
+
+/// The vec4s of one pattern record in `texture_data`.
+pub const PATTERN_WORDS: usize = 7;
+
+/// Cell boundaries of `checker` and `stripes` sit this far (in pattern
+/// units) below the integers, so that a surface lying on a boundary (a
+/// plane through the origin, a box face at a whole number) sees one colour
+/// rather than the rounding of its points.
+pub const PATTERN_EDGE: f32 = 1e-4;
+
+/// The most octaves of turbulence a pattern may sum.
+pub const MAX_OCTAVES: u32 = 8;
+
+/// The octaves of turbulence when a pattern names none (POV-Ray's default).
+pub const DEFAULT_OCTAVES: u32 = 6;
+
+/// A pattern's record in `texture_data` for a primitive placed in its model
+/// space by `model_from_object`: the columns of its object space to pattern
+/// space map, the first colour with the turbulence in `w`, the second
+/// colour, then the kind, the octaves and the seed as the bits of f32s.
+pub fn encode(p: &Pattern, model_from_object: DMat4) -> [Vec4; PATTERN_WORDS] {
+    let m = (p.texture_from_model * model_from_object).as_mat4();
+    let bits = |x: u32| f32::from_bits(x);
+    [
+        m.x_axis,
+        m.y_axis,
+        m.z_axis,
+        m.w_axis,
+        p.colors[0].extend(p.turbulence),
+        p.colors[1].extend(0.0),
+        Vec4::new(bits(p.kind), bits(p.octaves), bits(p.seed), 0.0),
+    ]
+}
+
+/// Perlin's fade curve `6t^5 - 15t^4 + 10t^3`.
+pub fn fade(t: f32) -> f32 {
+    t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
+
+/// A hash of the lattice point `(x, y, z)` and `seed` (murmur3's finaliser
+/// over a mix of the coordinates).
+pub fn lattice_hash(x: i32, y: i32, z: i32, seed: u32) -> u32 {
+    let mut h = seed
+        ^ (x as u32).wrapping_mul(0x8da6_b343)
+        ^ (y as u32).wrapping_mul(0xd816_3841)
+        ^ (z as u32).wrapping_mul(0xcb1a_b31f);
+    h ^= h >> 16;
+    h = h.wrapping_mul(0x85eb_ca6b);
+    h ^= h >> 13;
+    h = h.wrapping_mul(0xc2b2_ae35);
+    h ^= h >> 16;
+    h
+}
+
+/// The dot product of the gradient that hash `h` picks (one of the twelve
+/// edge directions of a cube, as in Perlin's improved noise) with the offset
+/// `(x, y, z)` from its lattice point.
+pub fn gradient_dot(h: u32, x: f32, y: f32, z: f32) -> f32 {
+    let k = h & 15;
+    let u = if k < 8 { x } else { y };
+    let v = if k < 4 {
+        y
+    } else if k == 12 || k == 14 {
+        x
+    } else {
+        z
+    };
+    let u = if k & 1 == 0 { u } else { -u };
+    let v = if k & 2 == 0 { v } else { -v };
+    u + v
+}
+
+/// The integer part of a lattice coordinate.
+#[expect(clippy::cast_possible_truncation, reason = "a floor, saturating beyond i32 as WGSL's conversion does")]
+fn lattice(x: f32) -> i32 {
+    x as i32
+}
+
+/// Gradient noise at `q`, about in `[-1, 1]`, zero at the lattice points.
+pub fn noise(q: Vec3, seed: u32) -> f32 {
+    let cell = q.floor();
+    let f = q - cell;
+    let (x, y, z) = (lattice(cell.x), lattice(cell.y), lattice(cell.z));
+    let (x1, y1, z1) = (x.wrapping_add(1), y.wrapping_add(1), z.wrapping_add(1));
+    let n000 = gradient_dot(lattice_hash(x, y, z, seed), f.x, f.y, f.z);
+    let n100 = gradient_dot(lattice_hash(x1, y, z, seed), f.x - 1.0, f.y, f.z);
+    let n010 = gradient_dot(lattice_hash(x, y1, z, seed), f.x, f.y - 1.0, f.z);
+    let n110 = gradient_dot(lattice_hash(x1, y1, z, seed), f.x - 1.0, f.y - 1.0, f.z);
+    let n001 = gradient_dot(lattice_hash(x, y, z1, seed), f.x, f.y, f.z - 1.0);
+    let n101 = gradient_dot(lattice_hash(x1, y, z1, seed), f.x - 1.0, f.y, f.z - 1.0);
+    let n011 = gradient_dot(lattice_hash(x, y1, z1, seed), f.x, f.y - 1.0, f.z - 1.0);
+    let n111 = gradient_dot(lattice_hash(x1, y1, z1, seed), f.x - 1.0, f.y - 1.0, f.z - 1.0);
+    let (u, v, w) = (fade(f.x), fade(f.y), fade(f.z));
+    let lerp = |a: f32, b: f32, t: f32| a + t * (b - a);
+    let nx00 = lerp(n000, n100, u);
+    let nx10 = lerp(n010, n110, u);
+    let nx01 = lerp(n001, n101, u);
+    let nx11 = lerp(n011, n111, u);
+    lerp(lerp(nx00, nx10, v), lerp(nx01, nx11, v), w)
+}
+
+/// Turbulence: `sum |noise(2^i q)| / 2^i` over `octaves` octaves.
+pub fn turbulence(q: Vec3, octaves: u32, seed: u32) -> f32 {
+    let mut sum = 0.0;
+    let mut scale = 1.0;
+    for _ in 0..octaves.min(MAX_OCTAVES) {
+        sum += noise(q * scale, seed).abs() / scale;
+        scale *= 2.0;
+    }
+    sum
+}
+
+/// A triangle wave of period 1: 0 at the integers, 1 halfway between.
+pub fn triangle_wave(x: f32) -> f32 {
+    1.0 - (2.0 * (x - x.floor()) - 1.0).abs()
+}
+
+/// The parity (0 or 1) of a whole number stored as f32.
+#[expect(clippy::cast_possible_truncation, reason = "only the lowest bit is kept; saturation beyond i32 is harmless")]
+fn parity(x: f32) -> f32 {
+    ((x as i32) & 1) as f32
+}
+
+/// The value in `[0, 1]` of pattern `kind` at point `q` of its space.
+pub fn pattern_value(kind: u32, q: Vec3, turb: f32, octaves: u32, seed: u32) -> f32 {
+    if kind == PATTERN_CHECKER {
+        let c = (q + Vec3::splat(PATTERN_EDGE)).floor();
+        return parity(c.x + c.y + c.z);
+    }
+    if kind == PATTERN_STRIPES {
+        return parity((q.x + PATTERN_EDGE).floor());
+    }
+    if kind == PATTERN_GRADIENT {
+        return q.x - q.x.floor();
+    }
+    if kind == PATTERN_NOISE {
+        return (0.5 + 0.5 * noise(q, seed)).clamp(0.0, 1.0);
+    }
+    if kind == PATTERN_MARBLE {
+        return triangle_wave(q.x + turb * turbulence(q, octaves, seed));
+    }
+    triangle_wave((q.x * q.x + q.y * q.y).sqrt() + turb * turbulence(q, octaves, seed))
+}
+
+/// The colour of the pattern whose record starts at `data[offset]` at
+/// object-space point `p`.
+pub fn pattern_color(data: &[Vec4], offset: u32, p: Vec3) -> Vec3 {
+    let r = &data[offset as usize..offset as usize + PATTERN_WORDS];
+    let m = Mat4::from_cols(r[0], r[1], r[2], r[3]);
+    let q = (m * p.extend(1.0)).truncate();
+    let v = pattern_value(r[6].x.to_bits(), q, r[4].w, r[6].y.to_bits(), r[6].z.to_bits());
+    r[4].truncate() * (1.0 - v) + r[5].truncate() * v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pattern(kind: u32) -> Pattern {
+        Pattern {
+            kind,
+            colors: [Vec3::new(1.0, 0.5, 0.25), Vec3::new(0.0, 0.1, 0.2)],
+            texture_from_model: DMat4::IDENTITY,
+            turbulence: 0.0,
+            octaves: 4,
+            seed: 7,
+        }
+    }
+
+    fn color_at(p: &Pattern, at: Vec3) -> Vec3 {
+        let data: Vec<Vec4> = [Vec4::splat(9.0)].into_iter().chain(encode(p, DMat4::IDENTITY)).collect();
+        pattern_color(&data, 1, at)
+    }
+
+    #[test]
+    fn checker_alternates_by_cell_and_keeps_a_boundary_plane_in_one_colour() {
+        let p = pattern(PATTERN_CHECKER);
+        let [a, b] = p.colors;
+        assert_eq!(color_at(&p, Vec3::new(0.5, 0.5, 0.5)), a);
+        assert_eq!(color_at(&p, Vec3::new(1.5, 0.5, 0.5)), b);
+        assert_eq!(color_at(&p, Vec3::new(1.5, 1.5, 0.5)), a);
+        assert_eq!(color_at(&p, Vec3::new(-0.5, 0.5, 0.5)), b);
+        assert_eq!(color_at(&p, Vec3::new(-0.5, -0.5, -0.5)), b);
+        // A plane at y = 0 whose points round to either side of it
+        assert_eq!(color_at(&p, Vec3::new(0.5, -1e-6, 0.5)), a);
+        assert_eq!(color_at(&p, Vec3::new(0.5, 1e-6, 0.5)), a);
+    }
+
+    #[test]
+    fn stripes_and_gradient_follow_x_in_pattern_space() {
+        let mut p = pattern(PATTERN_STRIPES);
+        let [a, b] = p.colors;
+        assert_eq!(color_at(&p, Vec3::new(0.25, 7.0, -3.0)), a);
+        assert_eq!(color_at(&p, Vec3::new(1.25, 7.0, -3.0)), b);
+        // Scaled by 2 (texture_from_object halves): the first stripe is 2 wide
+        p.texture_from_model = DMat4::from_scale(glam::DVec3::splat(0.5));
+        assert_eq!(color_at(&p, Vec3::new(1.5, 0.0, 0.0)), a);
+        assert_eq!(color_at(&p, Vec3::new(2.5, 0.0, 0.0)), b);
+        let g = pattern(PATTERN_GRADIENT);
+        let mid = color_at(&g, Vec3::new(2.25, 0.0, 0.0));
+        assert!((mid - (a * 0.75 + b * 0.25)).length() < 1e-6, "{mid}");
+        assert!((color_at(&g, Vec3::new(-0.75, 5.0, 0.0)) - (a * 0.75 + b * 0.25)).length() < 1e-6);
+    }
+
+    #[test]
+    fn noise_vanishes_at_lattice_points_and_stays_in_range() {
+        for (x, y, z) in [(0, 0, 0), (3, -2, 5), (-7, 1, -1)] {
+            assert_eq!(noise(Vec3::new(x as f32, y as f32, z as f32), 11), 0.0);
+        }
+        let mut rng = crate::testing::Rng(5);
+        let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+        for _ in 0..20_000 {
+            let q = Vec3::new(rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), rng.range(-20.0, 20.0));
+            let n = noise(q, 3);
+            lo = lo.min(n);
+            hi = hi.max(n);
+        }
+        // Improved noise stays within about [-1, 1] and uses most of it
+        assert!(lo > -1.05 && hi < 1.05 && lo < -0.6 && hi > 0.6, "noise in [{lo}, {hi}]");
+        // The seed changes it
+        let q = Vec3::new(0.3, 0.6, 0.9);
+        assert_ne!(noise(q, 1), noise(q, 2));
+    }
+
+    #[test]
+    fn noise_is_continuous_across_cells() {
+        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+            let at = Vec3::new(2.3, -1.7, 0.4) * (Vec3::ONE - axis) + axis * 3.0;
+            let (below, above) = (noise(at - axis * 1e-4, 9), noise(at + axis * 1e-4, 9));
+            assert!((below - above).abs() < 1e-3, "{axis}: {below} vs {above}");
+        }
+    }
+
+    #[test]
+    fn marble_and_wood_are_triangle_waves_without_turbulence() {
+        let p = pattern(PATTERN_MARBLE);
+        let [a, b] = p.colors;
+        assert!((color_at(&p, Vec3::new(3.0, 1.0, 2.0)) - a).length() < 1e-6);
+        assert!((color_at(&p, Vec3::new(3.5, 1.0, 2.0)) - b).length() < 1e-6);
+        let w = pattern(PATTERN_WOOD);
+        // Rings around the z axis: radius 2.5 is halfway between two rings
+        assert!((color_at(&w, Vec3::new(1.5, 2.0, -4.0)) - b).length() < 1e-6);
+        assert!((color_at(&w, Vec3::new(0.0, 2.0, 9.0)) - a).length() < 1e-6);
+        // Turbulence moves the rings
+        let mut t = w;
+        t.turbulence = 0.5;
+        assert!((color_at(&t, Vec3::new(0.0, 2.3, 0.7)) - color_at(&w, Vec3::new(0.0, 2.3, 0.7))).length() > 1e-3);
+    }
+
+    #[test]
+    fn turbulence_sums_the_octaves() {
+        let q = Vec3::new(0.37, 1.91, -2.44);
+        let by_hand = noise(q, 4).abs() + noise(q * 2.0, 4).abs() / 2.0 + noise(q * 4.0, 4).abs() / 4.0;
+        assert!((turbulence(q, 3, 4) - by_hand).abs() < 1e-6);
+        assert_eq!(turbulence(q, 0, 4), 0.0);
+    }
+}

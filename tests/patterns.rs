@@ -1,0 +1,166 @@
+//! Colour patterns (`color = { pattern = ... }`): their colours on a surface
+//! in closed form on both paths, patterns that move with their objects, and
+//! the located errors of bad pattern tables.
+
+mod common;
+
+use std::path::Path;
+
+use glam::Vec3;
+use glint::cpu::camera::camera_ray;
+use glint::scene::Scene;
+
+/// A floor seen from above, lit by ambient light only (ambient 1, no
+/// diffuse, no lights), so each pixel shows exactly the floor's colour
+/// there: a checker of cells 0.5 wide, its cells moved by 0.25 along x.
+const FLOOR: &str = r#"
+[camera]
+position = [0.1, 6, 0.3]
+look_at = [0.1, 0, 0.3]
+up = [0, 0, -1]
+fov = 60
+width = 64
+height = 48
+
+[render]
+background = 0
+ambient_light = 1
+
+[[object]]
+type = "plane"
+material = { ambient = 1, diffuse = 0, color = { pattern = "checker", colors = [[1, 0.5, 0.25], [0, 0.25, 1]], scale = 0.5, transform = [{ translate = [0.25, 0, 0] }] } }
+"#;
+
+/// The checker's colour at floor point `p` (x, z), in closed form, or
+/// `None` within `margin` of a cell edge.
+fn checker_at(x: f32, z: f32, margin: f32) -> Option<Vec3> {
+    let (u, w) = ((x - 0.25) / 0.5, z / 0.5);
+    let near_edge = |v: f32| (v - v.round()).abs() < margin;
+    if near_edge(u) || near_edge(w) {
+        return None;
+    }
+    // The floor lies on y = 0, which the pattern's edge offset keeps in cell 0
+    let parity = (u.floor() + w.floor()).rem_euclid(2.0);
+    Some(if parity == 0.0 { Vec3::new(1.0, 0.5, 0.25) } else { Vec3::new(0.0, 0.25, 1.0) })
+}
+
+#[test]
+fn a_checker_floor_shows_its_cells_in_closed_form_on_both_paths() {
+    check_floor(FLOOR);
+}
+
+#[test]
+fn a_pattern_keeps_its_size_on_a_shape_of_any_size() {
+    // The floor as the top face of a wide, thin box, whose canonical cube is
+    // stretched 5 times across and halved in height: the pattern lives in
+    // the box's model space (its min and max), so the cells stay 0.5 wide
+    let floor = FLOOR.replace("type = \"plane\"", "type = \"box\"\nmin = [-5, -1, -5]\nmax = [5, 0, 5]");
+    assert_ne!(floor, FLOOR);
+    check_floor(&floor);
+}
+
+/// Renders `source` (a floor at y = 0 under the camera of [`FLOOR`]) on both
+/// paths and checks every pixel away from a cell edge against the closed
+/// form of [`checker_at`].
+fn check_floor(source: &str) {
+    let scene = common::parse(source);
+    let (data, frame) = common::build(&scene, 64, 48, 1);
+    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
+    if let Some(gpu) = common::gpu() {
+        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
+    }
+    for (path, image) in &images {
+        let (mut checked, mut wrong) = (0, 0);
+        for y in 0..frame.height {
+            for x in 0..frame.width {
+                let ray = camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
+                let t = -ray.origin.y / ray.direction.y;
+                let hit = ray.origin + t * ray.direction;
+                let Some(expected) = checker_at(hit.x, hit.z, 1e-3) else { continue };
+                let px = image.pixels[(y * frame.width + x) as usize];
+                checked += 1;
+                if (Vec3::new(px[0], px[1], px[2]) - expected).abs().max_element() > 1e-6 {
+                    wrong += 1;
+                }
+            }
+        }
+        assert!(checked > 3000, "{path}: only {checked} pixels checked");
+        assert_eq!(wrong, 0, "{path}: {wrong} of {checked} pixels show the wrong cell colour");
+        assert!(common::distinct_colours(image) >= 2, "{path}: a flat image");
+    }
+}
+
+/// Renders `body` (objects and materials) under the floor's camera and
+/// ambient light, on the CPU path.
+fn render_body(body: &str) -> glint::image::Image {
+    let head = FLOOR.split("[[object]]").next().unwrap();
+    let scene = common::parse(&format!("{head}{body}"));
+    let (data, frame) = common::build(&scene, 64, 48, 1);
+    common::render_cpu(&data, &frame)
+}
+
+#[test]
+fn a_pattern_moves_with_its_object() {
+    // A wooden box seen from above, then the same box moved by a whole
+    // number of pixels' worth along x: the image moves, pattern and all
+    let wood =
+        r#"material = { ambient = 1, diffuse = 0, color = { pattern = "wood", scale = 0.1, turbulence = 0.2 } }"#;
+    let body = |dx: f32| {
+        format!(
+            "[[object]]\ntype = \"box\"\nmin = [-1, -1, -1]\nmax = [1, 0, 1]\ntransform = [{{ rotate_y = 20 }}, {{ translate = [{dx}, 0, 0] }}]\n{wood}\n"
+        )
+    };
+    // At this camera one pixel spans 2 * 6 * tan(30 deg) / 48 of the floor
+    let pixel = 2.0 * 6.0 * (30f32).to_radians().tan() / 48.0;
+    let (a, b) = (render_body(&body(0.0)), render_body(&body(4.0 * pixel)));
+    let (mut same, mut compared) = (0, 0);
+    for y in 10..38u32 {
+        for x in 10..40u32 {
+            let pa = a.pixels[(y * 64 + x) as usize];
+            let pb = b.pixels[(y * 64 + x + 4) as usize];
+            compared += 1;
+            if (0..3).all(|c| (pa[c] - pb[c]).abs() < 2e-3) {
+                same += 1;
+            }
+        }
+    }
+    // A pattern fixed in world space would not follow: its rings would
+    // stay where they were and most pixels would differ
+    assert!(same * 100 >= compared * 97, "only {same} of {compared} pixels moved with the box");
+    assert!(common::distinct_colours(&a) > 20, "the wood shows no rings");
+}
+
+/// The one-line error of a scene whose floor material's colour is `color`.
+fn error_of(color: &str) -> String {
+    let head = FLOOR.split("[[object]]").next().unwrap();
+    let source = format!("{head}[[object]]\ntype = \"plane\"\nmaterial = {{ color = {color} }}\n");
+    match Scene::parse(Path::new("bad.toml"), &source) {
+        Ok(_) => panic!("{color}: accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_pattern_tables_are_located_errors() {
+    // Line 16 holds the material; each message names the problem
+    let cases = [
+        (r#"{ pattern = "plaid" }"#, "unknown pattern `plaid`; the patterns are checker, stripes, gradient"),
+        (r#"{ pattern = "checker", turbulence = 0.5 }"#, "pattern `checker` has no `turbulence`"),
+        (r#"{ pattern = "gradient", seed = 3 }"#, "pattern `gradient` has no `seed`"),
+        (r#"{ pattern = "marble", octaves = 0 }"#, "octaves must be between 1 and 8"),
+        (r#"{ pattern = "noise", seed = -1 }"#, "seed must be a whole number"),
+        (r#"{ pattern = "checker", scale = 0 }"#, "pattern scale must be finite and positive"),
+        (
+            r#"{ pattern = "checker", colors = [[1, 0, 0], [0, -1, 0]] }"#,
+            "pattern colors must be finite and not negative",
+        ),
+        (r#"{ pattern = "checker", transform = [{ scale = [1, 0, 1] }] }"#, "pattern transform:"),
+        (r#"{ pattern = "checker", colour = [1, 0, 0] }"#, "unknown field `colour`"),
+    ];
+    for (color, needle) in cases {
+        let e = error_of(color);
+        assert!(e.starts_with("bad.toml:16:"), "{color}: not located on its line: {e}");
+        assert!(e.contains(needle), "{color}: {e:?} lacks {needle:?}");
+        assert_eq!(e.lines().count(), 1, "{color}: not one line: {e}");
+    }
+}
