@@ -98,3 +98,5 @@ struct RayCounters {
 @group(0) @binding(11) var<storage, read> mesh_triangles: array<vec4<u32>>;
 // Materials' colour patterns, PATTERN_WORDS vec4s each (see texture.wgsl)
 @group(0) @binding(13) var<storage, read> texture_data: array<vec4<f32>>;
+// Image texels, sRGB-encoded RGBA8 packed in a u32 (red in the low byte)
+@group(0) @binding(14) var<storage, read> texels: array<u32>;

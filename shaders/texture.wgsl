@@ -93,12 +93,81 @@ fn pattern_value(kind: u32, q: vec3<f32>, turb: f32, octaves: u32, seed: u32) ->
     return triangle_wave(sqrt(q.x * q.x + q.y * q.y) + turb * turbulence(q, octaves, seed));
 }
 
+fn image_uv(map: u32, q: vec3<f32>) -> vec2<f32> {
+    let longitude = 0.5 + atan2(q.x, q.z) / (2.0 * PI);
+    if map == MAP_SPHERICAL {
+        let r = length(q);
+        var v = 0.5;
+        if r > 0.0 {
+            v = 0.5 + asin(clamp(q.y / r, -1.0, 1.0)) / PI;
+        }
+        return vec2<f32>(longitude, v);
+    }
+    if map == MAP_CYLINDRICAL {
+        return vec2<f32>(longitude, q.y);
+    }
+    return q.xy;
+}
+
+fn wrap_texel(i: i32, n: i32, wrap: u32) -> i32 {
+    if wrap == WRAP_CLAMP {
+        return clamp(i, 0, n - 1);
+    }
+    if wrap == WRAP_MIRROR {
+        let period = 2 * n;
+        let m = ((i % period) + period) % period;
+        return select(m, period - 1 - m, m >= n);
+    }
+    return ((i % n) + n) % n;
+}
+
+fn texel(w: vec4<u32>, wrap: u32, x: i32, y: i32) -> vec3<f32> {
+    let width = i32(w.y);
+    let height = i32(w.z);
+    let tx = wrap_texel(x, width, wrap);
+    let ty = wrap_texel(y, height, wrap);
+    let t = texels[w.x + u32(ty * width + tx)];
+    let r = t & 255u;
+    let g = (t >> 8u) & 255u;
+    let b = (t >> 16u) & 255u;
+    return vec3<f32>(
+        texture_data[w.w + (r >> 2u)][r & 3u],
+        texture_data[w.w + (g >> 2u)][g & 3u],
+        texture_data[w.w + (b >> 2u)][b & 3u],
+    );
+}
+
+fn image_color(w: vec4<u32>, options: u32, u: f32, v: f32) -> vec3<f32> {
+    let wrap = (options >> 4u) & 15u;
+    let filtering = (options >> 8u) & 15u;
+    let x = u * f32(w.y);
+    let y = (1.0 - v) * f32(w.z);
+    if filtering == FILTER_NEAREST {
+        return texel(w, wrap, i32(floor(x)), i32(floor(y)));
+    }
+    let xc = x - 0.5;
+    let yc = y - 0.5;
+    let x0 = floor(xc);
+    let y0 = floor(yc);
+    let fx = xc - x0;
+    let fy = yc - y0;
+    let i = i32(x0);
+    let j = i32(y0);
+    let top = texel(w, wrap, i, j) * (1.0 - fx) + texel(w, wrap, i + 1, j) * fx;
+    let bottom = texel(w, wrap, i, j + 1) * (1.0 - fx) + texel(w, wrap, i + 1, j + 1) * fx;
+    return top * (1.0 - fy) + bottom * fy;
+}
+
 fn pattern_color(offset: u32, p: vec3<f32>) -> vec3<f32> {
     let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
     let q = (m * vec4<f32>(p, 1.0)).xyz;
+    let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
+    if word.x == PATTERN_IMAGE {
+        let uv = image_uv(word.w & 15u, q);
+        return image_color(bitcast<vec4<u32>>(texture_data[offset + 7u]), word.w, uv.x, uv.y);
+    }
     let a = texture_data[offset + 4u];
     let b = texture_data[offset + 5u];
-    let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
     let v = pattern_value(word.x, q, a.w, word.y, word.z);
     return a.xyz * (1.0 - v) + b.xyz * v;
 }

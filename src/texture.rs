@@ -41,14 +41,57 @@ pub const PATTERN_MARBLE: u32 = 4;
 /// by turbulence.
 pub const PATTERN_WOOD: u32 = 5;
 
-/// The pattern names of the scene format, by tag.
+/// `image`: an image's colour at the point's image coordinates (see
+/// [`image_uv`]); written `color = { image = "file.png", ... }`.
+pub const PATTERN_IMAGE: u32 = 6;
+
+/// The pattern names of the scene format, by tag (the image has its own key).
 pub const PATTERN_NAMES: [&str; 6] = ["checker", "stripes", "gradient", "noise", "marble", "wood"];
+
+/// The image's unit square lies in the xy plane of pattern space, v up.
+pub const MAP_PLANAR: u32 = 0;
+/// u the longitude about +y, v the latitude (0 at the bottom pole).
+pub const MAP_SPHERICAL: u32 = 1;
+/// u the longitude about +y, v the height y.
+pub const MAP_CYLINDRICAL: u32 = 2;
+/// The image maps of the scene format, by value.
+pub const MAP_NAMES: [&str; 3] = ["planar", "spherical", "cylindrical"];
+
+/// Image coordinates beyond `[0, 1]` repeat the image.
+pub const WRAP_REPEAT: u32 = 0;
+/// ... take the nearest border texel.
+pub const WRAP_CLAMP: u32 = 1;
+/// ... repeat the image mirrored every other time.
+pub const WRAP_MIRROR: u32 = 2;
+/// The wrap modes of the scene format, by value.
+pub const WRAP_NAMES: [&str; 3] = ["repeat", "clamp", "mirror"];
+
+/// Bilinear filtering between the four nearest texel centres.
+pub const FILTER_BILINEAR: u32 = 0;
+/// The texel the point falls in.
+pub const FILTER_NEAREST: u32 = 1;
+/// The filters of the scene format, by value.
+pub const FILTER_NAMES: [&str; 2] = ["bilinear", "nearest"];
+
+/// The linear value of each sRGB-encoded byte (IEC 61966-2-1, in f64),
+/// stored at the start of `texture_data` when a scene has images, as 64
+/// vec4s: both paths decode texels through the same table.
+pub fn srgb_table() -> [Vec4; 64] {
+    let decode = |c: usize| {
+        let x = c as f64 / 255.0;
+        let linear = if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
+        #[expect(clippy::cast_possible_truncation, reason = "the table is f32, as the texels are read")]
+        let linear = linear as f32;
+        linear
+    };
+    std::array::from_fn(|i| Vec4::new(decode(4 * i), decode(4 * i + 1), decode(4 * i + 2), decode(4 * i + 3)))
+}
 
 /// `MaterialRecord::pattern` of a material without a pattern.
 pub const NO_PATTERN: u32 = u32::MAX;
 
 /// The vec4s of one pattern record in `texture_data`.
-pub const PATTERN_WORDS: usize = 7;
+pub const PATTERN_WORDS: usize = 8;
 
 /// Cell boundaries of `checker` and `stripes` sit this far (in pattern
 /// units) below the integers, so that a surface lying on a boundary (a
@@ -65,8 +108,11 @@ pub const DEFAULT_OCTAVES: u32 = 6;
 /// A pattern's record in `texture_data` for a primitive placed in its model
 /// space by `model_from_object`: the columns of its object space to pattern
 /// space map, the first colour with the turbulence in `w`, the second
-/// colour, then the kind, the octaves and the seed as the bits of f32s.
-pub fn encode(p: &Pattern, model_from_object: DMat4) -> [Vec4; PATTERN_WORDS] {
+/// colour, then as the bits of f32s the kind, the octaves, the seed and the
+/// image options (map, wrap << 4, filter << 8), and for an image `image`:
+/// its first texel in `texels`, its width and height, and the offset of the
+/// sRGB table in `texture_data`.
+pub fn encode(p: &Pattern, model_from_object: DMat4, image: [u32; 4]) -> [Vec4; PATTERN_WORDS] {
     let m = (p.texture_from_model * model_from_object).as_mat4();
     let bits = |x: u32| f32::from_bits(x);
     [
@@ -76,7 +122,8 @@ pub fn encode(p: &Pattern, model_from_object: DMat4) -> [Vec4; PATTERN_WORDS] {
         m.w_axis,
         p.colors[0].extend(p.turbulence),
         p.colors[1].extend(0.0),
-        Vec4::new(bits(p.kind), bits(p.octaves), bits(p.seed), 0.0),
+        Vec4::new(bits(p.kind), bits(p.octaves), bits(p.seed), bits(p.image_options)),
+        Vec4::new(bits(image[0]), bits(image[1]), bits(image[2]), bits(image[3])),
     ]
 }
 
@@ -190,13 +237,80 @@ pub fn pattern_value(kind: u32, q: Vec3, turb: f32, octaves: u32, seed: u32) -> 
     triangle_wave((q.x * q.x + q.y * q.y).sqrt() + turb * turbulence(q, octaves, seed))
 }
 
+/// The image coordinates of pattern-space point `q` under map `map`.
+pub fn image_uv(map: u32, q: Vec3) -> (f32, f32) {
+    let longitude = 0.5 + q.x.atan2(q.z) / std::f32::consts::TAU;
+    if map == MAP_SPHERICAL {
+        let r = q.length();
+        let v = if r > 0.0 { 0.5 + (q.y / r).clamp(-1.0, 1.0).asin() / std::f32::consts::PI } else { 0.5 };
+        return (longitude, v);
+    }
+    if map == MAP_CYLINDRICAL {
+        return (longitude, q.y);
+    }
+    (q.x, q.y)
+}
+
+/// Texel index `i` of a row or column of `n` texels, wrapped by `wrap`.
+pub fn wrap_texel(i: i32, n: i32, wrap: u32) -> i32 {
+    if wrap == WRAP_CLAMP {
+        return i.clamp(0, n - 1);
+    }
+    if wrap == WRAP_MIRROR {
+        let m = i.rem_euclid(2 * n);
+        return if m >= n { 2 * n - 1 - m } else { m };
+    }
+    i.rem_euclid(n)
+}
+
+/// The linear colour of texel `(x, y)` (wrapped) of the image whose record
+/// words are `w` (see [`encode`]).
+pub fn texel(data: &[Vec4], texels: &[u32], w: [u32; 4], wrap: u32, x: i32, y: i32) -> Vec3 {
+    let [first, width, height, table] = w;
+    let (width, height) = (i32::try_from(width).unwrap_or(1), i32::try_from(height).unwrap_or(1));
+    let (x, y) = (wrap_texel(x, width, wrap), wrap_texel(y, height, wrap));
+    let index = first as usize + (y * width + x).unsigned_abs() as usize;
+    let t = texels[index];
+    let decode = |c: u32| {
+        let k = table as usize + (c >> 2) as usize;
+        data[k][(c & 3) as usize]
+    };
+    Vec3::new(decode(t & 255), decode((t >> 8) & 255), decode((t >> 16) & 255))
+}
+
+/// The filtered colour of an image at image coordinates `(u, v)` (row 0 at
+/// the top, at `v = 1`).
+pub fn image_color(data: &[Vec4], texels: &[u32], w: [u32; 4], options: u32, u: f32, v: f32) -> Vec3 {
+    let (wrap, filter) = ((options >> 4) & 15, (options >> 8) & 15);
+    let x = u * w[1] as f32;
+    let y = (1.0 - v) * w[2] as f32;
+    if filter == FILTER_NEAREST {
+        return texel(data, texels, w, wrap, lattice(x.floor()), lattice(y.floor()));
+    }
+    let (x, y) = (x - 0.5, y - 0.5);
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let (i, j) = (lattice(x0), lattice(y0));
+    let (i1, j1) = (i.wrapping_add(1), j.wrapping_add(1));
+    let top = texel(data, texels, w, wrap, i, j) * (1.0 - fx) + texel(data, texels, w, wrap, i1, j) * fx;
+    let bottom = texel(data, texels, w, wrap, i, j1) * (1.0 - fx) + texel(data, texels, w, wrap, i1, j1) * fx;
+    top * (1.0 - fy) + bottom * fy
+}
+
 /// The colour of the pattern whose record starts at `data[offset]` at
 /// object-space point `p`.
-pub fn pattern_color(data: &[Vec4], offset: u32, p: Vec3) -> Vec3 {
+pub fn pattern_color(data: &[Vec4], texels: &[u32], offset: u32, p: Vec3) -> Vec3 {
     let r = &data[offset as usize..offset as usize + PATTERN_WORDS];
     let m = Mat4::from_cols(r[0], r[1], r[2], r[3]);
     let q = (m * p.extend(1.0)).truncate();
-    let v = pattern_value(r[6].x.to_bits(), q, r[4].w, r[6].y.to_bits(), r[6].z.to_bits());
+    let kind = r[6].x.to_bits();
+    if kind == PATTERN_IMAGE {
+        let options = r[6].w.to_bits();
+        let (u, v) = image_uv(options & 15, q);
+        let w = [r[7].x.to_bits(), r[7].y.to_bits(), r[7].z.to_bits(), r[7].w.to_bits()];
+        return image_color(data, texels, w, options, u, v);
+    }
+    let v = pattern_value(kind, q, r[4].w, r[6].y.to_bits(), r[6].z.to_bits());
     r[4].truncate() * (1.0 - v) + r[5].truncate() * v
 }
 
@@ -212,12 +326,14 @@ mod tests {
             turbulence: 0.0,
             octaves: 4,
             seed: 7,
+            image: 0,
+            image_options: 0,
         }
     }
 
     fn color_at(p: &Pattern, at: Vec3) -> Vec3 {
-        let data: Vec<Vec4> = [Vec4::splat(9.0)].into_iter().chain(encode(p, DMat4::IDENTITY)).collect();
-        pattern_color(&data, 1, at)
+        let data: Vec<Vec4> = [Vec4::splat(9.0)].into_iter().chain(encode(p, DMat4::IDENTITY, [0; 4])).collect();
+        pattern_color(&data, &[], 1, at)
     }
 
     #[test]
@@ -301,5 +417,89 @@ mod tests {
         let by_hand = noise(q, 4).abs() + noise(q * 2.0, 4).abs() / 2.0 + noise(q * 4.0, 4).abs() / 4.0;
         assert!((turbulence(q, 3, 4) - by_hand).abs() < 1e-6);
         assert_eq!(turbulence(q, 0, 4), 0.0);
+    }
+
+    #[test]
+    fn the_srgb_table_decodes_by_the_standard_formula() {
+        let table = srgb_table();
+        let at = |c: usize| table[c / 4][c % 4];
+        assert_eq!(at(0), 0.0);
+        assert_eq!(at(255), 1.0);
+        // The linear segment below 0.04045, and a value from the curve
+        assert!((at(10) - 10.0 / 255.0 / 12.92).abs() < 1e-9);
+        assert!((at(128) - 0.215_860_5).abs() < 1e-6, "{}", at(128));
+        assert!((1..256).all(|c| at(c) > at(c - 1)), "not increasing");
+    }
+
+    /// A 3 x 2 image: byte values that tell the texels apart, packed as
+    /// the scene's texels are, with the sRGB table at `data[0]`.
+    fn image() -> (Vec<Vec4>, Vec<u32>, [u32; 4]) {
+        let bytes = [[10u8, 200, 30], [60, 70, 80], [250, 5, 128], [0, 0, 0], [255, 255, 255], [128, 64, 32]];
+        let texels = bytes.iter().map(|b| u32::from_le_bytes([b[0], b[1], b[2], 255])).collect();
+        (srgb_table().to_vec(), texels, [0, 3, 2, 0])
+    }
+
+    fn decoded(data: &[Vec4], texels: &[u32], i: usize) -> Vec3 {
+        let t = texels[i].to_le_bytes();
+        let at = |c: u8| data[c as usize / 4][c as usize % 4];
+        Vec3::new(at(t[0]), at(t[1]), at(t[2]))
+    }
+
+    #[test]
+    fn image_lookups_hit_texels_and_blend_between_their_centres() {
+        let (data, texels, w) = image();
+        let nearest = FILTER_NEAREST << 8;
+        // Texel (x, y) has its centre at u = (x + 0.5) / 3, v = 1 - (y + 0.5) / 2
+        let centre = |x: f32, y: f32| ((x + 0.5) / 3.0, 1.0 - (y + 0.5) / 2.0);
+        for (i, (x, y)) in
+            [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (0.0, 1.0), (1.0, 1.0), (2.0, 1.0)].into_iter().enumerate()
+        {
+            let (u, v) = centre(x, y);
+            assert_eq!(image_color(&data, &texels, w, nearest, u, v), decoded(&data, &texels, i), "nearest {i}");
+            let bilinear = image_color(&data, &texels, w, 0, u, v);
+            assert!((bilinear - decoded(&data, &texels, i)).abs().max_element() < 1e-6, "bilinear {i}");
+        }
+        // Halfway between texels 0 and 1, and a quarter of the way down to row 1
+        let mid = image_color(&data, &texels, w, 0, 1.0 / 3.0, 0.75);
+        let expected = (decoded(&data, &texels, 0) + decoded(&data, &texels, 1)) * 0.5;
+        assert!((mid - expected).abs().max_element() < 1e-6, "{mid} vs {expected}");
+        let (u, _) = centre(1.0, 0.0);
+        let quarter = image_color(&data, &texels, w, 0, u, 0.5);
+        let expected = (decoded(&data, &texels, 1) + decoded(&data, &texels, 4)) * 0.5;
+        assert!((quarter - expected).abs().max_element() < 1e-6, "{quarter} vs {expected}");
+    }
+
+    #[test]
+    fn wrap_modes_at_the_borders() {
+        // Repeat, clamp and mirror of texel indices around a row of 3
+        let cases = [(-1, [2, 0, 0]), (3, [0, 2, 2]), (4, [1, 2, 1]), (-4, [2, 0, 2]), (7, [1, 2, 1])];
+        for (i, [repeat, clamp, mirror]) in cases {
+            assert_eq!(wrap_texel(i, 3, WRAP_REPEAT), repeat, "repeat {i}");
+            assert_eq!(wrap_texel(i, 3, WRAP_CLAMP), clamp, "clamp {i}");
+            assert_eq!(wrap_texel(i, 3, WRAP_MIRROR), mirror, "mirror {i}");
+        }
+        // Beyond the right edge by a third of a texel's row: texel 0 when
+        // repeated, the last when clamped, the last again when mirrored
+        let (data, texels, w) = image();
+        let v = 0.75;
+        let u = 1.0 + 0.5 / 3.0;
+        for (wrap, i) in [(WRAP_REPEAT, 0), (WRAP_CLAMP, 2), (WRAP_MIRROR, 2)] {
+            let c = image_color(&data, &texels, w, FILTER_NEAREST << 8 | wrap << 4, u, v);
+            assert_eq!(c, decoded(&data, &texels, i), "wrap {wrap}");
+        }
+    }
+
+    #[test]
+    fn image_maps_at_known_points() {
+        let close = |a: (f32, f32), b: (f32, f32)| (a.0 - b.0).abs() < 1e-6 && (a.1 - b.1).abs() < 1e-6;
+        assert!(close(image_uv(MAP_PLANAR, Vec3::new(0.25, 0.75, 9.0)), (0.25, 0.75)));
+        // Longitude: 0.5 towards +z, 0.75 towards +x, 0.25 towards -x
+        assert!(close(image_uv(MAP_SPHERICAL, Vec3::new(0.0, 0.0, 2.0)), (0.5, 0.5)));
+        assert!(close(image_uv(MAP_SPHERICAL, Vec3::new(3.0, 0.0, 0.0)), (0.75, 0.5)));
+        assert!(close(image_uv(MAP_SPHERICAL, Vec3::new(-1.0, 0.0, 0.0)), (0.25, 0.5)));
+        // Latitude: 1 at the top pole, 0.75 at 45 degrees up
+        assert!((image_uv(MAP_SPHERICAL, Vec3::new(0.0, 5.0, 0.0)).1 - 1.0).abs() < 1e-6);
+        assert!((image_uv(MAP_SPHERICAL, Vec3::new(0.0, 1.0, 1.0)).1 - 0.75).abs() < 1e-6);
+        assert!(close(image_uv(MAP_CYLINDRICAL, Vec3::new(1.0, 0.3, 0.0)), (0.75, 0.3)));
     }
 }

@@ -134,7 +134,7 @@ fn a_pattern_moves_with_its_object() {
 fn error_of(color: &str) -> String {
     let head = FLOOR.split("[[object]]").next().unwrap();
     let source = format!("{head}[[object]]\ntype = \"plane\"\nmaterial = {{ color = {color} }}\n");
-    match Scene::parse(Path::new("bad.toml"), &source) {
+    match Scene::parse(Path::new("tests/bad.toml"), &source) {
         Ok(_) => panic!("{color}: accepted"),
         Err(e) => e.to_string(),
     }
@@ -156,11 +156,76 @@ fn bad_pattern_tables_are_located_errors() {
         ),
         (r#"{ pattern = "checker", transform = [{ scale = [1, 0, 1] }] }"#, "pattern transform:"),
         (r#"{ pattern = "checker", colour = [1, 0, 0] }"#, "unknown field `colour`"),
+        (r#"{ image = "images/none.png" }"#, "cannot read image `tests/images/none.png`"),
+        (
+            r#"{ image = "../scenes/images/grid.png", map = "cubic" }"#,
+            "unknown map `cubic`; expected one of planar, spherical, cylindrical",
+        ),
+        (r#"{ image = "../scenes/images/grid.png", colors = [0, 1] }"#, "an image has no `colors`"),
+        (r#"{ pattern = "checker", wrap = "clamp" }"#, "pattern `checker` has no `wrap`"),
+        (r#"{ pattern = "checker", image = "../scenes/images/grid.png" }"#, "a `pattern` or an `image`, not both"),
+        (r#"{ scale = 2 }"#, "a colour table needs a `pattern` or an `image`"),
     ];
     for (color, needle) in cases {
         let e = error_of(color);
-        assert!(e.starts_with("bad.toml:16:"), "{color}: not located on its line: {e}");
+        assert!(e.starts_with("tests/bad.toml:16:"), "{color}: not located on its line: {e}");
         assert!(e.contains(needle), "{color}: {e:?} lacks {needle:?}");
         assert_eq!(e.lines().count(), 1, "{color}: not one line: {e}");
+    }
+}
+
+#[test]
+fn an_image_floor_shows_its_texels_in_closed_form_on_both_paths() {
+    // The grid image laid flat (planar map in the floor's xz plane, scaled
+    // to 2 x 2 units), nearest filter: each pixel is one texel, decoded
+    let floor = FLOOR.replace(
+        r#"color = { pattern = "checker", colors = [[1, 0.5, 0.25], [0, 0.25, 1]], scale = 0.5, transform = [{ translate = [0.25, 0, 0] }] }"#,
+        r#"color = { image = "images/grid.png", filter = "nearest", scale = 2, transform = [{ rotate_x = 90 }] }"#,
+    );
+    assert_ne!(floor, FLOOR);
+    let path = common::scenes_dir().join("image-floor.toml");
+    let scene = Scene::parse(&path, &floor).unwrap_or_else(|e| panic!("{e}"));
+    let (data, frame) = common::build(&scene, 64, 48, 1);
+    let grid = image::open(common::scenes_dir().join("images/grid.png")).unwrap().to_rgba8();
+    let (w, h) = grid.dimensions();
+    let linear = |c: u8| {
+        let x = f64::from(c) / 255.0;
+        if x <= 0.04045 {
+            x / 12.92
+        } else {
+            ((x + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
+    if let Some(gpu) = common::gpu() {
+        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
+    }
+    for (path, image) in &images {
+        let (mut checked, mut wrong) = (0, 0);
+        for y in 0..frame.height {
+            for x in 0..frame.width {
+                let ray = camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
+                let t = -ray.origin.y / ray.direction.y;
+                let hit = ray.origin + t * ray.direction;
+                // Pattern space: (x, z) / 2, the image's v up along z
+                let (u, v) = (f64::from(hit.x) / 2.0, f64::from(hit.z) / 2.0);
+                let (tx, ty) = (u * f64::from(w), (1.0 - v) * f64::from(h));
+                // Skip points within a hair of a texel edge
+                if (tx - tx.round()).abs() < 1e-3 || (ty - ty.round()).abs() < 1e-3 {
+                    continue;
+                }
+                let (ix, iy) = (tx.floor().rem_euclid(f64::from(w)), ty.floor().rem_euclid(f64::from(h)));
+                #[expect(clippy::cast_possible_truncation, reason = "whole numbers within the image")]
+                let texel = grid.get_pixel(ix as u32, iy as u32).0;
+                let px = image.pixels[(y * frame.width + x) as usize];
+                checked += 1;
+                if (0..3).any(|c| (f64::from(px[c]) - linear(texel[c])).abs() > 1e-6) {
+                    wrong += 1;
+                }
+            }
+        }
+        assert!(checked > 2500, "{path}: only {checked} pixels checked");
+        assert_eq!(wrong, 0, "{path}: {wrong} of {checked} pixels show the wrong texel");
+        assert!(common::distinct_colours(image) > 8, "{path}: the image does not show");
     }
 }

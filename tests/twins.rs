@@ -147,8 +147,9 @@ const FIXED_TWINS: &[Twins] = &[
     Twins {
         rust: "src/texture.rs",
         wgsl: "texture.wgsl",
-        state: &[("data", "the texture_data binding")],
+        state: &[("data", "the texture_data binding"), ("texels", "the texels binding")],
         one_sided: &[
+            ("srgb_table", Side::Rust, "the decode table the host writes into texture_data"),
             ("encode", Side::Rust, "writes a pattern's record on the host"),
             ("lattice", Side::Rust, "a saturating f32 -> i32 cast; WGSL converts with vec3<i32>"),
         ],

@@ -27,7 +27,7 @@ pub fn surface_color(data: &SceneData, material: u32, p_object: Vec3) -> Vec3 {
     if mat.pattern == NO_PATTERN {
         return mat.color.truncate();
     }
-    pattern_color(&data.texture_data, mat.pattern, p_object)
+    pattern_color(&data.texture_data, &data.texels, mat.pattern, p_object)
 }
 
 /// A surface being shaded while the shadow rays of its lights are traced:

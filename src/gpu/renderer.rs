@@ -125,6 +125,7 @@ impl GpuRenderer {
             mesh_vertices: Vec::new(),
             mesh_triangles: Vec::new(),
             texture_data: Vec::new(),
+            texels: Vec::new(),
             scene: SceneRecord::zeroed(),
         };
         let buffers = renderer.upload(device, &empty, 16)?;
@@ -146,6 +147,7 @@ impl GpuRenderer {
             ("mesh vertex", std::mem::size_of_val(data.mesh_vertices.as_slice()) as u64),
             ("mesh triangle", std::mem::size_of_val(data.mesh_triangles.as_slice()) as u64),
             ("texture", std::mem::size_of_val(data.texture_data.as_slice()) as u64),
+            ("texel", std::mem::size_of_val(data.texels.as_slice()) as u64),
             ("tile", tile_bytes),
         ];
         for (what, size) in sizes {
@@ -179,6 +181,7 @@ impl GpuRenderer {
         let mesh_vertices = storage("mesh vertices", bytemuck::cast_slice(&data.mesh_vertices), 16);
         let mesh_triangles = storage("mesh triangles", bytemuck::cast_slice(&data.mesh_triangles), 16);
         let texture_data = storage("texture data", bytemuck::cast_slice(&data.texture_data), 16);
+        let texels = storage("texels", bytemuck::cast_slice(&data.texels), 4);
         let scene = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scene"),
             contents: bytemuck::bytes_of(&data.scene),
@@ -217,6 +220,7 @@ impl GpuRenderer {
             ("mesh_vertices", mesh_vertices),
             ("mesh_triangles", mesh_triangles),
             ("texture_data", texture_data),
+            ("texels", texels),
         ];
         let bind_group = self.bind(device, &scene_buffers, &tile_pixels)?;
         Ok(SceneBuffers { scene: scene_buffers, tile_pixels, tile_readback, counters_readback, bind_group })

@@ -8,7 +8,7 @@
 use glam::{DMat4, Mat4, UVec4, Vec4};
 
 use super::transform::normal_from_object;
-use super::{Camera, CsgNode, Light, Material, Object, Scene};
+use super::{Camera, CsgNode, Light, Material, Object, Scene, TextureImage};
 use crate::bvh::bounds::{object_bounds, world_bounds};
 use crate::bvh::{Aabb, Bvh, BvhNode};
 use crate::csg::{program, CsgOp, CSG_LEAF};
@@ -17,7 +17,7 @@ use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
     LIGHT_DIRECTIONAL, LIGHT_POINT,
 };
-use crate::texture::{encode, NO_PATTERN};
+use crate::texture::{encode, srgb_table, NO_PATTERN, PATTERN_IMAGE};
 
 /// Kinds with fewer bounded primitives than this get no BVH (CSG trees
 /// excepted): their primitives are all tested in the plain loop (on
@@ -75,11 +75,29 @@ struct MaterialTable {
     records: Vec<MaterialRecord>,
     texture_data: Vec<Vec4>,
     patterns: Vec<Option<Pattern>>,
+    /// Each image's first texel, width, height and the sRGB table's offset
+    /// (see `texture::encode`).
+    images: Vec<[u32; 4]>,
+    texels: Vec<u32>,
 }
 
 impl MaterialTable {
-    fn new(materials: &[Material]) -> Self {
-        let mut table = MaterialTable { records: Vec::new(), texture_data: Vec::new(), patterns: Vec::new() };
+    fn new(materials: &[Material], images: &[TextureImage]) -> Self {
+        let mut table = MaterialTable {
+            records: Vec::new(),
+            texture_data: Vec::new(),
+            patterns: Vec::new(),
+            images: Vec::new(),
+            texels: Vec::new(),
+        };
+        // The sRGB table first, then each image's texels
+        if !images.is_empty() {
+            table.texture_data.extend(srgb_table());
+        }
+        for image in images {
+            table.images.push([index(table.texels.len()), image.width, image.height, 0]);
+            table.texels.extend_from_slice(&image.texels);
+        }
         for m in materials {
             let pattern = m.pattern.map_or(NO_PATTERN, |p| table.pattern(&p, DMat4::IDENTITY));
             table.records.push(MaterialRecord {
@@ -102,7 +120,8 @@ impl MaterialTable {
     /// `model_from_object`, returning its offset.
     fn pattern(&mut self, p: &Pattern, model_from_object: DMat4) -> u32 {
         let offset = index(self.texture_data.len());
-        self.texture_data.extend(encode(p, model_from_object));
+        let image = if p.kind == PATTERN_IMAGE { self.images[p.image as usize] } else { [0; 4] };
+        self.texture_data.extend(encode(p, model_from_object, image));
         offset
     }
 
@@ -236,6 +255,9 @@ pub struct SceneData {
     /// The materials' colour patterns, `texture::PATTERN_WORDS` vec4s
     /// each, at the offsets their materials hold (see `texture::encode`).
     pub texture_data: Vec<Vec4>,
+    /// The images' texels, sRGB-encoded RGBA8 packed in a u32 each (red in
+    /// the low byte), image after image, rows from the top.
+    pub texels: Vec<u32>,
     /// The lighting settings and the kind tables.
     pub scene: SceneRecord,
 }
@@ -250,7 +272,7 @@ impl SceneData {
         // SHAPE_MESH; the CSG leaves follow all of them, visited only
         // through their trees
         let mut shape_data = Vec::new();
-        let mut materials = MaterialTable::new(&scene.materials);
+        let mut materials = MaterialTable::new(&scene.materials, &scene.images);
         let mut by_kind: Vec<Vec<(PrimitiveRecord, Option<Aabb>)>> = vec![Vec::new(); KIND_SLOTS];
         for o in &scene.objects {
             let bounds = object_bounds(&o.shape).map(|b| world_bounds(&b, &o.world_from_object));
@@ -367,7 +389,7 @@ impl SceneData {
             primitives.push(primitive(leaf, &mut shape_data, &mut materials));
         }
 
-        let MaterialTable { records: materials, texture_data, .. } = materials;
+        let MaterialTable { records: materials, texture_data, texels, .. } = materials;
 
         let lights = scene
             .lights
@@ -397,6 +419,7 @@ impl SceneData {
             mesh_vertices,
             mesh_triangles,
             texture_data,
+            texels,
             scene: record,
         }
     }

@@ -198,17 +198,28 @@ pub enum MaterialRef {
 pub enum ColorDesc {
     /// `color = [r, g, b]` or `color = grey`.
     Constant(Color),
-    /// `color = { pattern = "checker", ... }`.
+    /// `color = { pattern = "checker", ... }` or `color = { image = ... }`.
     Pattern(Box<PatternDesc>),
 }
 
-/// `color = { pattern = "...", ... }`: a procedural colour pattern.
+/// `color = { pattern = "...", ... }`: a procedural colour pattern, or
+/// `color = { image = "file.png", ... }`: an image.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PatternDesc {
     /// `"checker"`, `"stripes"`, `"gradient"`, `"noise"`, `"marble"` or
-    /// `"wood"`.
-    pub pattern: Spanned<String>,
+    /// `"wood"` (or none, with `image`).
+    pub pattern: Option<Spanned<String>>,
+    /// A PNG or JPEG file, relative to the scene file.
+    pub image: Option<Spanned<String>>,
+    /// How an image covers pattern space: `"planar"`, `"spherical"` or
+    /// `"cylindrical"`.
+    pub map: Option<Spanned<String>>,
+    /// An image's coordinates beyond [0, 1]: `"repeat"`, `"clamp"` or
+    /// `"mirror"`.
+    pub wrap: Option<Spanned<String>>,
+    /// An image's filter: `"bilinear"` or `"nearest"`.
+    pub filter: Option<Spanned<String>>,
     /// The two colours the pattern blends (white and black by default).
     pub colors: Option<Spanned<[Color; 2]>>,
     /// Size of one cell, stripe, ramp or noise feature, in object units.

@@ -50,6 +50,22 @@ pub struct Scene {
     pub meshes: Vec<SceneMesh>,
     /// The placed meshes.
     pub instances: Vec<MeshInstance>,
+    /// The images the materials' image patterns read, each loaded once.
+    pub images: Vec<TextureImage>,
+}
+
+/// An image read for an image pattern.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextureImage {
+    /// The file it was read from.
+    pub file: PathBuf,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// The texels, rows from the top, sRGB-encoded RGBA8 packed in a u32
+    /// each (red in the low byte), as the file stores them.
+    pub texels: Vec<u32>,
 }
 
 /// A loaded mesh.
@@ -173,6 +189,7 @@ impl Scene {
     pub fn files(&self) -> Vec<PathBuf> {
         let mut files = vec![self.path.clone()];
         files.extend(self.meshes.iter().filter_map(|m| m.file.clone()));
+        files.extend(self.images.iter().map(|i| i.file.clone()));
         files
     }
 

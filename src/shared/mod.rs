@@ -103,6 +103,11 @@ pub struct Pattern {
     pub octaves: u32,
     /// Seed of the noise.
     pub seed: u32,
+    /// For an image pattern, the image's index in `Scene::images`.
+    pub image: u32,
+    /// For an image pattern, its map, wrap mode << 4 and filter << 8
+    /// (`texture::MAP_*`, `WRAP_*`, `FILTER_*`).
+    pub image_options: u32,
 }
 
 impl Default for Material {

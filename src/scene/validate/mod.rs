@@ -12,7 +12,7 @@ use glam::{DMat4, DVec3, Vec3};
 use toml::Spanned;
 
 use super::format::{Color, ObjectDesc, SceneFile};
-use super::{CsgObject, Material, MeshInstance, Object, Scene, SceneMesh};
+use super::{CsgObject, Material, MeshInstance, Object, Scene, SceneMesh, TextureImage};
 use crate::csg::{CsgOp, CSG_MAX_INTERVALS, CSG_MAX_STACK};
 use crate::error::SceneError;
 
@@ -34,6 +34,8 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 struct Ctx<'a> {
     path: &'a Path,
     source: &'a str,
+    /// The images the image patterns read so far, each once.
+    images: std::cell::RefCell<Vec<TextureImage>>,
 }
 
 impl Ctx<'_> {
@@ -97,7 +99,7 @@ impl Ctx<'_> {
 
 /// Validates a parsed scene file.
 pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, SceneError> {
-    let ctx = Ctx { path, source };
+    let ctx = Ctx { path, source, images: std::cell::RefCell::new(Vec::new()) };
     let camera = validate_camera(&ctx, &file)?;
     let render = validate_render(&ctx, &file)?;
     let lights = file.light.iter().map(|l| validate_light(&ctx, l)).collect::<Result<Vec<_>, _>>()?;
@@ -135,6 +137,7 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
         csg: placed.csg,
         meshes: placed.meshes,
         instances: placed.instances,
+        images: ctx.images.take(),
     })
 }
 

@@ -6,11 +6,14 @@ use toml::Spanned;
 use super::objects::describe;
 use super::{Ctx, MAX_IMAGE_SIDE};
 use crate::error::SceneError;
-use crate::scene::format::{ColorDesc, LightDesc, MaterialDesc, PatternDesc, SceneFile};
+use crate::scene::format::{Color, ColorDesc, LightDesc, MaterialDesc, PatternDesc, SceneFile};
 use crate::scene::transform::{check_placement, op_matrix};
-use crate::scene::{Camera, Light, Material, RenderSettings, MAX_TRACE_DEPTH};
+use crate::scene::{Camera, Light, Material, RenderSettings, TextureImage, MAX_TRACE_DEPTH};
 use crate::shared::Pattern;
-use crate::texture::{DEFAULT_OCTAVES, MAX_OCTAVES, PATTERN_MARBLE, PATTERN_NAMES, PATTERN_NOISE};
+use crate::texture::{
+    DEFAULT_OCTAVES, FILTER_NAMES, MAP_NAMES, MAX_OCTAVES, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NAMES, PATTERN_NOISE,
+    PATTERN_WOOD, WRAP_NAMES,
+};
 
 pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
     let Some(cam) = &file.camera else {
@@ -161,7 +164,7 @@ pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material,
         Some(c) => match c.get_ref() {
             ColorDesc::Constant(k) => (ctx.color(&Spanned::new(c.span(), *k), "material color")?, None),
             ColorDesc::Pattern(p) => {
-                let pattern = validate_pattern(ctx, p)?;
+                let pattern = validate_pattern(ctx, p, c.span())?;
                 ((pattern.colors[0] + pattern.colors[1]) * 0.5, Some(pattern))
             }
         },
@@ -180,35 +183,51 @@ pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material,
     })
 }
 
-/// A colour pattern: its name, colours, placement (`scale` first, then
-/// `transform`, inverted into `texture_from_object`) and, for the noisy
-/// ones, turbulence, octaves and seed.
-fn validate_pattern(ctx: &Ctx, p: &PatternDesc) -> Result<Pattern, SceneError> {
-    let name = p.pattern.get_ref();
-    let Some(kind) = (0u32..).zip(PATTERN_NAMES).find_map(|(k, n)| (n == name).then_some(k)) else {
-        return ctx
-            .err(p.pattern.span(), format!("unknown pattern `{name}`; the patterns are {}", PATTERN_NAMES.join(", ")));
+/// A colour pattern: its name (or its image), colours, placement (`scale`
+/// first, then `transform`, inverted into `texture_from_model`) and, for the
+/// noisy ones, turbulence, octaves and seed; for an image, its map, wrap
+/// mode and filter.
+fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -> Result<Pattern, SceneError> {
+    let (kind, name, at) = match (&p.pattern, &p.image) {
+        (Some(n), None) => {
+            let name = n.get_ref().as_str();
+            let Some(kind) = (0u32..).zip(PATTERN_NAMES).find_map(|(k, m)| (m == name).then_some(k)) else {
+                return ctx
+                    .err(n.span(), format!("unknown pattern `{name}`; the patterns are {}", PATTERN_NAMES.join(", ")));
+            };
+            (kind, name, n.span())
+        }
+        (None, Some(i)) => (PATTERN_IMAGE, "image", i.span()),
+        (Some(_), Some(i)) => return ctx.err(i.span(), "a colour has a `pattern` or an `image`, not both"),
+        (None, None) => return ctx.err(whole, "a colour table needs a `pattern` or an `image`"),
     };
     let colors = match &p.colors {
         Some(c) => {
             let [a, b] = c.get_ref();
-            [
-                ctx.color(&Spanned::new(c.span(), *a), "pattern colors")?,
-                ctx.color(&Spanned::new(c.span(), *b), "pattern colors")?,
-            ]
+            let color = |v: &Color| ctx.color(&Spanned::new(c.span(), *v), "pattern colors");
+            [color(a)?, color(b)?]
         }
         None => [Vec3::ONE, Vec3::ZERO],
     };
-    // Only the noisy patterns read a seed, and only marble and wood turbulence
-    let noisy = kind >= PATTERN_NOISE;
-    let turbulent = kind >= PATTERN_MARBLE;
+    // Each key only where it is read: a seed by the noisy patterns,
+    // turbulence by marble and wood, colours by the patterns, the image
+    // options by images
+    let image = kind == PATTERN_IMAGE;
+    let noisy = (PATTERN_NOISE..=PATTERN_WOOD).contains(&kind);
+    let turbulent = (PATTERN_MARBLE..=PATTERN_WOOD).contains(&kind);
+    let span = |v: &Option<Spanned<String>>| v.as_ref().map(Spanned::span);
     for (key, span, allowed) in [
         ("turbulence", p.turbulence.as_ref().map(Spanned::span), turbulent),
         ("octaves", p.octaves.as_ref().map(Spanned::span), turbulent),
         ("seed", p.seed.as_ref().map(Spanned::span), noisy),
+        ("colors", p.colors.as_ref().map(Spanned::span), !image),
+        ("map", span(&p.map), image),
+        ("wrap", span(&p.wrap), image),
+        ("filter", span(&p.filter), image),
     ] {
         if let (Some(span), false) = (span, allowed) {
-            return ctx.err(span, format!("pattern `{name}` has no `{key}`"));
+            let what = if image { "an image".to_owned() } else { format!("pattern `{name}`") };
+            return ctx.err(span, format!("{what} has no `{key}`"));
         }
     }
     let turbulence = ctx.number_f32(&p.turbulence, "turbulence", 0.0, 0.0, 1e3)?;
@@ -224,6 +243,22 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc) -> Result<Pattern, SceneError> {
             Ok(n) => n,
             Err(_) => return ctx.err(s.span(), "seed must be a whole number from 0 to 4294967295"),
         },
+        None => 0,
+    };
+    let choice = |v: &Option<Spanned<String>>, what: &str, names: &[&str]| -> Result<u32, SceneError> {
+        let Some(v) = v else { return Ok(0) };
+        match (0u32..).zip(names).find_map(|(k, n)| (*n == v.get_ref().as_str()).then_some(k)) {
+            Some(k) => Ok(k),
+            None => {
+                ctx.err(v.span(), format!("unknown {what} `{}`; expected one of {}", v.get_ref(), names.join(", ")))
+            }
+        }
+    };
+    let image_options = choice(&p.map, "map", &MAP_NAMES)?
+        | choice(&p.wrap, "wrap", &WRAP_NAMES)? << 4
+        | choice(&p.filter, "filter", &FILTER_NAMES)? << 8;
+    let image = match &p.image {
+        Some(file) => load_image(ctx, file)?,
         None => 0,
     };
 
@@ -243,7 +278,29 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc) -> Result<Pattern, SceneError> {
         }
     }
     if let Err(problem) = check_placement(&m) {
-        return ctx.err(p.pattern.span(), format!("pattern placement: {}", describe(problem)));
+        return ctx.err(at, format!("pattern placement: {}", describe(problem)));
     }
-    Ok(Pattern { kind, colors, texture_from_model: m.inverse(), turbulence, octaves, seed })
+    Ok(Pattern { kind, colors, texture_from_model: m.inverse(), turbulence, octaves, seed, image, image_options })
+}
+
+/// The index in the scene's images of the image file `file` names
+/// (relative to the scene file), reading it the first time.
+fn load_image(ctx: &Ctx, file: &Spanned<String>) -> Result<u32, SceneError> {
+    let path = ctx.path.parent().unwrap_or(std::path::Path::new("")).join(file.get_ref());
+    if let Some(i) = ctx.images.borrow().iter().position(|i| i.file == path) {
+        return ctx.index(i, file.span(), "images");
+    }
+    let decoded = match image::ImageReader::open(&path).and_then(|r| r.with_guessed_format()) {
+        Ok(reader) => reader.decode(),
+        Err(e) => return ctx.err(file.span(), format!("cannot read image `{}`: {e}", path.display())),
+    };
+    let rgba = match decoded {
+        Ok(img) => img.to_rgba8(),
+        Err(e) => return ctx.err(file.span(), format!("cannot decode image `{}`: {e}", path.display())),
+    };
+    let (width, height) = rgba.dimensions();
+    let texels = rgba.pixels().map(|p| u32::from_le_bytes(p.0)).collect();
+    let index = ctx.index(ctx.images.borrow().len(), file.span(), "images")?;
+    ctx.images.borrow_mut().push(TextureImage { file: path, width, height, texels });
+    Ok(index)
 }
