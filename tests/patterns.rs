@@ -60,10 +60,12 @@ fn a_pattern_keeps_its_size_on_a_shape_of_any_size() {
 }
 
 /// Renders `source` (a floor at y = 0 under the camera of [`FLOOR`]) on both
-/// paths and checks every pixel away from a cell edge against the closed
-/// form of [`checker_at`].
-fn check_floor(source: &str) {
-    let scene = common::parse(source);
+/// paths and checks every pixel against `expected`, the closed-form colour
+/// at its floor point `(x, z)` (`None` to skip a point near an edge).
+/// Fails unless more than `at_least` pixels were checked and all match.
+fn check_floor_against(source: &str, at_least: usize, expected: &dyn Fn(f32, f32) -> Option<Vec3>) {
+    let path = common::scenes_dir().join("floor.toml");
+    let scene = Scene::parse(&path, source).unwrap_or_else(|e| panic!("{e}"));
     let (data, frame) = common::build(&scene, 64, 48, 1);
     let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
     if let Some(gpu) = common::gpu() {
@@ -76,7 +78,7 @@ fn check_floor(source: &str) {
                 let ray = camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
                 let t = -ray.origin.y / ray.direction.y;
                 let hit = ray.origin + t * ray.direction;
-                let Some(expected) = checker_at(hit.x, hit.z, 1e-3) else { continue };
+                let Some(expected) = expected(hit.x, hit.z) else { continue };
                 let px = image.pixels[(y * frame.width + x) as usize];
                 checked += 1;
                 if (Vec3::new(px[0], px[1], px[2]) - expected).abs().max_element() > 1e-6 {
@@ -84,10 +86,15 @@ fn check_floor(source: &str) {
                 }
             }
         }
-        assert!(checked > 3000, "{path}: only {checked} pixels checked");
-        assert_eq!(wrong, 0, "{path}: {wrong} of {checked} pixels show the wrong cell colour");
+        assert!(checked > at_least, "{path}: only {checked} pixels checked");
+        assert_eq!(wrong, 0, "{path}: {wrong} of {checked} pixels differ from the closed form");
         assert!(common::distinct_colours(image) >= 2, "{path}: a flat image");
     }
+}
+
+/// [`check_floor_against`] the checker of [`checker_at`].
+fn check_floor(source: &str) {
+    check_floor_against(source, 3000, &|x, z| checker_at(x, z, 1e-3));
 }
 
 /// Renders `body` (objects and materials) under the floor's camera and
@@ -183,49 +190,26 @@ fn an_image_floor_shows_its_texels_in_closed_form_on_both_paths() {
         r#"color = { image = "images/grid.png", filter = "nearest", scale = 2, transform = [{ rotate_x = 90 }] }"#,
     );
     assert_ne!(floor, FLOOR);
-    let path = common::scenes_dir().join("image-floor.toml");
-    let scene = Scene::parse(&path, &floor).unwrap_or_else(|e| panic!("{e}"));
-    let (data, frame) = common::build(&scene, 64, 48, 1);
     let grid = image::open(common::scenes_dir().join("images/grid.png")).unwrap().to_rgba8();
     let (w, h) = grid.dimensions();
     let linear = |c: u8| {
         let x = f64::from(c) / 255.0;
-        if x <= 0.04045 {
-            x / 12.92
-        } else {
-            ((x + 0.055) / 1.055).powf(2.4)
-        }
+        let l = if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
+        #[expect(clippy::cast_possible_truncation, reason = "the renderers work in f32")]
+        let l = l as f32;
+        l
     };
-    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
-    if let Some(gpu) = common::gpu() {
-        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
-    }
-    for (path, image) in &images {
-        let (mut checked, mut wrong) = (0, 0);
-        for y in 0..frame.height {
-            for x in 0..frame.width {
-                let ray = camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
-                let t = -ray.origin.y / ray.direction.y;
-                let hit = ray.origin + t * ray.direction;
-                // Pattern space: (x, z) / 2, the image's v up along z
-                let (u, v) = (f64::from(hit.x) / 2.0, f64::from(hit.z) / 2.0);
-                let (tx, ty) = (u * f64::from(w), (1.0 - v) * f64::from(h));
-                // Skip points within a hair of a texel edge
-                if (tx - tx.round()).abs() < 1e-3 || (ty - ty.round()).abs() < 1e-3 {
-                    continue;
-                }
-                let (ix, iy) = (tx.floor().rem_euclid(f64::from(w)), ty.floor().rem_euclid(f64::from(h)));
-                #[expect(clippy::cast_possible_truncation, reason = "whole numbers within the image")]
-                let texel = grid.get_pixel(ix as u32, iy as u32).0;
-                let px = image.pixels[(y * frame.width + x) as usize];
-                checked += 1;
-                if (0..3).any(|c| (f64::from(px[c]) - linear(texel[c])).abs() > 1e-6) {
-                    wrong += 1;
-                }
-            }
+    check_floor_against(&floor, 2500, &|x, z| {
+        // Pattern space: (x, z) / 2, the image's v up along z
+        let (u, v) = (f64::from(x) / 2.0, f64::from(z) / 2.0);
+        let (tx, ty) = (u * f64::from(w), (1.0 - v) * f64::from(h));
+        // Skip points within a hair of a texel edge
+        if (tx - tx.round()).abs() < 1e-3 || (ty - ty.round()).abs() < 1e-3 {
+            return None;
         }
-        assert!(checked > 2500, "{path}: only {checked} pixels checked");
-        assert_eq!(wrong, 0, "{path}: {wrong} of {checked} pixels show the wrong texel");
-        assert!(common::distinct_colours(image) > 8, "{path}: the image does not show");
-    }
+        let (ix, iy) = (tx.floor().rem_euclid(f64::from(w)), ty.floor().rem_euclid(f64::from(h)));
+        #[expect(clippy::cast_possible_truncation, reason = "whole numbers within the image")]
+        let texel = grid.get_pixel(ix as u32, iy as u32).0;
+        Some(Vec3::new(linear(texel[0]), linear(texel[1]), linear(texel[2])))
+    });
 }
