@@ -18,7 +18,7 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
 // pattern's there, or its constant colour.
 fn surface_color(material: u32, p_object: vec3<f32>) -> vec3<f32> {
     let mat = materials[material];
-    if mat.pattern == NO_PATTERN {
+    if PATTERN_KINDS == 0u || mat.pattern == NO_PATTERN {
         return mat.color.xyz;
     }
     return pattern_color(mat.pattern, p_object);

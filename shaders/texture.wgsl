@@ -2,6 +2,13 @@
 // they colour. Twin: src/texture.rs (the patterns, the noise and the record
 // layout are described there).
 
+// Whether the program holds pattern kind `kind`: PATTERN_KINDS is generated
+// per scene (src/gpu/shader.rs), so the branches of the kinds a scene does
+// not use fold away before the driver compiles them.
+fn has_pattern(kind: u32) -> bool {
+    return (PATTERN_KINDS & (1u << kind)) != 0u;
+}
+
 fn fade(t: f32) -> f32 {
     return t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
 }
@@ -84,13 +91,16 @@ fn pattern_value(kind: u32, q: vec3<f32>, turb: f32, octaves: u32, seed: u32) ->
     if kind == PATTERN_GRADIENT {
         return q.x - floor(q.x);
     }
-    if kind == PATTERN_NOISE {
+    if has_pattern(PATTERN_NOISE) && kind == PATTERN_NOISE {
         return clamp(0.5 + 0.5 * noise(q, seed), 0.0, 1.0);
     }
-    if kind == PATTERN_MARBLE {
+    if has_pattern(PATTERN_MARBLE) && kind == PATTERN_MARBLE {
         return triangle_wave(q.x + turb * turbulence(q, octaves, seed));
     }
-    return triangle_wave(sqrt(q.x * q.x + q.y * q.y) + turb * turbulence(q, octaves, seed));
+    if has_pattern(PATTERN_WOOD) {
+        return triangle_wave(sqrt(q.x * q.x + q.y * q.y) + turb * turbulence(q, octaves, seed));
+    }
+    return 0.0;
 }
 
 fn image_uv(map: u32, q: vec3<f32>) -> vec2<f32> {
@@ -162,7 +172,7 @@ fn pattern_color(offset: u32, p: vec3<f32>) -> vec3<f32> {
     let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
     let q = (m * vec4<f32>(p, 1.0)).xyz;
     let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
-    if word.x == PATTERN_IMAGE {
+    if has_pattern(PATTERN_IMAGE) && word.x == PATTERN_IMAGE {
         let uv = image_uv(word.w & 15u, q);
         return image_color(bitcast<vec4<u32>>(texture_data[offset + 7u]), word.w, uv.x, uv.y);
     }

@@ -45,6 +45,9 @@ pub const PATTERN_WOOD: u32 = 5;
 /// [`image_uv`]); written `color = { image = "file.png", ... }`.
 pub const PATTERN_IMAGE: u32 = 6;
 
+/// A bit for every pattern tag (see `gpu::shader::ProgramKinds::patterns`).
+pub const ALL_PATTERNS: u32 = (1 << (PATTERN_IMAGE + 1)) - 1;
+
 /// The pattern names of the scene format, by tag (the image has its own key).
 pub const PATTERN_NAMES: [&str; 6] = ["checker", "stripes", "gradient", "noise", "marble", "wood"];
 

@@ -150,6 +150,7 @@ const FIXED_TWINS: &[Twins] = &[
         state: &[("data", "the texture_data binding"), ("texels", "the texels binding")],
         one_sided: &[
             ("srgb_table", Side::Rust, "the decode table the host writes into texture_data"),
+            ("has_pattern", Side::Wgsl, "folds away the branches of pattern kinds a scene does not use"),
             ("encode", Side::Rust, "writes a pattern's record on the host"),
             ("lattice", Side::Rust, "a saturating f32 -> i32 cast; WGSL converts with vec3<i32>"),
         ],

@@ -453,6 +453,13 @@ impl SceneData {
         kinds
     }
 
+    /// The pattern kinds the materials use, a bit per `texture::PATTERN_*`
+    /// tag (read from their records).
+    pub fn pattern_kinds(&self) -> u32 {
+        let used = self.materials.iter().filter(|m| m.pattern != NO_PATTERN);
+        used.map(|m| 1u32 << self.texture_data[m.pattern as usize + 6].x.to_bits()).fold(0, |a, b| a | b)
+    }
+
     /// The kinds whose top-level primitives have a BVH (the others are
     /// tested in plain loops), sorted.
     pub fn walked_kinds(&self) -> Vec<u32> {
