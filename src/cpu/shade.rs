@@ -32,9 +32,9 @@ pub fn surface_color(data: &SceneData, material: u32, p_object: Vec3) -> Vec3 {
 
 /// A surface being shaded while the shadow rays of its lights are traced:
 /// where it is, its normals facing the ray that found it, that ray's
-/// direction, its material and its colour there, the weight and depth of that ray, the light
-/// whose shadow ray is next with the unit direction to it, and the lights'
-/// terms summed so far.
+/// direction, its material and its colour there, the weight and depth of
+/// that ray, the light whose shadow ray is next with the unit direction to
+/// it, and the lights' terms summed so far.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Shading {
     /// Hit point (from the surface record).

@@ -252,7 +252,8 @@ pub struct SceneData {
     pub mesh_vertices: Vec<Vec4>,
     /// Mesh triangles: three absolute vertex indices and a material index.
     pub mesh_triangles: Vec<UVec4>,
-    /// The materials' colour patterns, `texture::PATTERN_WORDS` vec4s
+    /// The sRGB decode table (64 vec4s, first, when the scene has images),
+    /// then the materials' colour patterns, `texture::PATTERN_WORDS` vec4s
     /// each, at the offsets their materials hold (see `texture::encode`).
     pub texture_data: Vec<Vec4>,
     /// The images' texels, sRGB-encoded RGBA8 packed in a u32 each (red in

@@ -3629,9 +3629,9 @@ fn surface_color(material: u32, p_object: vec3<f32>) -> vec3<f32> {
 
 // A surface being shaded while the shadow rays of its lights are traced:
 // where it is, its normals facing the ray that found it, that ray's
-// direction, its material and its colour there, the weight and depth of that ray, the light
-// whose shadow ray is next with the unit direction to it, and the lights'
-// terms summed so far.
+// direction, its material and its colour there, the weight and depth of
+// that ray, the light whose shadow ray is next with the unit direction to
+// it, and the lights' terms summed so far.
 struct Shading {
     p: vec3<f32>,
     p_mag: vec3<f32>,
