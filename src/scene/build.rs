@@ -71,22 +71,22 @@ fn primitive(o: &Object, shape_data: &mut Vec<Vec4>, materials: &mut MaterialTab
 /// the identity, whose material has a pattern, gets a copy of that record
 /// whose pattern is placed by that primitive's `model_from_object` (see
 /// `texture`).
-struct MaterialTable {
+struct MaterialTable<'s> {
+    materials: &'s [Material],
     records: Vec<MaterialRecord>,
     texture_data: Vec<Vec4>,
-    patterns: Vec<Option<Pattern>>,
     /// Each image's first texel, width, height and the sRGB table's offset
     /// (see `texture::encode`).
     images: Vec<[u32; 4]>,
     texels: Vec<u32>,
 }
 
-impl MaterialTable {
-    fn new(materials: &[Material], images: &[TextureImage]) -> Self {
+impl<'s> MaterialTable<'s> {
+    fn new(materials: &'s [Material], images: &[TextureImage]) -> Self {
         let mut table = MaterialTable {
+            materials,
             records: Vec::new(),
             texture_data: Vec::new(),
-            patterns: Vec::new(),
             images: Vec::new(),
             texels: Vec::new(),
         };
@@ -111,7 +111,6 @@ impl MaterialTable {
                 ior: m.ior,
                 pattern,
             });
-            table.patterns.push(m.pattern);
         }
         table
     }
@@ -127,7 +126,7 @@ impl MaterialTable {
 
     /// The material record index for primitive `o`.
     fn for_object(&mut self, o: &Object) -> u32 {
-        match self.patterns[o.material as usize] {
+        match self.materials[o.material as usize].pattern {
             Some(p) if o.model_from_object != DMat4::IDENTITY => {
                 let mut record = self.records[o.material as usize];
                 record.pattern = self.pattern(&p, o.model_from_object);

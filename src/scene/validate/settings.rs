@@ -212,7 +212,7 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -
     // Each key only where it is read: a seed by the noisy patterns,
     // turbulence by marble and wood, colours by the patterns, the image
     // options by images
-    let image = kind == PATTERN_IMAGE;
+    let is_image = kind == PATTERN_IMAGE;
     let noisy = (PATTERN_NOISE..=PATTERN_WOOD).contains(&kind);
     let turbulent = (PATTERN_MARBLE..=PATTERN_WOOD).contains(&kind);
     let span = |v: &Option<Spanned<String>>| v.as_ref().map(Spanned::span);
@@ -220,13 +220,13 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -
         ("turbulence", p.turbulence.as_ref().map(Spanned::span), turbulent),
         ("octaves", p.octaves.as_ref().map(Spanned::span), turbulent),
         ("seed", p.seed.as_ref().map(Spanned::span), noisy),
-        ("colors", p.colors.as_ref().map(Spanned::span), !image),
-        ("map", span(&p.map), image),
-        ("wrap", span(&p.wrap), image),
-        ("filter", span(&p.filter), image),
+        ("colors", p.colors.as_ref().map(Spanned::span), !is_image),
+        ("map", span(&p.map), is_image),
+        ("wrap", span(&p.wrap), is_image),
+        ("filter", span(&p.filter), is_image),
     ] {
         if let (Some(span), false) = (span, allowed) {
-            let what = if image { "an image".to_owned() } else { format!("pattern `{name}`") };
+            let what = if is_image { "an image".to_owned() } else { format!("pattern `{name}`") };
             return ctx.err(span, format!("{what} has no `{key}`"));
         }
     }
