@@ -56,3 +56,9 @@ fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
     }
     return Surface(p, p_mag, n, ns, p_object);
 }
+
+// The surface coordinates of a hit with tag `tag` on `prim` at its
+// object-space surface point (the generated shape_uv holds the mesh case).
+fn surface_uv(prim: u32, p_object: vec3<f32>, tag: u32) -> vec2<f32> {
+    return shape_uv(prim, p_object, tag_part(tag));
+}

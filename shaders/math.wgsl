@@ -46,6 +46,27 @@ fn max_component(v: vec3<f32>) -> f32 {
     return max(max(v.x, v.y), v.z);
 }
 
+fn longitude(p: vec3<f32>) -> f32 {
+    return 0.5 + atan2(p.x, p.z) / (2.0 * PI);
+}
+
+fn spherical_uv(p: vec3<f32>) -> vec2<f32> {
+    let r = length(p);
+    var v = 0.5;
+    if r > 0.0 {
+        v = 0.5 + asin(clamp(p.y / r, -1.0, 1.0)) / PI;
+    }
+    return vec2<f32>(longitude(p), v);
+}
+
+fn plane_uv(p: vec3<f32>) -> vec2<f32> {
+    return vec2<f32>(p.x, -p.z);
+}
+
+fn disk_uv(p: vec3<f32>, r: f32) -> vec2<f32> {
+    return vec2<f32>(0.5 + 0.5 * p.x / r, 0.5 - 0.5 * p.z / r);
+}
+
 fn reflect_dir(d: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return d - 2.0 * dot(d, n) * n;
 }

@@ -14,14 +14,20 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
     return LightSample(lights[light].vector.xyz, T_FAR);
 }
 
-// The colour of material `material` at object-space point p_object: its
-// pattern's there, or its constant colour.
-fn surface_color(material: u32, p_object: vec3<f32>) -> vec3<f32> {
+// The colour of material `material` at the object-space surface point
+// p_object of a hit on `prim` with tag `tag`: its pattern's there (at the
+// surface coordinates, for a pattern that reads them), or its constant
+// colour.
+fn surface_color(material: u32, prim: u32, tag: u32, p_object: vec3<f32>) -> vec3<f32> {
     let mat = materials[material];
     if PATTERN_KINDS == 0u || mat.pattern == NO_PATTERN {
         return mat.color.xyz;
     }
-    return pattern_color(mat.pattern, p_object);
+    var at = p_object;
+    if (PATTERN_KINDS & PATTERNS_UV) != 0u && pattern_map(mat.pattern) == MAP_UV {
+        at = vec3<f32>(surface_uv(prim, p_object, tag), 0.0);
+    }
+    return pattern_color(mat.pattern, at);
 }
 
 // A surface being shaded while the shadow rays of its lights are traced:

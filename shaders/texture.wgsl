@@ -104,17 +104,11 @@ fn pattern_value(kind: u32, q: vec3<f32>, turb: f32, octaves: u32, seed: u32) ->
 }
 
 fn image_uv(map: u32, q: vec3<f32>) -> vec2<f32> {
-    let longitude = 0.5 + atan2(q.x, q.z) / (2.0 * PI);
     if map == MAP_SPHERICAL {
-        let r = length(q);
-        var v = 0.5;
-        if r > 0.0 {
-            v = 0.5 + asin(clamp(q.y / r, -1.0, 1.0)) / PI;
-        }
-        return vec2<f32>(longitude, v);
+        return spherical_uv(q);
     }
     if map == MAP_CYLINDRICAL {
-        return vec2<f32>(longitude, q.y);
+        return vec2<f32>(longitude(q), q.y);
     }
     return q.xy;
 }
@@ -168,13 +162,18 @@ fn image_color(w: vec4<u32>, options: u32, u: f32, v: f32) -> vec3<f32> {
     return top * (1.0 - fy) + bottom * fy;
 }
 
+fn pattern_map(offset: u32) -> u32 {
+    return bitcast<u32>(texture_data[offset + 6u].w) & 15u;
+}
+
 fn pattern_color(offset: u32, p: vec3<f32>) -> vec3<f32> {
     let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
     let q = (m * vec4<f32>(p, 1.0)).xyz;
     let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
     if has_pattern(PATTERN_IMAGE) && word.x == PATTERN_IMAGE {
         let uv = image_uv(word.w & 15u, q);
-        return image_color(bitcast<vec4<u32>>(texture_data[offset + 7u]), word.w, uv.x, uv.y);
+        let tint = texture_data[offset + 4u].xyz;
+        return image_color(bitcast<vec4<u32>>(texture_data[offset + 7u]), word.w, uv.x, uv.y) * tint;
     }
     let a = texture_data[offset + 4u];
     let b = texture_data[offset + 5u];

@@ -137,7 +137,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             ray.direction,
             entering,
             material,
-            surface_color(material, surf.p_object),
+            surface_color(material, hit.prim, hit.tag, surf.p_object),
             sh.weight,
             sh.depth,
             0u,

@@ -4,7 +4,7 @@
 //! same name with the same operations in the same order, so that the CPU
 //! reference path and the GPU path round alike.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// The "infinite" ray extent. WGSL may assume finite math, so no shader
 /// relies on `inf`; this large finite value stands in for it on both paths.
@@ -77,6 +77,35 @@ pub fn quadratic_roots(a: f32, half_b: f32, c: f32, disc: f32) -> Option<(f32, f
 /// The largest component of `v`.
 pub fn max_component(v: Vec3) -> f32 {
     v.x.max(v.y).max(v.z)
+}
+
+/// The longitude of `p` about the +y axis as a fraction of a turn: 0.5
+/// towards +z, 0.75 towards +x, 0.25 towards -x (0 and 1 towards -z).
+pub fn longitude(p: Vec3) -> f32 {
+    0.5 + p.x.atan2(p.z) / std::f32::consts::TAU
+}
+
+/// The spherical coordinates of the direction of `p` from the origin, as
+/// surface coordinates: u its [`longitude`], v its latitude from 0 at the
+/// bottom pole (-y) to 1 at the top; the origin itself has latitude 0.5.
+pub fn spherical_uv(p: Vec3) -> Vec2 {
+    let r = p.length();
+    let v = if r > 0.0 { 0.5 + (p.y / r).clamp(-1.0, 1.0).asin() / std::f32::consts::PI } else { 0.5 };
+    Vec2::new(longitude(p), v)
+}
+
+/// The surface coordinates of a point of the plane `y = 0`: u along +x and
+/// v along -z, in the plane's own units (an image seen from above, or
+/// from a camera looking down -z, reads upright).
+pub fn plane_uv(p: Vec3) -> Vec2 {
+    Vec2::new(p.x, -p.z)
+}
+
+/// The surface coordinates of a point of a disk of radius `r` about the y
+/// axis (a cap): its square `[-r, r]` in x and z onto `[0, 1]`, u along +x
+/// and v along -z, as a plane's (see `plane_uv`).
+pub fn disk_uv(p: Vec3, r: f32) -> Vec2 {
+    Vec2::new(0.5 + 0.5 * p.x / r, 0.5 - 0.5 * p.z / r)
 }
 
 /// `d` reflected about the unit normal `n`.

@@ -25,6 +25,7 @@
 
 use glam::{DMat4, Mat4, Vec3, Vec4};
 
+use crate::math::{longitude, spherical_uv};
 use crate::shared::Pattern;
 
 /// `checker`: parity of the cell `floor(x) + floor(y) + floor(z)`.
@@ -45,8 +46,9 @@ pub const PATTERN_WOOD: u32 = 5;
 /// [`image_uv`]); written `color = { image = "file.png", ... }`.
 pub const PATTERN_IMAGE: u32 = 6;
 
-/// A bit for every pattern tag (see `gpu::shader::ProgramKinds::patterns`).
-pub const ALL_PATTERNS: u32 = (1 << (PATTERN_IMAGE + 1)) - 1;
+/// A bit for every pattern tag, and [`PATTERNS_UV`] (see
+/// `gpu::shader::ProgramKinds::patterns`).
+pub const ALL_PATTERNS: u32 = ((1 << (PATTERN_IMAGE + 1)) - 1) | PATTERNS_UV;
 
 /// The pattern names of the scene format, by tag (the image has its own key).
 pub const PATTERN_NAMES: [&str; 6] = ["checker", "stripes", "gradient", "noise", "marble", "wood"];
@@ -57,8 +59,16 @@ pub const MAP_PLANAR: u32 = 0;
 pub const MAP_SPHERICAL: u32 = 1;
 /// u the longitude about +y, v the height y.
 pub const MAP_CYLINDRICAL: u32 = 2;
+/// The surface's own coordinates (each shape's, see `shapes::shape_uv`)
+/// at `(x, y, 0)` of pattern space: for images and patterns alike.
+pub const MAP_UV: u32 = 3;
 /// The image maps of the scene format, by value.
-pub const MAP_NAMES: [&str; 3] = ["planar", "spherical", "cylindrical"];
+pub const MAP_NAMES: [&str; 4] = ["planar", "spherical", "cylindrical", "uv"];
+
+/// A bit of `gpu::shader::ProgramKinds::patterns` beside the pattern tags:
+/// some material's pattern reads surface coordinates (`map = "uv"`), so
+/// the program holds the shapes' `shape_uv`.
+pub const PATTERNS_UV: u32 = 1 << 31;
 
 /// Image coordinates beyond `[0, 1]` repeat the image.
 pub const WRAP_REPEAT: u32 = 0;
@@ -110,13 +120,18 @@ pub const DEFAULT_OCTAVES: u32 = 6;
 
 /// A pattern's record in `texture_data` for a primitive placed in its model
 /// space by `model_from_object`: the columns of its object space to pattern
-/// space map, the first colour with the turbulence in `w`, the second
-/// colour, then as the bits of f32s the kind, the octaves, the seed and the
-/// image options (map, wrap << 4, filter << 8), and for an image `image`:
+/// space map, the first colour (an image's tint, which multiplies its
+/// texels) with the turbulence in `w`, the second colour, then as the bits of f32s the kind, the octaves, the seed and the
+/// options (map, wrap << 4, filter << 8), and for an image `image`:
 /// its first texel in `texels`, its width and height, and the offset of the
 /// sRGB table in `texture_data`.
+///
+/// A pattern with the `uv` map reads the surface coordinates instead of
+/// the object-space point: its map is `texture_from_model` alone, the
+/// coordinates being the same wherever the primitive is placed.
 pub fn encode(p: &Pattern, model_from_object: DMat4, image: [u32; 4]) -> [Vec4; PATTERN_WORDS] {
-    let m = (p.texture_from_model * model_from_object).as_mat4();
+    let m = if uses_uv(p) { p.texture_from_model } else { p.texture_from_model * model_from_object };
+    let m = m.as_mat4();
     let bits = |x: u32| f32::from_bits(x);
     [
         m.x_axis,
@@ -240,16 +255,16 @@ pub fn pattern_value(kind: u32, q: Vec3, turb: f32, octaves: u32, seed: u32) -> 
     triangle_wave((q.x * q.x + q.y * q.y).sqrt() + turb * turbulence(q, octaves, seed))
 }
 
-/// The image coordinates of pattern-space point `q` under map `map`.
+/// The image coordinates of pattern-space point `q` under map `map` (the
+/// `uv` map's point is already the surface coordinates placed in pattern
+/// space, read as the planar map reads its point).
 pub fn image_uv(map: u32, q: Vec3) -> (f32, f32) {
-    let longitude = 0.5 + q.x.atan2(q.z) / std::f32::consts::TAU;
     if map == MAP_SPHERICAL {
-        let r = q.length();
-        let v = if r > 0.0 { 0.5 + (q.y / r).clamp(-1.0, 1.0).asin() / std::f32::consts::PI } else { 0.5 };
-        return (longitude, v);
+        let uv = spherical_uv(q);
+        return (uv.x, uv.y);
     }
     if map == MAP_CYLINDRICAL {
-        return (longitude, q.y);
+        return (longitude(q), q.y);
     }
     (q.x, q.y)
 }
@@ -300,8 +315,21 @@ pub fn image_color(data: &[Vec4], texels: &[u32], w: [u32; 4], options: u32, u: 
     top * (1.0 - fy) + bottom * fy
 }
 
+/// Whether pattern `p` reads the surface's coordinates (`map = "uv"`)
+/// rather than the object-space point.
+pub fn uses_uv(p: &Pattern) -> bool {
+    p.image_options & 15 == MAP_UV
+}
+
+/// The map of the pattern whose record starts at `data[offset]`
+/// (`MAP_UV`: it reads surface coordinates).
+pub fn pattern_map(data: &[Vec4], offset: u32) -> u32 {
+    data[offset as usize + 6].w.to_bits() & 15
+}
+
 /// The colour of the pattern whose record starts at `data[offset]` at
-/// object-space point `p`.
+/// point `p`: the object-space point, or with the `uv` map the surface
+/// coordinates `(u, v, 0)`.
 pub fn pattern_color(data: &[Vec4], texels: &[u32], offset: u32, p: Vec3) -> Vec3 {
     let r = &data[offset as usize..offset as usize + PATTERN_WORDS];
     let m = Mat4::from_cols(r[0], r[1], r[2], r[3]);
@@ -311,7 +339,7 @@ pub fn pattern_color(data: &[Vec4], texels: &[u32], offset: u32, p: Vec3) -> Vec
         let options = r[6].w.to_bits();
         let (u, v) = image_uv(options & 15, q);
         let w = [r[7].x.to_bits(), r[7].y.to_bits(), r[7].z.to_bits(), r[7].w.to_bits()];
-        return image_color(data, texels, w, options, u, v);
+        return image_color(data, texels, w, options, u, v) * r[4].truncate();
     }
     let v = pattern_value(kind, q, r[4].w, r[6].y.to_bits(), r[6].z.to_bits());
     r[4].truncate() * (1.0 - v) + r[5].truncate() * v

@@ -172,6 +172,7 @@ fn bad_pattern_tables_are_located_errors() {
         (r#"{ pattern = "checker", wrap = "clamp" }"#, "pattern `checker` has no `wrap`"),
         (r#"{ pattern = "checker", image = "../scenes/images/grid.png" }"#, "a `pattern` or an `image`, not both"),
         (r#"{ scale = 2 }"#, "a colour table needs a `pattern` or an `image`"),
+        (r#"{ pattern = "checker", map = "spherical" }"#, "pattern `checker` takes no map but `map = \"uv\"`"),
     ];
     for (color, needle) in cases {
         let e = error_of(color);
@@ -179,6 +180,26 @@ fn bad_pattern_tables_are_located_errors() {
         assert!(e.contains(needle), "{color}: {e:?} lacks {needle:?}");
         assert_eq!(e.lines().count(), 1, "{color}: not one line: {e}");
     }
+}
+
+#[test]
+fn a_checker_in_surface_coordinates_follows_the_planes_u_and_v() {
+    // The plane's (u, v) is (x, -z): with the checker's cells 0.5 wide and
+    // moved by 0.25 along u, the floor shows the checker of `checker_at`
+    // mirrored in z
+    let floor = FLOOR.replace(r#"color = { pattern = "checker","#, r#"color = { pattern = "checker", map = "uv","#);
+    assert_ne!(floor, FLOOR);
+    check_floor_against(&floor, 3000, &|x, z| checker_at(x, -z, 1e-3));
+    // A box's top face maps [-1, 1] onto [0, 1] instead: cells 0.5 wide in
+    // (u, v) are a unit wide on a box 4 across
+    let on_box = floor.replace("type = \"plane\"", "type = \"box\"\nmin = [-2, -1, -2]\nmax = [2, 0, 2]");
+    assert_ne!(on_box, floor);
+    check_floor_against(&on_box, 600, &|x, z| {
+        if x.abs() > 1.99 || z.abs() > 1.99 {
+            return None; // off the top face
+        }
+        checker_at(0.5 + x / 4.0, 0.5 - z / 4.0, 1e-3)
+    });
 }
 
 #[test]

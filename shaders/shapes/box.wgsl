@@ -62,6 +62,22 @@ fn intersect_box(o: vec3<f32>, d: vec3<f32>) -> HitList {
     return hits;
 }
 
+fn box_uv(p: vec3<f32>, part: u32) -> vec2<f32> {
+    var f = vec2<f32>(p.x, p.y);
+    if part == 0u {
+        f = vec2<f32>(p.z, p.y);
+    } else if part == 1u {
+        f = vec2<f32>(-p.z, p.y);
+    } else if part == 2u {
+        f = vec2<f32>(p.x, p.z);
+    } else if part == 3u {
+        f = vec2<f32>(p.x, -p.z);
+    } else if part == 4u {
+        f = vec2<f32>(-p.x, p.y);
+    }
+    return vec2<f32>(0.5) + 0.5 * f;
+}
+
 fn box_surface(p: vec3<f32>, part: u32) -> ShapeSurface {
     // Find the face's axis and side
     let axis = part / 2u;

@@ -86,6 +86,13 @@ fn intersect_cone(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32) -> 
     return hits;
 }
 
+fn cone_uv(p: vec3<f32>, part: u32, params: vec4<f32>) -> vec2<f32> {
+    if part == 0u {
+        return vec2<f32>(longitude(p), p.y);
+    }
+    return disk_uv(p, select(params.y, params.x, part == 1u));
+}
+
 fn cone_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurface {
     if part == 1u {
         return ShapeSurface(vec3<f32>(p.x, 0.0, p.z), vec3<f32>(0.0, -1.0, 0.0));

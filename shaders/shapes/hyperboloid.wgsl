@@ -74,6 +74,14 @@ fn intersect_hyperboloid(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u
     return hits;
 }
 
+fn hyperboloid_uv(p: vec3<f32>, part: u32, params: vec4<f32>) -> vec2<f32> {
+    let h = params.y;
+    if part == 0u {
+        return vec2<f32>(longitude(p), (p.y + h) / (2.0 * h));
+    }
+    return disk_uv(p, sqrt(params.x + h * h));
+}
+
 fn hyperboloid_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurface {
     let k = params.x;
     let h = params.y;

@@ -434,14 +434,11 @@ fn lathe_cubic(c: vec4<f32>, s: f32) -> vec2<f32> {
     return vec2<f32>(((c.w * s + c.z) * s + c.y) * s + c.x, (3.0 * c.w * s + 2.0 * c.z) * s + c.y);
 }
 
-fn lathe_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
-    let seg = lathe_segment(data_offset, part);
-    let degree = u32(params.y);
-    let rho = sqrt(p.x * p.x + p.z * p.z);
-    // Find the nearest point of the segment to (rho, y): an end, or a root of
-    // the derivative of the squared distance, ((r - rho) r' + (y - p.y) y')
+fn lathe_nearest(seg: LatheSegment, degree: u32, rho: f32, y: f32) -> f32 {
+    // An end, or a root of the derivative of the squared distance,
+    // ((r - rho) r' + (y_s - y) y_s')
     let rc = seg.r - vec4<f32>(rho, 0.0, 0.0, 0.0);
-    let yc = seg.y - vec4<f32>(p.y, 0.0, 0.0, 0.0);
+    let yc = seg.y - vec4<f32>(y, 0.0, 0.0, 0.0);
     let dr = vec4<f32>(seg.r.y, 2.0 * seg.r.z, 3.0 * seg.r.w, 0.0);
     let dy = vec4<f32>(seg.y.y, 2.0 * seg.y.z, 3.0 * seg.y.w, 0.0);
     let fr = lathe_product(rc, dr);
@@ -461,13 +458,29 @@ fn lathe_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -
             s = roots.t[j - 2u];
         }
         let dr = lathe_cubic(seg.r, s).x - rho;
-        let dh = lathe_cubic(seg.y, s).x - p.y;
+        let dh = lathe_cubic(seg.y, s).x - y;
         let d2 = dr * dr + dh * dh;
         if d2 < best_d2 {
             best = s;
             best_d2 = d2;
         }
     }
+    return best;
+}
+
+fn lathe_uv(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> vec2<f32> {
+    let seg = lathe_segment(data_offset, part);
+    let degree = u32(params.y);
+    let rho = sqrt(p.x * p.x + p.z * p.z);
+    let s = lathe_nearest(seg, degree, rho, p.y);
+    return vec2<f32>(longitude(p), (f32(part) + s) / params.x);
+}
+
+fn lathe_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
+    let seg = lathe_segment(data_offset, part);
+    let degree = u32(params.y);
+    let rho = sqrt(p.x * p.x + p.z * p.z);
+    let best = lathe_nearest(seg, degree, rho, p.y);
     // Take the tangent there, just inside the segment where it vanishes exactly
     let r = lathe_cubic(seg.r, best);
     let y = lathe_cubic(seg.y, best);

@@ -16,6 +16,16 @@ fn mesh_surface(p: vec3<f32>, part: u32, tri_base: u32) -> ShapeSurface {
     return triangle_surface_of(p, v[0], v[1], v[2]);
 }
 
+fn mesh_uv(p: vec3<f32>, part: u32, tri_base: u32) -> vec2<f32> {
+    let t = mesh_triangles[tri_base + part];
+    let v = mesh_positions(tri_base + part);
+    let w = triangle_weights(p, v[0], v[1], v[2], cross(v[1] - v[0], v[2] - v[0]));
+    let uv_a = vec2<f32>(mesh_vertices[2u * t.x].w, mesh_vertices[2u * t.x + 1u].w);
+    let uv_b = vec2<f32>(mesh_vertices[2u * t.y].w, mesh_vertices[2u * t.y + 1u].w);
+    let uv_c = vec2<f32>(mesh_vertices[2u * t.z].w, mesh_vertices[2u * t.z + 1u].w);
+    return w.x * uv_a + w.y * uv_b + w.z * uv_c;
+}
+
 fn mesh_shading_normal(p: vec3<f32>, part: u32, tri_base: u32, flags: u32, n_g: vec3<f32>) -> vec3<f32> {
     if (flags & FLAG_SMOOTH) == 0u {
         return n_g;

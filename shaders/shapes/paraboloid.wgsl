@@ -58,6 +58,13 @@ fn intersect_paraboloid(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
     return hits;
 }
 
+fn paraboloid_uv(p: vec3<f32>, part: u32) -> vec2<f32> {
+    if part == 0u {
+        return vec2<f32>(longitude(p), p.y);
+    }
+    return disk_uv(p, 1.0);
+}
+
 fn paraboloid_surface(p: vec3<f32>, part: u32) -> ShapeSurface {
     if part == 1u {
         return ShapeSurface(vec3<f32>(p.x, 1.0, p.z), vec3<f32>(0.0, 1.0, 0.0));

@@ -265,6 +265,17 @@ fn prism_project(seg: PrismSegment, degree: u32, p: vec2<f32>) -> f32 {
     return s;
 }
 
+fn prism_uv(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> vec2<f32> {
+    if part < PRISM_PART_WALL {
+        return plane_uv(p);
+    }
+    let degree = u32(params.y);
+    let j = (part - PRISM_PART_WALL) / 2u;
+    let seg = prism_segment(data_offset, degree, j);
+    let s = prism_project(seg, degree, p.xz);
+    return vec2<f32>((f32(j) + s) / params.x, (p.y - params.z) / (params.w - params.z));
+}
+
 fn prism_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
     if part == PRISM_PART_BOTTOM {
         return ShapeSurface(vec3<f32>(p.x, params.z, p.z), vec3<f32>(0.0, -1.0, 0.0));

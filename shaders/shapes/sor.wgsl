@@ -283,6 +283,16 @@ fn sor_root(s_neg: f32, s_pos: f32, oc: vec3<f32>, u: vec3<f32>, seg: vec4<f32>,
     return s;
 }
 
+fn sor_uv(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> vec2<f32> {
+    if part != 0u {
+        return disk_uv(p, params.w);
+    }
+    let j = sor_segment(p.y, params, data_offset);
+    let ends = shape_data[data_offset + 2u * j + 1u];
+    let s = clamp((p.y - ends.x) / (ends.y - ends.x), 0.0, 1.0);
+    return vec2<f32>(longitude(p), (f32(j) + s) / params.x);
+}
+
 fn sor_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
     if part == 1u {
         return ShapeSurface(vec3<f32>(p.x, params.y, p.z), vec3<f32>(0.0, -1.0, 0.0));

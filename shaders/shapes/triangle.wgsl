@@ -117,15 +117,26 @@ fn triangle_shading_normal(p: vec3<f32>, data_offset: u32, flags: u32, n_g: vec3
         shape_data[data_offset + 5u].xyz, n_g);
 }
 
-fn triangle_blend_normal(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, n_a: vec3<f32>, n_b: vec3<f32>,
-    n_c: vec3<f32>, n_g: vec3<f32>) -> vec3<f32> {
+fn triangle_weights(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, n_g: vec3<f32>) -> vec3<f32> {
     let nn = dot(n_g, n_g);
-    // Recover the barycentrics from the areas of the sub-triangles opposite a and b
     let w_a = dot(cross(c - b, p - b), n_g) / nn;
     let w_b = dot(cross(a - c, p - c), n_g) / nn;
-    let w_c = 1.0 - w_a - w_b;
+    return vec3<f32>(w_a, w_b, 1.0 - w_a - w_b);
+}
+
+fn triangle_uv(p: vec3<f32>, data_offset: u32) -> vec2<f32> {
+    let a = shape_data[data_offset].xyz;
+    let b = shape_data[data_offset + 1u].xyz;
+    let c = shape_data[data_offset + 2u].xyz;
+    let w = triangle_weights(p, a, b, c, cross(b - a, c - a));
+    return vec2<f32>(w.y, w.z);
+}
+
+fn triangle_blend_normal(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, n_a: vec3<f32>, n_b: vec3<f32>,
+    n_c: vec3<f32>, n_g: vec3<f32>) -> vec3<f32> {
     // Interpolate the vertex normals
-    let n_s = w_a * n_a + w_b * n_b + w_c * n_c;
+    let w = triangle_weights(p, a, b, c, n_g);
+    let n_s = w.x * n_a + w.y * n_b + w.z * n_c;
     // Turn the shading normal to the geometric side, falling back to n_g where it vanishes
     if dot(n_s, n_s) == 0.0 {
         return n_g;

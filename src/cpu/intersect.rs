@@ -9,16 +9,16 @@
 //! their mesh's own BVH in object space. `closest_hit` and `any_hit` are
 //! its two uses.
 
-use glam::{Mat3, Vec3};
+use glam::{Mat3, Vec2, Vec3};
 
 use crate::bvh::traverse::{ray_box_query, traverse};
 use crate::csg::intersect_csg;
 use crate::math::{Ray, T_FAR};
 use crate::scene::build::SceneData;
-use crate::shapes::mesh::{mesh_shading_normal, mesh_surface, mesh_triangle_hit};
+use crate::shapes::mesh::{mesh_shading_normal, mesh_surface, mesh_triangle_hit, mesh_uv};
 use crate::shapes::{
-    hit_tag, intersect_primitive, object_ray, shading_normal, shape_surface, tag_part, FLAG_MESH_MATERIALS, HIT_FLIP,
-    HIT_OPEN, SHAPE_CSG, SHAPE_MESH,
+    hit_tag, intersect_primitive, object_ray, shading_normal, shape_surface, shape_uv, tag_part, FLAG_MESH_MATERIALS,
+    HIT_FLIP, HIT_OPEN, SHAPE_CSG, SHAPE_MESH,
 };
 use crate::shared::{kind_range, Hit, PrimitiveRecord, NO_PRIMITIVE};
 
@@ -173,4 +173,14 @@ pub fn surface_at(data: &SceneData, prim: &PrimitiveRecord, ray: &Ray, t: f32, t
         ns = -ns;
     }
     Surface { p, p_mag, n, ns, p_object }
+}
+
+/// The surface coordinates of a hit with tag `tag` on `prim` at its
+/// object-space surface point `p_object` (`Surface::p_object`): the
+/// shape's own, or a mesh triangle's from its file.
+pub fn surface_uv(data: &SceneData, prim: &PrimitiveRecord, p_object: Vec3, tag: u32) -> Vec2 {
+    if prim.kind == SHAPE_MESH {
+        return mesh_uv(&data.mesh_vertices, &data.mesh_triangles, p_object, tag_part(tag), prim.data_offset);
+    }
+    shape_uv(prim, &data.shape_data, p_object, tag_part(tag))
 }

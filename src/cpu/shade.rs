@@ -4,10 +4,11 @@
 
 use glam::Vec3;
 
+use super::intersect::surface_uv;
 use crate::math::T_FAR;
 use crate::scene::build::SceneData;
-use crate::shared::{LightRecord, LIGHT_POINT};
-use crate::texture::{pattern_color, NO_PATTERN};
+use crate::shared::{LightRecord, PrimitiveRecord, LIGHT_POINT};
+use crate::texture::{pattern_color, pattern_map, MAP_UV, NO_PATTERN};
 
 /// Unit direction from `p` towards the light, and the distance to it
 /// (`T_FAR` for a directional light).
@@ -20,14 +21,20 @@ pub fn light_direction(light: &LightRecord, p: Vec3) -> (Vec3, f32) {
     (light.vector.truncate(), T_FAR)
 }
 
-/// The colour of material `material` at object-space point `p_object`:
-/// its pattern's there, or its constant colour.
-pub fn surface_color(data: &SceneData, material: u32, p_object: Vec3) -> Vec3 {
+/// The colour of material `material` at the object-space surface point
+/// `p_object` of a hit on `prim` with tag `tag`: its pattern's there (at
+/// the surface coordinates, for a pattern that reads them), or its
+/// constant colour.
+pub fn surface_color(data: &SceneData, material: u32, prim: &PrimitiveRecord, tag: u32, p_object: Vec3) -> Vec3 {
     let mat = &data.materials[material as usize];
     if mat.pattern == NO_PATTERN {
         return mat.color.truncate();
     }
-    pattern_color(&data.texture_data, &data.texels, mat.pattern, p_object)
+    let mut at = p_object;
+    if pattern_map(&data.texture_data, mat.pattern) == MAP_UV {
+        at = surface_uv(data, prim, p_object, tag).extend(0.0);
+    }
+    pattern_color(&data.texture_data, &data.texels, mat.pattern, at)
 }
 
 /// A surface being shaded while the shadow rays of its lights are traced:

@@ -151,7 +151,7 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
             direction: ray.direction,
             entering,
             material,
-            color: surface_color(data, material, surf.p_object),
+            color: surface_color(data, material, prim, hit.tag, surf.p_object),
             weight: sh.weight,
             depth: sh.depth,
             light: 0,

@@ -19,9 +19,9 @@ use crate::shapes::{
 };
 use crate::shared::{KIND_SLOTS, LIGHT_DIRECTIONAL, LIGHT_POINT, NO_PRIMITIVE};
 use crate::texture::{
-    ALL_PATTERNS, FILTER_NEAREST, MAP_CYLINDRICAL, MAP_SPHERICAL, MAX_OCTAVES, NO_PATTERN, PATTERN_CHECKER,
-    PATTERN_EDGE, PATTERN_GRADIENT, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NOISE, PATTERN_STRIPES, PATTERN_WOOD,
-    WRAP_CLAMP, WRAP_MIRROR,
+    ALL_PATTERNS, FILTER_NEAREST, MAP_CYLINDRICAL, MAP_SPHERICAL, MAP_UV, MAX_OCTAVES, NO_PATTERN, PATTERNS_UV,
+    PATTERN_CHECKER, PATTERN_EDGE, PATTERN_GRADIENT, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NOISE, PATTERN_STRIPES,
+    PATTERN_WOOD, WRAP_CLAMP, WRAP_MIRROR,
 };
 
 /// Workgroup width of the render kernel, in pixels.
@@ -124,6 +124,8 @@ pub fn prelude() -> String {
         ("PATTERN_IMAGE", PATTERN_IMAGE),
         ("MAP_SPHERICAL", MAP_SPHERICAL),
         ("MAP_CYLINDRICAL", MAP_CYLINDRICAL),
+        ("MAP_UV", MAP_UV),
+        ("PATTERNS_UV", PATTERNS_UV),
         ("WRAP_CLAMP", WRAP_CLAMP),
         ("WRAP_MIRROR", WRAP_MIRROR),
         ("FILTER_NEAREST", FILTER_NEAREST),
@@ -161,6 +163,8 @@ struct SimpleKind {
     surface: &'static str,
     /// The WGSL call of its shading normal, for kinds that interpolate one.
     shading_normal: Option<&'static str>,
+    /// The WGSL call of its surface coordinates at an object point.
+    uv: &'static str,
 }
 
 /// The simple shape kinds (all but CSG and meshes), in the order of their
@@ -173,6 +177,7 @@ fn simple_kinds() -> impl Iterator<Item = SimpleKind> {
         intersect: s.def.wgsl_intersect,
         surface: s.def.wgsl_surface,
         shading_normal: s.def.wgsl_shading_normal,
+        uv: s.def.wgsl_uv,
     })
 }
 
@@ -190,6 +195,9 @@ const _: () = assert!(KIND_SLOTS <= 32, "scene_hit's mask of kinds has 32 bits")
 
 /// The WGSL surface call of a mesh instance, in `shape_surface`.
 const MESH_SURFACE: &str = "mesh_surface(p, part, data_offset)";
+
+/// The WGSL surface-coordinates call of a mesh instance, in `shape_uv`.
+const MESH_UV: &str = "mesh_uv(p, part, data_offset)";
 
 /// The WGSL shading-normal call of a mesh instance, in `shading_normal`
 /// (`prim`, `p`, `part` and `n` in scope).
@@ -284,6 +292,8 @@ const LEAF_HITS: Template = template!("leaf_hits.wgsl");
 const KIND_BRANCH: Template = template!("kind_branch.wgsl");
 const SHAPE_SURFACE: Template = template!("shape_surface.wgsl");
 const SHADING_NORMAL: Template = template!("shading_normal.wgsl");
+const SHAPE_UV: Template = template!("shape_uv.wgsl");
+const SHAPE_UV_NONE: Template = template!("shape_uv_none.wgsl");
 const SHADING_NORMAL_BRANCH: Template = template!("shading_normal_branch.wgsl");
 const BVH_WALK: Template = template!("bvh_walk.wgsl");
 
@@ -377,7 +387,8 @@ fn fill(template: Template, values: &[(&str, &str)]) -> String {
 /// runs each CSG tree it meets; one call of `leaf_hits` in that loop tests
 /// top-level primitives and CSG leaves alike, so each kind's intersection
 /// code is in the program once. Then the mesh walk, and the dispatch of
-/// `shape_surface` and `shading_normal`. A kind the scene lacks is left out
+/// `shape_surface`, `shading_normal` and, where a pattern reads them,
+/// `shape_uv`. A kind the scene lacks is left out
 /// altogether (its functions stay, unused): lavapipe compiles every copy of
 /// a kind's code, called or not, and even a walk that never runs costs it
 /// a third of the showcase's tracing time. Each function comes from its
@@ -447,6 +458,19 @@ pub fn dispatch(kinds: &ProgramKinds) -> String {
         .map(|(_, name, call)| fill(SHADING_NORMAL_BRANCH, &[("kind", name), ("call", call)]))
         .collect();
     functions.push(fill(SHADING_NORMAL, &[("branches", &normal_branches)]));
+
+    // The surface coordinates, where a pattern reads them
+    if kinds.patterns & PATTERNS_UV != 0 {
+        let mesh_branch = if has(SHAPE_MESH) {
+            fill(KIND_BRANCH, &[("kind", "SHAPE_MESH"), ("call", MESH_UV)])
+        } else {
+            String::new()
+        };
+        let uvs = branches(&has, |k| k.uv);
+        functions.push(fill(SHAPE_UV, &[("branches", &uvs), ("mesh_branch", &mesh_branch)]));
+    } else {
+        functions.push(fill(SHAPE_UV_NONE, &[]));
+    }
 
     // The pattern kinds present: texture.wgsl's branches for the others fold away
     functions.push(format!("const PATTERN_KINDS: u32 = {:#x}u;\n", kinds.patterns));

@@ -17,7 +17,7 @@ use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
     LIGHT_DIRECTIONAL, LIGHT_POINT,
 };
-use crate::texture::{encode, srgb_table, NO_PATTERN, PATTERN_IMAGE};
+use crate::texture::{encode, srgb_table, uses_uv, MAP_UV, NO_PATTERN, PATTERNS_UV, PATTERN_IMAGE};
 
 /// Kinds with fewer bounded primitives than this get no BVH (CSG trees
 /// excepted): their primitives are all tested in the plain loop (on
@@ -127,7 +127,7 @@ impl<'s> MaterialTable<'s> {
     /// The material record index for primitive `o`.
     fn for_object(&mut self, o: &Object) -> u32 {
         match self.materials[o.material as usize].pattern {
-            Some(p) if o.model_from_object != DMat4::IDENTITY => {
+            Some(p) if o.model_from_object != DMat4::IDENTITY && !uses_uv(&p) => {
                 let mut record = self.records[o.material as usize];
                 record.pattern = self.pattern(&p, o.model_from_object);
                 self.records.push(record);
@@ -454,10 +454,16 @@ impl SceneData {
     }
 
     /// The pattern kinds the materials use, a bit per `texture::PATTERN_*`
-    /// tag (read from their records).
+    /// tag, with `PATTERNS_UV` where one reads surface coordinates (read
+    /// from their records).
     pub fn pattern_kinds(&self) -> u32 {
         let used = self.materials.iter().filter(|m| m.pattern != NO_PATTERN);
-        used.map(|m| 1u32 << self.texture_data[m.pattern as usize + 6].x.to_bits()).fold(0, |a, b| a | b)
+        let bits = used.map(|m| {
+            let word = self.texture_data[m.pattern as usize + 6];
+            let uv = if word.w.to_bits() & 15 == MAP_UV { PATTERNS_UV } else { 0 };
+            (1u32 << word.x.to_bits()) | uv
+        });
+        bits.fold(0, |a, b| a | b)
     }
 
     /// The kinds whose top-level primitives have a BVH (the others are

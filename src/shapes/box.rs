@@ -32,7 +32,7 @@
 //!   leaves through an edge or corner), the lower axis names the face: x
 //!   before y before z.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::{hit_tag, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};
 use crate::math::T_FAR;
@@ -107,6 +107,22 @@ pub fn intersect_box(o: Vec3, d: Vec3) -> HitList {
     hits
 }
 
+/// The surface coordinates of the box at `p` on face `part`: each face's
+/// square onto `[0, 1]^2`, upright and unmirrored seen from outside: on the
+/// side faces v runs up +y; on the top u runs along +x and v along -z, on
+/// the bottom u along +x and v along +z.
+pub fn box_uv(p: Vec3, part: u32) -> Vec2 {
+    let f = match part {
+        0 => Vec2::new(p.z, p.y),
+        1 => Vec2::new(-p.z, p.y),
+        2 => Vec2::new(p.x, p.z),
+        3 => Vec2::new(p.x, -p.z),
+        4 => Vec2::new(-p.x, p.y),
+        _ => Vec2::new(p.x, p.y),
+    };
+    Vec2::splat(0.5) + 0.5 * f
+}
+
 /// The hit point snapped onto face `part` (its coordinate set exactly to
 /// ±1, the other two clamped to [-1, 1]) and that face's outward normal.
 pub fn box_surface(p: Vec3, part: u32) -> ShapeSurface {
@@ -126,7 +142,7 @@ pub fn box_surface(p: Vec3, part: u32) -> ShapeSurface {
 pub mod def {
     use glam::{DMat4, DVec3, Vec4};
 
-    use super::{box_surface, intersect_box};
+    use super::{box_surface, box_uv, intersect_box};
     use crate::error::SceneError;
     use crate::shapes::{unit_cube, Shape, ShapeArgs, ShapeDef, SHAPE_BOX};
 
@@ -141,11 +157,13 @@ pub mod def {
         intersect: |_, _, o, d| intersect_box(o, d),
         surface: |_, _, p, part| box_surface(p, part),
         shading_normal: None,
+        uv: |_, _, p, part| box_uv(p, part),
         wgsl_file: "shapes/box.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/box.wgsl"),
         wgsl_intersect: "intersect_box(o, d)",
         wgsl_surface: "box_surface(p, part)",
         wgsl_shading_normal: None,
+        wgsl_uv: "box_uv(p, part)",
     };
 
     /// The cube [-1, 1]^3.

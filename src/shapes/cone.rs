@@ -27,10 +27,10 @@
 //! 0) the cap plane only touches the apex, so a crossing that rounding puts
 //! there is tagged as the side.
 
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 
 use super::{cap_slab, insert_capped_span, insert_open_span, CapSlab, HitList, ShapeSurface, FLAG_OPEN};
-use crate::math::{quadratic_roots, T_FAR};
+use crate::math::{disk_uv, longitude, quadratic_roots, T_FAR};
 
 /// Every crossing of the object-space ray `o + t d` with the cone: the
 /// entering and leaving ends of its span inside the solid, or for the open
@@ -113,6 +113,16 @@ pub fn intersect_cone(o: Vec3, d: Vec3, params: Vec4, flags: u32) -> HitList {
     hits
 }
 
+/// The surface coordinates of the cone at `p` on part `part`: on the side
+/// u the longitude about +y and v the height; on a cap its disk, of the
+/// cap's radius (see `math::disk_uv`).
+pub fn cone_uv(p: Vec3, part: u32, params: Vec4) -> Vec2 {
+    if part == 0 {
+        return Vec2::new(longitude(p), p.y);
+    }
+    disk_uv(p, if part == 1 { params.x } else { params.y })
+}
+
 /// The surface point and outward normal of a hit: a cap's point with its
 /// height set exactly, or the side's point projected radially onto the
 /// circle of radius r(y) (its height clamped to the caps), with the halved
@@ -150,7 +160,7 @@ pub fn cone_surface(p: Vec3, part: u32, params: Vec4) -> ShapeSurface {
 pub mod def {
     use glam::{DMat4, Vec4};
 
-    use super::{cone_surface, intersect_cone};
+    use super::{cone_surface, cone_uv, intersect_cone};
     use crate::error::SceneError;
     use crate::shapes::{axis_placement, revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_CONE};
 
@@ -165,11 +175,13 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_cone(o, d, prim.params, prim.flags),
         surface: |prim, _, p, part| cone_surface(p, part, prim.params),
         shading_normal: None,
+        uv: |prim, _, p, part| cone_uv(p, part, prim.params),
         wgsl_file: "shapes/cone.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/cone.wgsl"),
         wgsl_intersect: "intersect_cone(o, d, params, flags)",
         wgsl_surface: "cone_surface(p, part, params)",
         wgsl_shading_normal: None,
+        wgsl_uv: "cone_uv(p, part, params)",
     };
 
     /// The cone with radius `base_radius` at y = 0 and `cap_radius` at y = 1

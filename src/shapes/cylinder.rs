@@ -21,10 +21,10 @@
 //! instead can keep both or neither of a side root and a cap root that
 //! nearly coincide at a rim, which gives enter, enter (or a lost crossing).
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::{cap_slab, insert_capped_span, insert_open_span, CapSlab, HitList, ShapeSurface, FLAG_OPEN};
-use crate::math::{quadratic_roots, T_FAR};
+use crate::math::{disk_uv, longitude, quadratic_roots, T_FAR};
 
 /// Every crossing of the object-space ray `o + t d` with the cylinder: the
 /// entering and leaving ends of its span inside the solid, or for the open
@@ -65,6 +65,16 @@ pub fn intersect_cylinder(o: Vec3, d: Vec3, flags: u32) -> HitList {
     hits
 }
 
+/// The surface coordinates of the cylinder at `p` on part `part`: on the
+/// side u the longitude about +y and v the height; on a cap its disk
+/// (see `math::disk_uv`).
+pub fn cylinder_uv(p: Vec3, part: u32) -> Vec2 {
+    if part == 0 {
+        return Vec2::new(longitude(p), p.y);
+    }
+    disk_uv(p, 1.0)
+}
+
 /// The surface point and outward normal of a hit: a cap's point with its
 /// height set exactly, or the side's point projected radially onto the unit
 /// circle (its height clamped to the caps), with the normal (x, 0, z).
@@ -87,7 +97,7 @@ pub fn cylinder_surface(p: Vec3, part: u32) -> ShapeSurface {
 pub mod def {
     use glam::{DMat4, Vec4};
 
-    use super::{cylinder_surface, intersect_cylinder};
+    use super::{cylinder_surface, cylinder_uv, intersect_cylinder};
     use crate::error::SceneError;
     use crate::shapes::{axis_placement, revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_CYLINDER};
 
@@ -102,11 +112,13 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_cylinder(o, d, prim.flags),
         surface: |_, _, p, part| cylinder_surface(p, part),
         shading_normal: None,
+        uv: |_, _, p, part| cylinder_uv(p, part),
         wgsl_file: "shapes/cylinder.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/cylinder.wgsl"),
         wgsl_intersect: "intersect_cylinder(o, d, flags)",
         wgsl_surface: "cylinder_surface(p, part)",
         wgsl_shading_normal: None,
+        wgsl_uv: "cylinder_uv(p, part)",
     };
 
     /// The cylinder x^2 + z^2 = 1, 0 <= y <= 1, without caps if `open`.

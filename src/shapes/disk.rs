@@ -55,6 +55,7 @@ pub mod def {
 
     use super::{disk_surface, intersect_disk};
     use crate::error::SceneError;
+    use crate::math::disk_uv;
     use crate::shapes::{revolution_bounds, Shape, ShapeArgs, ShapeDef, SHAPE_DISK};
 
     /// The registry entry.
@@ -68,11 +69,13 @@ pub mod def {
         intersect: |_, _, o, d| intersect_disk(o, d),
         surface: |_, _, p, _| disk_surface(p),
         shading_normal: None,
+        uv: |_, _, p, _| disk_uv(p, 1.0),
         wgsl_file: "shapes/disk.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/disk.wgsl"),
         wgsl_intersect: "intersect_disk(o, d)",
         wgsl_surface: "disk_surface(p)",
         wgsl_shading_normal: None,
+        wgsl_uv: "disk_uv(p, 1.0)",
     };
 
     /// The unit disk in y = 0.

@@ -25,10 +25,10 @@
 //! cap) and, since the spans are disjoint and in order, the crossings
 //! alternate by construction, even at the rims.
 
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 
 use super::{cap_slab, insert_capped_span, insert_open_span, CapSlab, HitList, ShapeSurface, FLAG_OPEN};
-use crate::math::{quadratic_roots, T_FAR};
+use crate::math::{disk_uv, longitude, quadratic_roots, T_FAR};
 
 /// Every crossing of the object-space ray `o + t d` with the hyperboloid:
 /// the entering and leaving ends of each of its (at most two) spans inside
@@ -98,6 +98,18 @@ pub fn intersect_hyperboloid(o: Vec3, d: Vec3, params: Vec4, flags: u32) -> HitL
     hits
 }
 
+/// The surface coordinates of the hyperboloid at `p` on part `part`: on the
+/// surface u the longitude about +y and v the height from 0 at `y = -h` to
+/// 1 at `y = h`; on a cap its disk of radius `sqrt(k + h^2)` (see
+/// `math::disk_uv`).
+pub fn hyperboloid_uv(p: Vec3, part: u32, params: Vec4) -> Vec2 {
+    let h = params.y;
+    if part == 0 {
+        return Vec2::new(longitude(p), (p.y + h) / (2.0 * h));
+    }
+    disk_uv(p, (params.x + h * h).sqrt())
+}
+
 /// The surface point and outward normal of a hit: a cap's point with its
 /// height set exactly, or the surface point projected onto the surface with
 /// the halved gradient (x, -y, z) of x^2 + z^2 - y^2 - k. One sheet projects
@@ -133,7 +145,7 @@ pub fn hyperboloid_surface(p: Vec3, part: u32, params: Vec4) -> ShapeSurface {
 pub mod def {
     use glam::{DMat4, Vec4};
 
-    use super::{hyperboloid_surface, intersect_hyperboloid};
+    use super::{hyperboloid_surface, hyperboloid_uv, intersect_hyperboloid};
     use crate::error::SceneError;
     use crate::math::round_up;
     use crate::shapes::{revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_HYPERBOLOID};
@@ -154,11 +166,13 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_hyperboloid(o, d, prim.params, prim.flags),
         surface: |prim, _, p, part| hyperboloid_surface(p, part, prim.params),
         shading_normal: None,
+        uv: |prim, _, p, part| hyperboloid_uv(p, part, prim.params),
         wgsl_file: "shapes/hyperboloid.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/hyperboloid.wgsl"),
         wgsl_intersect: "intersect_hyperboloid(o, d, params, flags)",
         wgsl_surface: "hyperboloid_surface(p, part, params)",
         wgsl_shading_normal: None,
+        wgsl_uv: "hyperboloid_uv(p, part, params)",
     };
 
     /// The hyperboloid x^2 + z^2 - y^2 = k (1: one sheet, -1: two), |y| <=

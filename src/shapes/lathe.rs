@@ -178,7 +178,7 @@ use glam::{Vec2, Vec3, Vec4};
 
 use super::poly::{poly_roots, PolyRoots};
 use super::{hit_tag, ray_near_origin, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE, HIT_OPEN};
-use crate::math::T_FAR;
+use crate::math::{longitude, T_FAR};
 
 /// How much larger than the shape the bounding sphere is (relative).
 pub const LATHE_BOUND_MARGIN: f32 = 1.0 / 1024.0;
@@ -651,17 +651,13 @@ fn lathe_cubic(c: Vec4, s: f32) -> Vec2 {
     Vec2::new(((c.w * s + c.z) * s + c.y) * s + c.x, (3.0 * c.w * s + 2.0 * c.z) * s + c.y)
 }
 
-/// The hit point projected onto the lathe and the outward normal there, for
-/// a hit on segment `part` (see the module doc).
-pub fn lathe_surface(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> ShapeSurface {
-    let seg = lathe_segment(data, part);
-    #[expect(clippy::cast_possible_truncation, reason = "the degree is 1, 2 or 3")]
-    let degree = params.y as u32;
-    let rho = (p.x * p.x + p.z * p.z).sqrt();
-    // Find the nearest point of the segment to (rho, y): an end, or a root of
-    // the derivative of the squared distance, ((r - rho) r' + (y - p.y) y')
+/// The parameter of the point of segment `seg` (of degree `degree`)
+/// nearest `(rho, y)` of the profile's plane.
+fn lathe_nearest(seg: &LatheSegment, degree: u32, rho: f32, y: f32) -> f32 {
+    // An end, or a root of the derivative of the squared distance,
+    // ((r - rho) r' + (y_s - y) y_s')
     let rc = seg.r - Vec4::new(rho, 0.0, 0.0, 0.0);
-    let yc = seg.y - Vec4::new(p.y, 0.0, 0.0, 0.0);
+    let yc = seg.y - Vec4::new(y, 0.0, 0.0, 0.0);
     let dr = Vec4::new(seg.r.y, 2.0 * seg.r.z, 3.0 * seg.r.w, 0.0);
     let dy = Vec4::new(seg.y.y, 2.0 * seg.y.z, 3.0 * seg.y.w, 0.0);
     let fr = lathe_product(rc, dr);
@@ -681,13 +677,36 @@ pub fn lathe_surface(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> ShapeSu
             s = roots.t[(j - 2) as usize];
         }
         let dr = lathe_cubic(seg.r, s).x - rho;
-        let dh = lathe_cubic(seg.y, s).x - p.y;
+        let dh = lathe_cubic(seg.y, s).x - y;
         let d2 = dr * dr + dh * dh;
         if d2 < best_d2 {
             best = s;
             best_d2 = d2;
         }
     }
+    best
+}
+
+/// The surface coordinates of a hit at `p` on segment `part`: u the
+/// longitude about +y, v the profile's parameter from 0 at its first point
+/// to 1 at its last, each of the `params.x` segments an equal share.
+pub fn lathe_uv(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> Vec2 {
+    let seg = lathe_segment(data, part);
+    #[expect(clippy::cast_possible_truncation, reason = "the degree is 1, 2 or 3")]
+    let degree = params.y as u32;
+    let rho = (p.x * p.x + p.z * p.z).sqrt();
+    let s = lathe_nearest(&seg, degree, rho, p.y);
+    Vec2::new(longitude(p), (part as f32 + s) / params.x)
+}
+
+/// The hit point projected onto the lathe and the outward normal there, for
+/// a hit on segment `part` (see the module doc).
+pub fn lathe_surface(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> ShapeSurface {
+    let seg = lathe_segment(data, part);
+    #[expect(clippy::cast_possible_truncation, reason = "the degree is 1, 2 or 3")]
+    let degree = params.y as u32;
+    let rho = (p.x * p.x + p.z * p.z).sqrt();
+    let best = lathe_nearest(&seg, degree, rho, p.y);
     // Take the tangent there, just inside the segment where it vanishes exactly
     let r = lathe_cubic(seg.r, best);
     let y = lathe_cubic(seg.y, best);
@@ -712,7 +731,7 @@ pub fn lathe_surface(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> ShapeSu
 pub mod def {
     use glam::{DMat4, DVec2, DVec3, Vec3, Vec4};
 
-    use super::{intersect_lathe, lathe_surface, LATHE_BOUND_MARGIN};
+    use super::{intersect_lathe, lathe_surface, lathe_uv, LATHE_BOUND_MARGIN};
     use crate::error::SceneError;
     use crate::math::{cubic_range, round_down, round_up, Aabb};
     use crate::shapes::{data_of, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_LATHE};
@@ -729,11 +748,13 @@ pub mod def {
         intersect: |prim, data, o, d| intersect_lathe(o, d, prim.params, data_of(prim, data)),
         surface: |prim, data, p, part| lathe_surface(p, part, prim.params, data_of(prim, data)),
         shading_normal: None,
+        uv: |prim, data, p, part| lathe_uv(p, part, prim.params, data_of(prim, data)),
         wgsl_file: "shapes/lathe.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/lathe.wgsl"),
         wgsl_intersect: "intersect_lathe(o, d, params, data_offset)",
         wgsl_surface: "lathe_surface(p, part, params, data_offset)",
         wgsl_shading_normal: None,
+        wgsl_uv: "lathe_uv(p, part, params, data_offset)",
     };
 
     /// The most segments a lathe may have (a segment is a part of the hit

@@ -10,9 +10,9 @@
 //! hit's part is the triangle's index in the mesh. The triangle test itself
 //! is the watertight one of `triangle::triangle_hit`.
 
-use glam::{UVec4, Vec3, Vec4};
+use glam::{UVec4, Vec2, Vec3, Vec4};
 
-use super::triangle::{triangle_blend_normal, triangle_hit, triangle_surface_of};
+use super::triangle::{triangle_blend_normal, triangle_hit, triangle_surface_of, triangle_weights};
 use super::{ShapeSurface, FLAG_SMOOTH};
 
 /// The positions of triangle `tri` (an index into `triangles`).
@@ -33,6 +33,17 @@ pub fn mesh_triangle_hit(vertices: &[Vec4], triangles: &[UVec4], o: Vec3, d: Vec
 pub fn mesh_surface(vertices: &[Vec4], triangles: &[UVec4], p: Vec3, part: u32, tri_base: u32) -> ShapeSurface {
     let [a, b, c] = mesh_positions(vertices, triangles, tri_base + part);
     triangle_surface_of(p, a, b, c)
+}
+
+/// The surface coordinates at `p` on triangle `tri_base + part`: its
+/// vertices' coordinates from the mesh file, blended by the barycentric
+/// weights (`(0, 0)` for a mesh whose file gives none).
+pub fn mesh_uv(vertices: &[Vec4], triangles: &[UVec4], p: Vec3, part: u32, tri_base: u32) -> Vec2 {
+    let t = triangles[(tri_base + part) as usize];
+    let [a, b, c] = mesh_positions(vertices, triangles, tri_base + part);
+    let w = triangle_weights(p, a, b, c, (b - a).cross(c - a));
+    let uv = |i: u32| Vec2::new(vertices[2 * i as usize].w, vertices[2 * i as usize + 1].w);
+    w.x * uv(t.x) + w.y * uv(t.y) + w.z * uv(t.z)
 }
 
 /// The shading normal at `p` on triangle `tri_base + part`: with

@@ -41,7 +41,7 @@ pub mod superellipsoid;
 pub mod torus;
 pub mod triangle;
 
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 
 use crate::math::{Aabb, Ray, T_FAR};
 use crate::shared::{PrimitiveRecord, KIND_SLOTS};
@@ -424,6 +424,16 @@ pub fn shape_surface(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, part: u32) 
     match registered(prim.kind) {
         Some(s) => (s.def.surface)(prim, data, p, part),
         None => ShapeSurface { p, n: Vec3::Y },
+    }
+}
+
+/// The surface coordinates `(u, v)` of primitive `prim` at the surface
+/// point `p` (from [`shape_surface`]) of part `part`: each shape's own (see
+/// its `uv` function); a kind without a shape (CSG, meshes) has none here.
+pub fn shape_uv(prim: &PrimitiveRecord, data: &[Vec4], p: Vec3, part: u32) -> Vec2 {
+    match registered(prim.kind) {
+        Some(s) => (s.def.uv)(prim, data, p, part),
+        None => Vec2::ZERO,
     }
 }
 

@@ -15,10 +15,10 @@
 //! span inside the paraboloid and the span below the cap plane, so the
 //! crossings alternate by construction, even at the rim.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::{insert_capped_span, insert_open_span, HitList, ShapeSurface, FLAG_OPEN};
-use crate::math::{quadratic_roots, T_FAR};
+use crate::math::{disk_uv, longitude, quadratic_roots, T_FAR};
 
 /// Every crossing of the object-space ray `o + t d` with the paraboloid:
 /// the entering and leaving ends of its span inside the solid, or for the
@@ -77,6 +77,16 @@ pub fn intersect_paraboloid(o: Vec3, d: Vec3, flags: u32) -> HitList {
     hits
 }
 
+/// The surface coordinates of the paraboloid at `p` on part `part`: on the
+/// surface u the longitude about +y and v the height; on the cap its disk
+/// (see `math::disk_uv`).
+pub fn paraboloid_uv(p: Vec3, part: u32) -> Vec2 {
+    if part == 0 {
+        return Vec2::new(longitude(p), p.y);
+    }
+    disk_uv(p, 1.0)
+}
+
 /// The surface point and outward normal of a hit: the cap's point with its
 /// height set exactly, or the surface point projected vertically onto
 /// y = x^2 + z^2 (well conditioned: the slope 2 sqrt(y) is at most 2) with
@@ -95,7 +105,7 @@ pub fn paraboloid_surface(p: Vec3, part: u32) -> ShapeSurface {
 pub mod def {
     use glam::{DMat4, Vec4};
 
-    use super::{intersect_paraboloid, paraboloid_surface};
+    use super::{intersect_paraboloid, paraboloid_surface, paraboloid_uv};
     use crate::error::SceneError;
     use crate::shapes::{revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_PARABOLOID};
 
@@ -110,11 +120,13 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_paraboloid(o, d, prim.flags),
         surface: |_, _, p, part| paraboloid_surface(p, part),
         shading_normal: None,
+        uv: |_, _, p, part| paraboloid_uv(p, part),
         wgsl_file: "shapes/paraboloid.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/paraboloid.wgsl"),
         wgsl_intersect: "intersect_paraboloid(o, d, flags)",
         wgsl_surface: "paraboloid_surface(p, part)",
         wgsl_shading_normal: None,
+        wgsl_uv: "paraboloid_uv(p, part)",
     };
 
     /// The paraboloid y = x^2 + z^2, 0 <= y <= 1, without its cap if `open`.

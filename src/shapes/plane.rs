@@ -40,6 +40,7 @@ pub mod def {
 
     use super::{intersect_plane, plane_surface};
     use crate::error::SceneError;
+    use crate::math::plane_uv;
     use crate::shapes::{Shape, ShapeArgs, ShapeDef, SHAPE_PLANE};
 
     /// The registry entry.
@@ -53,11 +54,13 @@ pub mod def {
         intersect: |_, _, o, d| intersect_plane(o, d),
         surface: |_, _, p, _| plane_surface(p),
         shading_normal: None,
+        uv: |_, _, p, _| plane_uv(p),
         wgsl_file: "shapes/plane.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/plane.wgsl"),
         wgsl_intersect: "intersect_plane(o, d)",
         wgsl_surface: "plane_surface(p)",
         wgsl_shading_normal: None,
+        wgsl_uv: "plane_uv(p)",
     };
 
     /// The plane y = 0.

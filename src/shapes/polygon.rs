@@ -133,7 +133,7 @@ pub mod def {
 
     use super::{intersect_polygon, polygon_surface};
     use crate::error::SceneError;
-    use crate::math::Aabb;
+    use crate::math::{plane_uv, Aabb};
     use crate::shapes::{data_of, Shape, ShapeArgs, ShapeDef, SHAPE_POLYGON};
 
     /// The registry entry.
@@ -148,11 +148,13 @@ pub mod def {
         intersect: |prim, data, o, d| intersect_polygon(o, d, prim.params, data_of(prim, data)),
         surface: |_, _, p, _| polygon_surface(p),
         shading_normal: None,
+        uv: |_, _, p, _| plane_uv(p),
         wgsl_file: "shapes/polygon.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/polygon.wgsl"),
         wgsl_intersect: "intersect_polygon(o, d, params, data_offset)",
         wgsl_surface: "polygon_surface(p)",
         wgsl_shading_normal: None,
+        wgsl_uv: "plane_uv(p)",
     };
 
     /// How far a point may lie from the fitted plane, as a fraction of the

@@ -135,7 +135,7 @@ use super::poly::poly_roots;
 use super::{
     cap_slab, hit_tag, ray_near_origin, tag_part, HitList, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN,
 };
-use crate::math::T_FAR;
+use crate::math::{plane_uv, T_FAR};
 
 /// The part of the cap at `y = height1`.
 pub const PRISM_PART_BOTTOM: u32 = 1;
@@ -433,6 +433,23 @@ pub fn prism_project(seg: PrismSegment, degree: u32, p: Vec2) -> f32 {
     s
 }
 
+/// The surface coordinates of the prism at `p` on part `part`: on a wall u
+/// the outline's parameter, from 0 at its first point to 1 at its last,
+/// each of the `params.x` segments an equal share, and v the height from 0
+/// at `height1` to 1 at `height2`; on a cap its plane's (see
+/// `math::plane_uv`).
+pub fn prism_uv(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> Vec2 {
+    if part < PRISM_PART_WALL {
+        return plane_uv(p);
+    }
+    #[expect(clippy::cast_possible_truncation, reason = "the degree is 1, 2 or 3 (validation)")]
+    let degree = params.y as u32;
+    let j = (part - PRISM_PART_WALL) / 2;
+    let seg = prism_segment(data, degree, j);
+    let s = prism_project(seg, degree, Vec2::new(p.x, p.z));
+    Vec2::new((j as f32 + s) / params.x, (p.y - params.z) / (params.w - params.z))
+}
+
 /// The surface record of a hit on part `part` (see the module doc) at the
 /// object-space point `p`: a cap's point at its height with normal -y or
 /// +y, or the wall's point projected onto its segment (the height clamped
@@ -482,7 +499,7 @@ pub mod def {
 
     use glam::{DMat4, DVec2, Vec2, Vec3, Vec4};
 
-    use super::{intersect_prism, prism_surface};
+    use super::{intersect_prism, prism_surface, prism_uv};
     use crate::error::SceneError;
     use crate::math::{round_down, round_up, Aabb};
     use crate::shapes::{data_of, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_PRISM};
@@ -500,11 +517,13 @@ pub mod def {
         intersect: |prim, data, o, d| intersect_prism(o, d, prim.params, prim.flags, data_of(prim, data)),
         surface: |prim, data, p, part| prism_surface(p, part, prim.params, data_of(prim, data)),
         shading_normal: None,
+        uv: |prim, data, p, part| prism_uv(p, part, prim.params, data_of(prim, data)),
         wgsl_file: "shapes/prism.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/prism.wgsl"),
         wgsl_intersect: "intersect_prism(o, d, params, flags, data_offset)",
         wgsl_surface: "prism_surface(p, part, params, data_offset)",
         wgsl_shading_normal: None,
+        wgsl_uv: "prism_uv(p, part, params, data_offset)",
     };
 
     /// POV-Ray's tolerance for two points being the same (its `EPSILON`).

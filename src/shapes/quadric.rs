@@ -322,7 +322,7 @@ pub mod def {
 
     use super::{intersect_quadric, quadric_surface};
     use crate::error::SceneError;
-    use crate::math::Aabb;
+    use crate::math::{spherical_uv, Aabb};
     use crate::shapes::{data_of, Shape, ShapeArgs, ShapeDef, FLAG_CLIPPED, SHAPE_QUADRIC};
 
     /// The registry entry.
@@ -337,11 +337,13 @@ pub mod def {
         intersect: |prim, data, o, d| intersect_quadric(o, d, data_of(prim, data), prim.flags),
         surface: |prim, data, p, part| quadric_surface(p, part, data_of(prim, data)),
         shading_normal: None,
+        uv: |_, _, p, _| spherical_uv(p),
         wgsl_file: "shapes/quadric.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/quadric.wgsl"),
         wgsl_intersect: "intersect_quadric(o, d, data_offset, flags)",
         wgsl_surface: "quadric_surface(p, part, data_offset)",
         wgsl_shading_normal: None,
+        wgsl_uv: "spherical_uv(p)",
     };
 
     /// The quadric with coefficients A..J, inside where f < 0, clipped to

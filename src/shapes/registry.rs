@@ -2,7 +2,7 @@
 //! module and listed once in the registry `shapes::SHAPES`; and the
 //! host-side helpers the shapes' definitions share (bounds, placements).
 
-use glam::{DMat4, DQuat, DVec3, Vec3, Vec4};
+use glam::{DMat4, DQuat, DVec3, Vec2, Vec3, Vec4};
 
 use super::{HitList, Shape, ShapeArgs, ShapeSurface, SHAPES};
 use crate::error::SceneError;
@@ -19,6 +19,10 @@ pub struct Registered {
     /// Everything else about the shape.
     pub def: &'static ShapeDef,
 }
+
+/// A CPU surface-coordinates twin: record, shape data, object-space point
+/// on the surface and part to the shape's `(u, v)`.
+pub type UvFn = fn(&PrimitiveRecord, &[Vec4], Vec3, u32) -> Vec2;
 
 /// A CPU shading-normal twin: record, shape data, object-space point and
 /// geometric normal to the shading normal.
@@ -51,6 +55,9 @@ pub struct ShapeDef {
     pub surface: fn(&PrimitiveRecord, &[Vec4], Vec3, u32) -> ShapeSurface,
     /// The CPU shading normal, for shapes that interpolate normals.
     pub shading_normal: Option<ShadingNormalFn>,
+    /// The CPU surface coordinates at a surface point and part (see
+    /// `scenes/README.md`, "Surface coordinates", for each shape's).
+    pub uv: UvFn,
     /// The WGSL twin's file, under `shaders/`.
     pub wgsl_file: &'static str,
     /// The WGSL twin's source, joined into the program (see
@@ -65,6 +72,9 @@ pub struct ShapeDef {
     /// The WGSL shading-normal call, with `prim`, `p`, `part` and `n` in
     /// scope.
     pub wgsl_shading_normal: Option<&'static str>,
+    /// The WGSL surface-coordinates call, with `p`, `part`, `params` and
+    /// `data_offset` in scope.
+    pub wgsl_uv: &'static str,
 }
 
 /// The registered shape of scene type `name`.

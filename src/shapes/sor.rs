@@ -129,7 +129,7 @@ use super::{
     cap_slab, hit_tag, ray_near_origin, HitList, NearOrigin, ShapeSurface, FLAG_OPEN, HIT_ENTER, HIT_LEAVE, HIT_OPEN,
     MAX_SHAPE_HITS,
 };
-use crate::math::solve_quadratic;
+use crate::math::{disk_uv, longitude, solve_quadratic};
 
 /// How much larger than the largest radius the bounding cylinders are: on
 /// a cylinder of radius `R (1 + 1/1024)`, `F >= R^2 / 512`, far above its
@@ -429,6 +429,21 @@ fn sor_root(s_neg: f32, s_pos: f32, oc: Vec3, u: Vec3, seg: Vec4, y0: f32, tol: 
     s
 }
 
+/// The surface coordinates of the surface of revolution at `p` on part
+/// `part`: on the side u the longitude about +y and v the profile's
+/// parameter, from 0 at its first point to 1 at its last, each of the
+/// `params.x` segments an equal share (the height within a segment); on a
+/// cap its disk of the largest radius `params.w` (see `math::disk_uv`).
+pub fn sor_uv(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> Vec2 {
+    if part != 0 {
+        return disk_uv(p, params.w);
+    }
+    let j = sor_segment(p.y, params, data);
+    let ends = data[2 * j + 1];
+    let s = ((p.y - ends.x) / (ends.y - ends.x)).clamp(0.0, 1.0);
+    Vec2::new(longitude(p), (j as f32 + s) / params.x)
+}
+
 /// The object-space hit point on part `part` moved onto the surface, and
 /// the outward normal there: on the side `(x, -P'(y) / 2, z)` of the
 /// segment at the point's height, with the point moved by one Newton step
@@ -463,7 +478,7 @@ pub fn sor_surface(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> ShapeSurf
 pub mod def {
     use glam::{DMat4, DVec3, Vec4};
 
-    use super::{intersect_sor, sor_surface};
+    use super::{intersect_sor, sor_surface, sor_uv};
     use crate::error::SceneError;
     use crate::math::{cubic_range, round_up};
     use crate::shapes::{data_of, revolution_bounds, Shape, ShapeArgs, ShapeDef, FLAG_OPEN, SHAPE_SOR};
@@ -481,11 +496,13 @@ pub mod def {
         intersect: |prim, data, o, d| intersect_sor(o, d, prim.params, prim.flags, data_of(prim, data)),
         surface: |prim, data, p, part| sor_surface(p, part, prim.params, data_of(prim, data)),
         shading_normal: None,
+        uv: |prim, data, p, part| sor_uv(p, part, prim.params, data_of(prim, data)),
         wgsl_file: "shapes/sor.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/sor.wgsl"),
         wgsl_intersect: "intersect_sor(o, d, params, flags, data_offset)",
         wgsl_surface: "sor_surface(p, part, params, data_offset)",
         wgsl_shading_normal: None,
+        wgsl_uv: "sor_uv(p, part, params, data_offset)",
     };
 
     /// The most points a profile may have: each ray walks the segments it

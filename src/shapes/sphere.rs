@@ -54,6 +54,7 @@ pub mod def {
 
     use super::{intersect_sphere, sphere_surface};
     use crate::error::SceneError;
+    use crate::math::spherical_uv;
     use crate::shapes::{unit_cube, Shape, ShapeArgs, ShapeDef, SHAPE_SPHERE};
 
     /// The registry entry.
@@ -67,11 +68,13 @@ pub mod def {
         intersect: |_, _, o, d| intersect_sphere(o, d),
         surface: |_, _, p, _| sphere_surface(p),
         shading_normal: None,
+        uv: |_, _, p, _| spherical_uv(p),
         wgsl_file: "shapes/sphere.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/sphere.wgsl"),
         wgsl_intersect: "intersect_sphere(o, d)",
         wgsl_surface: "sphere_surface(p)",
         wgsl_shading_normal: None,
+        wgsl_uv: "spherical_uv(p)",
     };
 
     /// The unit sphere.

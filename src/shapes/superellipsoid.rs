@@ -449,6 +449,7 @@ pub mod def {
 
     use super::{intersect_superellipsoid, superellipsoid_surface};
     use crate::error::SceneError;
+    use crate::math::spherical_uv;
     use crate::shapes::{unit_cube, Shape, ShapeArgs, ShapeDef, SHAPE_SUPERELLIPSOID};
 
     /// The registry entry.
@@ -463,11 +464,13 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_superellipsoid(o, d, prim.params),
         surface: |prim, _, p, _| superellipsoid_surface(p, prim.params),
         shading_normal: None,
+        uv: |_, _, p, _| spherical_uv(p),
         wgsl_file: "shapes/superellipsoid.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/superellipsoid.wgsl"),
         wgsl_intersect: "intersect_superellipsoid(o, d, params)",
         wgsl_surface: "superellipsoid_surface(p, params)",
         wgsl_shading_normal: None,
+        wgsl_uv: "spherical_uv(p)",
     };
 
     /// The superellipsoid with exponents `e` (east-west) and `n`

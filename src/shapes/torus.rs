@@ -55,7 +55,7 @@
 use glam::{Vec2, Vec3, Vec4};
 
 use super::{hit_tag, ray_near_origin, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};
-use crate::math::solve_quadratic;
+use crate::math::{longitude, solve_quadratic};
 
 /// How much larger than R + r the bounding sphere is: there `g >= 2 r (R + r)
 /// / 1024 > 0`, so the chord's ends are outside the solid even where the bound
@@ -226,6 +226,14 @@ fn torus_eval(s: f32, surface: bool, oc: Vec3, u: Vec3, params: Vec4, b: Vec3) -
     }
 }
 
+/// The surface coordinates of the torus at `p`: u the longitude about +y
+/// (around the ring), v the angle around the tube as a fraction of a turn,
+/// 0.5 on the outer equator, 0.75 on top, 0 and 1 on the inner equator.
+pub fn torus_uv(p: Vec3, params: Vec4) -> Vec2 {
+    let rho = (p.x * p.x + p.z * p.z).sqrt();
+    Vec2::new(longitude(p), 0.5 + p.y.atan2(rho - params.x) / std::f32::consts::TAU)
+}
+
 /// The hit point projected onto the torus and the outward normal there:
 /// `p` minus its nearest point on the core circle, which is the quartic's
 /// gradient direction without its cancellation between terms of size R^4.
@@ -247,7 +255,7 @@ pub fn torus_surface(p: Vec3, params: Vec4) -> ShapeSurface {
 pub mod def {
     use glam::{DMat4, Vec3, Vec4};
 
-    use super::{intersect_torus, torus_surface};
+    use super::{intersect_torus, torus_surface, torus_uv};
     use crate::error::SceneError;
     use crate::math::{round_up, Aabb};
     use crate::shapes::{Shape, ShapeArgs, ShapeDef, SHAPE_TORUS};
@@ -267,11 +275,13 @@ pub mod def {
         intersect: |prim, _, o, d| intersect_torus(o, d, prim.params),
         surface: |prim, _, p, _| torus_surface(p, prim.params),
         shading_normal: None,
+        uv: |prim, _, p, _| torus_uv(p, prim.params),
         wgsl_file: "shapes/torus.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/torus.wgsl"),
         wgsl_intersect: "intersect_torus(o, d, params)",
         wgsl_surface: "torus_surface(p, params)",
         wgsl_shading_normal: None,
+        wgsl_uv: "torus_uv(p, params)",
     };
 
     /// The torus in the xz plane with radii `major` (R) and `minor` (r).

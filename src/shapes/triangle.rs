@@ -54,7 +54,7 @@
 //! `FLAG_SMOOTH` the returned normal is the barycentric blend of the vertex
 //! normals at the hit point, turned to the geometric normal's side.
 
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 
 use super::{hit_tag, HitList, ShapeSurface, FLAG_SMOOTH, HIT_OPEN};
 use crate::math::NO_HIT;
@@ -180,18 +180,33 @@ pub fn triangle_shading_normal(p: Vec3, data: &[Vec4], flags: u32, n_g: Vec3) ->
     triangle_blend_normal(p, a, b, c, n_a, n_b, n_c, n_g)
 }
 
+/// The barycentric weights of the point `p` of the plane of triangle
+/// `(a, b, c)` at `a`, `b` and `c`, from the areas of the sub-triangles
+/// opposite `a` and `b` (`n_g` the unnormalised geometric normal).
+pub fn triangle_weights(p: Vec3, a: Vec3, b: Vec3, c: Vec3, n_g: Vec3) -> Vec3 {
+    let nn = n_g.dot(n_g);
+    let w_a = (c - b).cross(p - b).dot(n_g) / nn;
+    let w_b = (a - c).cross(p - c).dot(n_g) / nn;
+    Vec3::new(w_a, w_b, 1.0 - w_a - w_b)
+}
+
+/// The surface coordinates of the triangle at `p`: its barycentric weights
+/// at the second and third vertices, so the vertices sit at `(0, 0)`,
+/// `(1, 0)` and `(0, 1)`.
+pub fn triangle_uv(p: Vec3, data: &[Vec4]) -> Vec2 {
+    let [a, b, c] = [0, 1, 2].map(|i| data[i].truncate());
+    let w = triangle_weights(p, a, b, c, (b - a).cross(c - a));
+    Vec2::new(w.y, w.z)
+}
+
 /// The barycentric blend at `p` of the vertex normals `n_a`, `n_b`, `n_c`
 /// of the triangle `(a, b, c)`, turned to the side of the geometric normal
 /// `n_g` (which it falls back to where the blend vanishes).
 #[allow(clippy::too_many_arguments)]
 pub fn triangle_blend_normal(p: Vec3, a: Vec3, b: Vec3, c: Vec3, n_a: Vec3, n_b: Vec3, n_c: Vec3, n_g: Vec3) -> Vec3 {
-    let nn = n_g.dot(n_g);
-    // Recover the barycentrics from the areas of the sub-triangles opposite a and b
-    let w_a = (c - b).cross(p - b).dot(n_g) / nn;
-    let w_b = (a - c).cross(p - c).dot(n_g) / nn;
-    let w_c = 1.0 - w_a - w_b;
     // Interpolate the vertex normals
-    let n_s = w_a * n_a + w_b * n_b + w_c * n_c;
+    let w = triangle_weights(p, a, b, c, n_g);
+    let n_s = w.x * n_a + w.y * n_b + w.z * n_c;
     // Turn the shading normal to the geometric side, falling back to n_g where it vanishes
     if n_s.dot(n_s) == 0.0 {
         return n_g;
@@ -208,7 +223,7 @@ pub fn triangle_blend_normal(p: Vec3, a: Vec3, b: Vec3, c: Vec3, n_a: Vec3, n_b:
 pub mod def {
     use glam::{DMat4, DVec3, Vec3, Vec4};
 
-    use super::{intersect_triangle, triangle_shading_normal, triangle_surface};
+    use super::{intersect_triangle, triangle_shading_normal, triangle_surface, triangle_uv};
     use crate::error::SceneError;
     use crate::math::Aabb;
     use crate::shapes::{data_of, Shape, ShapeArgs, ShapeDef, FLAG_SMOOTH, SHAPE_TRIANGLE};
@@ -224,6 +239,7 @@ pub mod def {
         intersect: |prim, data, o, d| intersect_triangle(o, d, data_of(prim, data)),
         surface: |prim, data, p, _| triangle_surface(p, data_of(prim, data)),
         shading_normal: Some(|prim, data, p, n| triangle_shading_normal(p, data_of(prim, data), prim.flags, n)),
+        uv: |prim, data, p, _| triangle_uv(p, data_of(prim, data)),
         wgsl_file: "shapes/triangle.wgsl",
         wgsl_source: include_str!("../../shaders/shapes/triangle.wgsl"),
         wgsl_intersect: "intersect_triangle(o, d, data_offset)",
@@ -231,6 +247,7 @@ pub mod def {
         wgsl_shading_normal: Some(
             "triangle_shading_normal(p, primitives[prim].data_offset, primitives[prim].flags, n)",
         ),
+        wgsl_uv: "triangle_uv(p, data_offset)",
     };
 
     /// The triangle with `vertices` a, b, c and optional per-vertex shading

@@ -105,8 +105,9 @@ pub struct Pattern {
     pub seed: u32,
     /// For an image pattern, the image's index in `Scene::images`.
     pub image: u32,
-    /// For an image pattern, its map, wrap mode << 4 and filter << 8
-    /// (`texture::MAP_*`, `WRAP_*`, `FILTER_*`).
+    /// Its map (`texture::MAP_*`: an image's, or `MAP_UV` for either
+    /// kind), and for an image its wrap mode << 4 and filter << 8
+    /// (`WRAP_*`, `FILTER_*`).
     pub image_options: u32,
 }
 

@@ -11,8 +11,8 @@ use crate::scene::transform::{check_placement, op_matrix};
 use crate::scene::{Camera, Light, Material, RenderSettings, TextureImage, MAX_TRACE_DEPTH};
 use crate::shared::Pattern;
 use crate::texture::{
-    DEFAULT_OCTAVES, FILTER_NAMES, MAP_NAMES, MAX_OCTAVES, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NAMES, PATTERN_NOISE,
-    PATTERN_WOOD, WRAP_NAMES,
+    DEFAULT_OCTAVES, FILTER_NAMES, MAP_NAMES, MAP_UV, MAX_OCTAVES, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NAMES,
+    PATTERN_NOISE, PATTERN_WOOD, WRAP_NAMES,
 };
 
 pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
@@ -221,7 +221,6 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -
         ("octaves", p.octaves.as_ref().map(Spanned::span), turbulent),
         ("seed", p.seed.as_ref().map(Spanned::span), noisy),
         ("colors", p.colors.as_ref().map(Spanned::span), !is_image),
-        ("map", span(&p.map), is_image),
         ("wrap", span(&p.wrap), is_image),
         ("filter", span(&p.filter), is_image),
     ] {
@@ -254,6 +253,12 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -
             }
         }
     };
+    // A pattern has no image to project: only the surface's coordinates
+    if let (Some(map), false) = (&p.map, is_image) {
+        if map.get_ref() != MAP_NAMES[MAP_UV as usize] {
+            return ctx.err(map.span(), format!("pattern `{name}` takes no map but `map = \"uv\"`"));
+        }
+    }
     let image_options = choice(&p.map, "map", &MAP_NAMES)?
         | choice(&p.wrap, "wrap", &WRAP_NAMES)? << 4
         | choice(&p.filter, "filter", &FILTER_NAMES)? << 8;

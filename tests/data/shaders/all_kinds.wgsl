@@ -56,6 +56,8 @@ const MAX_OCTAVES: u32 = 8u;
 const PATTERN_IMAGE: u32 = 6u;
 const MAP_SPHERICAL: u32 = 1u;
 const MAP_CYLINDRICAL: u32 = 2u;
+const MAP_UV: u32 = 3u;
+const PATTERNS_UV: u32 = 2147483648u;
 const WRAP_CLAMP: u32 = 1u;
 const WRAP_MIRROR: u32 = 2u;
 const FILTER_NEAREST: u32 = 1u;
@@ -220,6 +222,27 @@ fn quadratic_roots(a: f32, half_b: f32, c: f32, disc: f32) -> QuadraticRoots {
 
 fn max_component(v: vec3<f32>) -> f32 {
     return max(max(v.x, v.y), v.z);
+}
+
+fn longitude(p: vec3<f32>) -> f32 {
+    return 0.5 + atan2(p.x, p.z) / (2.0 * PI);
+}
+
+fn spherical_uv(p: vec3<f32>) -> vec2<f32> {
+    let r = length(p);
+    var v = 0.5;
+    if r > 0.0 {
+        v = 0.5 + asin(clamp(p.y / r, -1.0, 1.0)) / PI;
+    }
+    return vec2<f32>(longitude(p), v);
+}
+
+fn plane_uv(p: vec3<f32>) -> vec2<f32> {
+    return vec2<f32>(p.x, -p.z);
+}
+
+fn disk_uv(p: vec3<f32>, r: f32) -> vec2<f32> {
+    return vec2<f32>(0.5 + 0.5 * p.x / r, 0.5 - 0.5 * p.z / r);
 }
 
 fn reflect_dir(d: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
@@ -727,6 +750,22 @@ fn intersect_box(o: vec3<f32>, d: vec3<f32>) -> HitList {
     return hits;
 }
 
+fn box_uv(p: vec3<f32>, part: u32) -> vec2<f32> {
+    var f = vec2<f32>(p.x, p.y);
+    if part == 0u {
+        f = vec2<f32>(p.z, p.y);
+    } else if part == 1u {
+        f = vec2<f32>(-p.z, p.y);
+    } else if part == 2u {
+        f = vec2<f32>(p.x, p.z);
+    } else if part == 3u {
+        f = vec2<f32>(p.x, -p.z);
+    } else if part == 4u {
+        f = vec2<f32>(-p.x, p.y);
+    }
+    return vec2<f32>(0.5) + 0.5 * f;
+}
+
 fn box_surface(p: vec3<f32>, part: u32) -> ShapeSurface {
     // Find the face's axis and side
     let axis = part / 2u;
@@ -811,6 +850,13 @@ fn intersect_cylinder(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
         insert_capped_span(&hits, side_in, side_out, cap_in, cap_out, cap_in_part, cap_out_part);
     }
     return hits;
+}
+
+fn cylinder_uv(p: vec3<f32>, part: u32) -> vec2<f32> {
+    if part == 0u {
+        return vec2<f32>(longitude(p), p.y);
+    }
+    return disk_uv(p, 1.0);
 }
 
 fn cylinder_surface(p: vec3<f32>, part: u32) -> ShapeSurface {
@@ -916,6 +962,13 @@ fn intersect_cone(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u32) -> 
     return hits;
 }
 
+fn cone_uv(p: vec3<f32>, part: u32, params: vec4<f32>) -> vec2<f32> {
+    if part == 0u {
+        return vec2<f32>(longitude(p), p.y);
+    }
+    return disk_uv(p, select(params.y, params.x, part == 1u));
+}
+
 fn cone_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurface {
     if part == 1u {
         return ShapeSurface(vec3<f32>(p.x, 0.0, p.z), vec3<f32>(0.0, -1.0, 0.0));
@@ -1007,6 +1060,13 @@ fn intersect_paraboloid(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
     return hits;
 }
 
+fn paraboloid_uv(p: vec3<f32>, part: u32) -> vec2<f32> {
+    if part == 0u {
+        return vec2<f32>(longitude(p), p.y);
+    }
+    return disk_uv(p, 1.0);
+}
+
 fn paraboloid_surface(p: vec3<f32>, part: u32) -> ShapeSurface {
     if part == 1u {
         return ShapeSurface(vec3<f32>(p.x, 1.0, p.z), vec3<f32>(0.0, 1.0, 0.0));
@@ -1091,6 +1151,14 @@ fn intersect_hyperboloid(o: vec3<f32>, d: vec3<f32>, params: vec4<f32>, flags: u
         insert_capped_span(&hits, second_in, second_out, cap_in, cap_out, cap_in_part, cap_out_part);
     }
     return hits;
+}
+
+fn hyperboloid_uv(p: vec3<f32>, part: u32, params: vec4<f32>) -> vec2<f32> {
+    let h = params.y;
+    if part == 0u {
+        return vec2<f32>(longitude(p), (p.y + h) / (2.0 * h));
+    }
+    return disk_uv(p, sqrt(params.x + h * h));
 }
 
 fn hyperboloid_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurface {
@@ -1540,6 +1608,11 @@ fn torus_eval(s: f32, surface: bool, oc: vec3<f32>, u: vec3<f32>, params: vec4<f
         return torus_implicit(oc + s * u, u, params);
     }
     return torus_cubic(s, b);
+}
+
+fn torus_uv(p: vec3<f32>, params: vec4<f32>) -> vec2<f32> {
+    let rho = sqrt(p.x * p.x + p.z * p.z);
+    return vec2<f32>(longitude(p), 0.5 + atan2(p.y, rho - params.x) / (2.0 * PI));
 }
 
 fn torus_surface(p: vec3<f32>, params: vec4<f32>) -> ShapeSurface {
@@ -1992,15 +2065,26 @@ fn triangle_shading_normal(p: vec3<f32>, data_offset: u32, flags: u32, n_g: vec3
         shape_data[data_offset + 5u].xyz, n_g);
 }
 
-fn triangle_blend_normal(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, n_a: vec3<f32>, n_b: vec3<f32>,
-    n_c: vec3<f32>, n_g: vec3<f32>) -> vec3<f32> {
+fn triangle_weights(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, n_g: vec3<f32>) -> vec3<f32> {
     let nn = dot(n_g, n_g);
-    // Recover the barycentrics from the areas of the sub-triangles opposite a and b
     let w_a = dot(cross(c - b, p - b), n_g) / nn;
     let w_b = dot(cross(a - c, p - c), n_g) / nn;
-    let w_c = 1.0 - w_a - w_b;
+    return vec3<f32>(w_a, w_b, 1.0 - w_a - w_b);
+}
+
+fn triangle_uv(p: vec3<f32>, data_offset: u32) -> vec2<f32> {
+    let a = shape_data[data_offset].xyz;
+    let b = shape_data[data_offset + 1u].xyz;
+    let c = shape_data[data_offset + 2u].xyz;
+    let w = triangle_weights(p, a, b, c, cross(b - a, c - a));
+    return vec2<f32>(w.y, w.z);
+}
+
+fn triangle_blend_normal(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, n_a: vec3<f32>, n_b: vec3<f32>,
+    n_c: vec3<f32>, n_g: vec3<f32>) -> vec3<f32> {
     // Interpolate the vertex normals
-    let n_s = w_a * n_a + w_b * n_b + w_c * n_c;
+    let w = triangle_weights(p, a, b, c, n_g);
+    let n_s = w.x * n_a + w.y * n_b + w.z * n_c;
     // Turn the shading normal to the geometric side, falling back to n_g where it vanishes
     if dot(n_s, n_s) == 0.0 {
         return n_g;
@@ -2349,6 +2433,16 @@ fn sor_root(s_neg: f32, s_pos: f32, oc: vec3<f32>, u: vec3<f32>, seg: vec4<f32>,
         }
     }
     return s;
+}
+
+fn sor_uv(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> vec2<f32> {
+    if part != 0u {
+        return disk_uv(p, params.w);
+    }
+    let j = sor_segment(p.y, params, data_offset);
+    let ends = shape_data[data_offset + 2u * j + 1u];
+    let s = clamp((p.y - ends.x) / (ends.y - ends.x), 0.0, 1.0);
+    return vec2<f32>(longitude(p), (f32(j) + s) / params.x);
 }
 
 fn sor_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
@@ -2811,14 +2905,11 @@ fn lathe_cubic(c: vec4<f32>, s: f32) -> vec2<f32> {
     return vec2<f32>(((c.w * s + c.z) * s + c.y) * s + c.x, (3.0 * c.w * s + 2.0 * c.z) * s + c.y);
 }
 
-fn lathe_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
-    let seg = lathe_segment(data_offset, part);
-    let degree = u32(params.y);
-    let rho = sqrt(p.x * p.x + p.z * p.z);
-    // Find the nearest point of the segment to (rho, y): an end, or a root of
-    // the derivative of the squared distance, ((r - rho) r' + (y - p.y) y')
+fn lathe_nearest(seg: LatheSegment, degree: u32, rho: f32, y: f32) -> f32 {
+    // An end, or a root of the derivative of the squared distance,
+    // ((r - rho) r' + (y_s - y) y_s')
     let rc = seg.r - vec4<f32>(rho, 0.0, 0.0, 0.0);
-    let yc = seg.y - vec4<f32>(p.y, 0.0, 0.0, 0.0);
+    let yc = seg.y - vec4<f32>(y, 0.0, 0.0, 0.0);
     let dr = vec4<f32>(seg.r.y, 2.0 * seg.r.z, 3.0 * seg.r.w, 0.0);
     let dy = vec4<f32>(seg.y.y, 2.0 * seg.y.z, 3.0 * seg.y.w, 0.0);
     let fr = lathe_product(rc, dr);
@@ -2838,13 +2929,29 @@ fn lathe_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -
             s = roots.t[j - 2u];
         }
         let dr = lathe_cubic(seg.r, s).x - rho;
-        let dh = lathe_cubic(seg.y, s).x - p.y;
+        let dh = lathe_cubic(seg.y, s).x - y;
         let d2 = dr * dr + dh * dh;
         if d2 < best_d2 {
             best = s;
             best_d2 = d2;
         }
     }
+    return best;
+}
+
+fn lathe_uv(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> vec2<f32> {
+    let seg = lathe_segment(data_offset, part);
+    let degree = u32(params.y);
+    let rho = sqrt(p.x * p.x + p.z * p.z);
+    let s = lathe_nearest(seg, degree, rho, p.y);
+    return vec2<f32>(longitude(p), (f32(part) + s) / params.x);
+}
+
+fn lathe_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
+    let seg = lathe_segment(data_offset, part);
+    let degree = u32(params.y);
+    let rho = sqrt(p.x * p.x + p.z * p.z);
+    let best = lathe_nearest(seg, degree, rho, p.y);
     // Take the tangent there, just inside the segment where it vanishes exactly
     let r = lathe_cubic(seg.r, best);
     let y = lathe_cubic(seg.y, best);
@@ -3131,6 +3238,17 @@ fn prism_project(seg: PrismSegment, degree: u32, p: vec2<f32>) -> f32 {
     return s;
 }
 
+fn prism_uv(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> vec2<f32> {
+    if part < PRISM_PART_WALL {
+        return plane_uv(p);
+    }
+    let degree = u32(params.y);
+    let j = (part - PRISM_PART_WALL) / 2u;
+    let seg = prism_segment(data_offset, degree, j);
+    let s = prism_project(seg, degree, p.xz);
+    return vec2<f32>((f32(j) + s) / params.x, (p.y - params.z) / (params.w - params.z));
+}
+
 fn prism_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> ShapeSurface {
     if part == PRISM_PART_BOTTOM {
         return ShapeSurface(vec3<f32>(p.x, params.z, p.z), vec3<f32>(0.0, -1.0, 0.0));
@@ -3180,6 +3298,16 @@ fn mesh_triangle_hit(o: vec3<f32>, d: vec3<f32>, tri: u32) -> f32 {
 fn mesh_surface(p: vec3<f32>, part: u32, tri_base: u32) -> ShapeSurface {
     let v = mesh_positions(tri_base + part);
     return triangle_surface_of(p, v[0], v[1], v[2]);
+}
+
+fn mesh_uv(p: vec3<f32>, part: u32, tri_base: u32) -> vec2<f32> {
+    let t = mesh_triangles[tri_base + part];
+    let v = mesh_positions(tri_base + part);
+    let w = triangle_weights(p, v[0], v[1], v[2], cross(v[1] - v[0], v[2] - v[0]));
+    let uv_a = vec2<f32>(mesh_vertices[2u * t.x].w, mesh_vertices[2u * t.x + 1u].w);
+    let uv_b = vec2<f32>(mesh_vertices[2u * t.y].w, mesh_vertices[2u * t.y + 1u].w);
+    let uv_c = vec2<f32>(mesh_vertices[2u * t.z].w, mesh_vertices[2u * t.z + 1u].w);
+    return w.x * uv_a + w.y * uv_b + w.z * uv_c;
 }
 
 fn mesh_shading_normal(p: vec3<f32>, part: u32, tri_base: u32, flags: u32, n_g: vec3<f32>) -> vec3<f32> {
@@ -3264,6 +3392,12 @@ fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
         ns = -ns;
     }
     return Surface(p, p_mag, n, ns, p_object);
+}
+
+// The surface coordinates of a hit with tag `tag` on `prim` at its
+// object-space surface point (the generated shape_uv holds the mesh case).
+fn surface_uv(prim: u32, p_object: vec3<f32>, tag: u32) -> vec2<f32> {
+    return shape_uv(prim, p_object, tag_part(tag));
 }
 
 // ---- shaders/csg.wgsl ----
@@ -3522,17 +3656,11 @@ fn pattern_value(kind: u32, q: vec3<f32>, turb: f32, octaves: u32, seed: u32) ->
 }
 
 fn image_uv(map: u32, q: vec3<f32>) -> vec2<f32> {
-    let longitude = 0.5 + atan2(q.x, q.z) / (2.0 * PI);
     if map == MAP_SPHERICAL {
-        let r = length(q);
-        var v = 0.5;
-        if r > 0.0 {
-            v = 0.5 + asin(clamp(q.y / r, -1.0, 1.0)) / PI;
-        }
-        return vec2<f32>(longitude, v);
+        return spherical_uv(q);
     }
     if map == MAP_CYLINDRICAL {
-        return vec2<f32>(longitude, q.y);
+        return vec2<f32>(longitude(q), q.y);
     }
     return q.xy;
 }
@@ -3586,13 +3714,18 @@ fn image_color(w: vec4<u32>, options: u32, u: f32, v: f32) -> vec3<f32> {
     return top * (1.0 - fy) + bottom * fy;
 }
 
+fn pattern_map(offset: u32) -> u32 {
+    return bitcast<u32>(texture_data[offset + 6u].w) & 15u;
+}
+
 fn pattern_color(offset: u32, p: vec3<f32>) -> vec3<f32> {
     let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
     let q = (m * vec4<f32>(p, 1.0)).xyz;
     let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
     if has_pattern(PATTERN_IMAGE) && word.x == PATTERN_IMAGE {
         let uv = image_uv(word.w & 15u, q);
-        return image_color(bitcast<vec4<u32>>(texture_data[offset + 7u]), word.w, uv.x, uv.y);
+        let tint = texture_data[offset + 4u].xyz;
+        return image_color(bitcast<vec4<u32>>(texture_data[offset + 7u]), word.w, uv.x, uv.y) * tint;
     }
     let a = texture_data[offset + 4u];
     let b = texture_data[offset + 5u];
@@ -3617,14 +3750,20 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
     return LightSample(lights[light].vector.xyz, T_FAR);
 }
 
-// The colour of material `material` at object-space point p_object: its
-// pattern's there, or its constant colour.
-fn surface_color(material: u32, p_object: vec3<f32>) -> vec3<f32> {
+// The colour of material `material` at the object-space surface point
+// p_object of a hit on `prim` with tag `tag`: its pattern's there (at the
+// surface coordinates, for a pattern that reads them), or its constant
+// colour.
+fn surface_color(material: u32, prim: u32, tag: u32, p_object: vec3<f32>) -> vec3<f32> {
     let mat = materials[material];
     if PATTERN_KINDS == 0u || mat.pattern == NO_PATTERN {
         return mat.color.xyz;
     }
-    return pattern_color(mat.pattern, p_object);
+    var at = p_object;
+    if (PATTERN_KINDS & PATTERNS_UV) != 0u && pattern_map(mat.pattern) == MAP_UV {
+        at = vec3<f32>(surface_uv(prim, p_object, tag), 0.0);
+    }
+    return pattern_color(mat.pattern, at);
 }
 
 // A surface being shaded while the shadow rays of its lights are traced:
@@ -3833,7 +3972,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             ray.direction,
             entering,
             material,
-            surface_color(material, surf.p_object),
+            surface_color(material, hit.prim, hit.tag, surf.p_object),
             sh.weight,
             sh.depth,
             0u,
@@ -4233,4 +4372,47 @@ fn shading_normal(prim: u32, p: vec3<f32>, part: u32, n: vec3<f32>) -> vec3<f32>
     return n;
 }
 
-const PATTERN_KINDS: u32 = 0x7fu;
+fn shape_uv(prim: u32, p: vec3<f32>, part: u32) -> vec2<f32> {
+    let params = primitives[prim].params;
+    let data_offset = primitives[prim].data_offset;
+    let kind = primitives[prim].kind;
+    if kind == SHAPE_SPHERE {
+        return spherical_uv(p);
+    } else if kind == SHAPE_PLANE {
+        return plane_uv(p);
+    } else if kind == SHAPE_BOX {
+        return box_uv(p, part);
+    } else if kind == SHAPE_DISK {
+        return disk_uv(p, 1.0);
+    } else if kind == SHAPE_CYLINDER {
+        return cylinder_uv(p, part);
+    } else if kind == SHAPE_CONE {
+        return cone_uv(p, part, params);
+    } else if kind == SHAPE_PARABOLOID {
+        return paraboloid_uv(p, part);
+    } else if kind == SHAPE_HYPERBOLOID {
+        return hyperboloid_uv(p, part, params);
+    } else if kind == SHAPE_QUADRIC {
+        return spherical_uv(p);
+    } else if kind == SHAPE_TORUS {
+        return torus_uv(p, params);
+    } else if kind == SHAPE_SUPERELLIPSOID {
+        return spherical_uv(p);
+    } else if kind == SHAPE_TRIANGLE {
+        return triangle_uv(p, data_offset);
+    } else if kind == SHAPE_POLYGON {
+        return plane_uv(p);
+    } else if kind == SHAPE_SOR {
+        return sor_uv(p, part, params, data_offset);
+    } else if kind == SHAPE_LATHE {
+        return lathe_uv(p, part, params, data_offset);
+    } else if kind == SHAPE_PRISM {
+        return prism_uv(p, part, params, data_offset);
+    }
+    if kind == SHAPE_MESH {
+        return mesh_uv(p, part, data_offset);
+    }
+    return vec2<f32>(0.0);
+}
+
+const PATTERN_KINDS: u32 = 0x8000007fu;
