@@ -88,7 +88,7 @@ fn obj_cube_with_mtl_maps_materials() {
     assert_eq!(red.material.shininess, 80.0);
     assert_eq!(red.material.reflection, 0.6, "illum 3 reflects by Ks");
     assert_eq!(red.material.transparency, 0.0);
-    assert_eq!(red.texture.as_deref(), Some("red.png"));
+    assert_eq!(red.texture.as_ref().map(|t| t.reference.as_str()), Some("red.png"));
     let glass = m.materials.iter().find(|x| x.name == "glass").unwrap();
     assert!((glass.material.transparency - 0.75).abs() < 1e-6, "1 - d");
     assert_eq!(glass.material.ior, 1.45);
@@ -162,7 +162,25 @@ fn gltf_hierarchy_composes_node_transforms() {
     assert_eq!(blue.material.ior, 1.33, "KHR_materials_ior");
     assert_eq!(blue.material.reflection, 1.0, "smooth metal is a mirror");
     assert_eq!(blue.material.diffuse, 0.0, "metals have no diffuse term");
-    assert_eq!(blue.texture.as_deref(), Some("blue.png"));
+    let texture = blue.texture.as_ref().unwrap();
+    assert_eq!(texture.reference, "blue.png");
+    assert_eq!(texture.embedded, None);
+    // glTF's v runs down the image: v' = 1 - v
+    assert_eq!(texture.uv_transform, [[1.0, 0.0, 0.0], [0.0, -1.0, 1.0]]);
+}
+
+#[test]
+fn gltf_textures_keep_their_embedded_image_and_coordinate_map() {
+    let m = mesh::load(&data("textured_quad.glb")).unwrap();
+    let texture = m.materials[0].texture.as_ref().expect("the base colour texture");
+    assert_eq!(texture.reference, "#image0");
+    let png = texture.embedded.as_deref().expect("the image in the binary chunk");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    // KHR_texture_transform (scale 2, offset [0.25, 0]), then v' = 1 - v
+    assert_eq!(texture.uv_transform, [[2.0, 0.0, 0.25], [0.0, -2.0, 1.0]]);
+    assert!(texture.nearest, "magFilter NEAREST");
+    assert_eq!(texture.wrap, mesh::TextureWrap::Repeat);
+    assert_eq!(m.uvs.len(), 4);
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Surface coordinates (`map = "uv"`): each shape's `(u, v)` at known
-//! points of its surface, a mesh's from its vertices, and a checker in
-//! surface coordinates in closed form on both paths.
+//! points of its surface, a mesh's from its vertices, and a glTF model's
+//! own texture in closed form on both paths.
 
 mod common;
 
@@ -196,4 +196,96 @@ fn a_mesh_blends_its_vertex_coordinates() {
         distinct.insert([uv_of(t.x).x.to_bits(), uv_of(t.x).y.to_bits()]);
     }
     assert!(distinct.len() > 50, "the generated sphere has {} distinct vertex coordinates", distinct.len());
+}
+
+/// The texels of `tests/data/meshes/textured_quad.glb`'s 4 x 4 image, rows
+/// from the top (as `make_meshes.py` there writes them).
+fn quad_texel(x: usize, y: usize) -> [u8; 3] {
+    let (x, y) = (u8::try_from(x).unwrap(), u8::try_from(y).unwrap());
+    [40 + 60 * x, 30 + 70 * y, 200 - 45 * x]
+}
+
+/// The linear value of an sRGB-encoded byte, in f64.
+fn linear(c: u8) -> f64 {
+    let x = f64::from(c) / 255.0;
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Renders the quad of `tests/data/meshes/` in `file` (2 x 2, facing +z)
+/// filling the middle of the view, lit by ambient light only, on both
+/// paths; each pixel must be 0.1 (the file material's ambient) times 10
+/// times `expected` at its point `(x, y)` of the quad (`None` to skip it).
+fn check_quad(file: &str, expected: &dyn Fn(f64, f64) -> Option<[f64; 3]>) {
+    let scene = common::parse(&format!(
+        "[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\nfov = 50\nwidth = 64\nheight = 64\n\n\
+         [render]\nbackground = 0\nambient_light = 10\n\n\
+         [[object]]\ntype = \"mesh\"\nfile = \"tests/data/meshes/{file}\"\n"
+    ));
+    assert_eq!(scene.images.len(), 1, "{file}: its image is decoded once");
+    let (data, frame) = common::build(&scene, 64, 64, 1);
+    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
+    if let Some(gpu) = common::gpu() {
+        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
+    }
+    for (path, image) in &images {
+        let mut checked = 0;
+        for y in 0..frame.height {
+            for x in 0..frame.width {
+                let ray = glint::cpu::camera::camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
+                let t = -ray.origin.z / ray.direction.z;
+                let p = ray.origin + t * ray.direction;
+                if p.x.abs() > 0.99 || p.y.abs() > 0.99 {
+                    continue;
+                }
+                let Some(e) = expected(f64::from(p.x), f64::from(p.y)) else { continue };
+                let px = image.pixels[(y * frame.width + x) as usize];
+                for c in 0..3 {
+                    let (got, want) = (f64::from(px[c]), e[c]);
+                    assert!((got - want).abs() < 1e-5, "{file} {path} pixel ({x}, {y}): {px:?}, expected {e:?}");
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000, "{file} {path}: only {checked} pixels checked");
+    }
+}
+
+#[test]
+fn a_gltf_model_shows_its_own_texture_in_closed_form_on_both_paths() {
+    // Nearest texels; glTF's coordinates run down the image, then
+    // KHR_texture_transform scales them by 2 and moves u by 0.25
+    let seen = std::cell::RefCell::new(std::collections::HashSet::new());
+    check_quad("textured_quad.glb", &|x, y| {
+        let (u, v) = (2.0 * (x + 1.0) / 2.0 + 0.25, 2.0 * (1.0 - y) / 2.0);
+        let (tx, ty) = (u * 4.0, v * 4.0);
+        if (tx - tx.round()).abs() < 0.02 || (ty - ty.round()).abs() < 0.02 {
+            return None; // a texel edge
+        }
+        #[expect(clippy::cast_possible_truncation, reason = "whole numbers in 0..4")]
+        let (ix, iy) = (tx.floor().rem_euclid(4.0) as usize, ty.floor().rem_euclid(4.0) as usize);
+        seen.borrow_mut().insert((ix, iy));
+        Some(quad_texel(ix, iy).map(linear))
+    });
+    assert_eq!(seen.borrow().len(), 16, "every texel shows");
+}
+
+#[test]
+fn an_obj_model_shows_its_map_kd_in_closed_form_on_both_paths() {
+    // Bilinear between texel centres; OBJ's coordinates run up the image
+    check_quad("quad.obj", &|x, y| {
+        let (u, v) = ((x + 1.0) / 2.0, (y + 1.0) / 2.0);
+        let (tx, ty) = (u * 4.0 - 0.5, (1.0 - v) * 4.0 - 0.5);
+        let (x0, y0) = (tx.floor(), ty.floor());
+        let (fx, fy) = (tx - x0, ty - y0);
+        #[expect(clippy::cast_possible_truncation, reason = "whole numbers near 0..4")]
+        let at = |i: f64, j: f64| quad_texel(i.rem_euclid(4.0) as usize, j.rem_euclid(4.0) as usize).map(linear);
+        let (a, b, c, d) = (at(x0, y0), at(x0 + 1.0, y0), at(x0, y0 + 1.0), at(x0 + 1.0, y0 + 1.0));
+        Some(std::array::from_fn(|k| {
+            (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy) + (c[k] * (1.0 - fx) + d[k] * fx) * fy
+        }))
+    });
 }

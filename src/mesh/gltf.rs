@@ -25,11 +25,11 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DQuat, DVec3, Vec2, Vec3};
 
-use super::{index_u32, vertex_base, warn, Mesh, MeshError, MeshMaterial};
+use super::{index_u32, vertex_base, warn, Mesh, MeshError, MeshMaterial, MeshTexture, TextureWrap};
 use crate::shared::Material;
 
 /// Extensions a file may require that glint understands.
-const SUPPORTED_EXTENSIONS: [&str; 2] = ["KHR_materials_ior", "KHR_materials_transmission"];
+const SUPPORTED_EXTENSIONS: [&str; 3] = ["KHR_materials_ior", "KHR_materials_transmission", "KHR_texture_transform"];
 
 /// Loads the glTF or GLB file at `path` (without the shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
@@ -77,7 +77,7 @@ pub fn load(path: &Path) -> Result<Mesh, MeshError> {
         path,
         buffers: &buffers,
         mesh: Mesh {
-            materials: document.materials().map(|m| convert_material(&m, document.as_json())).collect(),
+            materials: document.materials().map(|m| convert_material(path, &m, document.as_json(), &buffers)).collect(),
             ..Mesh::default()
         },
         default_material: None,
@@ -352,8 +352,9 @@ impl Importer<'_> {
 }
 
 /// Maps a glTF metallic-roughness material onto glint's Phong material
-/// (see the module docs of [`super`]).
-fn convert_material(m: &::gltf::Material, root: &::gltf::json::Root) -> MeshMaterial {
+/// (see the module docs of [`super`]); a texture that cannot be used is
+/// left out with a warning.
+fn convert_material(path: &Path, m: &::gltf::Material, root: &::gltf::json::Root, buffers: &[Vec<u8>]) -> MeshMaterial {
     let pbr = m.pbr_metallic_roughness();
     let [r, g, b, _alpha] = pbr.base_color_factor();
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
@@ -370,14 +371,129 @@ fn convert_material(m: &::gltf::Material, root: &::gltf::json::Root) -> MeshMate
         ior: m.ior().unwrap_or(1.5),
         ..Material::default()
     };
-    // The image's JSON is read directly: `Image::source` unwraps fields
-    // that validation does not require (a missing uri or mimeType)
-    let texture = pbr.base_color_texture().map(|info| {
-        let index = info.texture().source().index();
-        match root.images.get(index).and_then(|image| image.uri.as_deref()) {
-            Some(uri) if !uri.starts_with("data:") => uri.to_string(),
-            _ => format!("#image{index}"),
+    let texture = pbr.base_color_texture().and_then(|info| match base_color_texture(&info, root, buffers) {
+        Ok(texture) => Some(texture),
+        Err(problem) => {
+            warn(path, &format!("material {}: {problem}: its base colour texture is left out", m.index().unwrap_or(0)));
+            None
         }
     });
     MeshMaterial { name: m.name().unwrap_or("").to_string(), material, texture }
+}
+
+/// A material's base-colour texture: its image (a URI to read, or the bytes
+/// of a `data:` URI or a buffer view), the map from the file's coordinates
+/// to the image's (glTF's v runs down the image; `KHR_texture_transform`
+/// first), and its sampler's wrap and magnification.
+fn base_color_texture(
+    info: &::gltf::texture::Info,
+    root: &::gltf::json::Root,
+    buffers: &[Vec<u8>],
+) -> Result<MeshTexture, String> {
+    let index = info.texture().source().index();
+    // The image's JSON is read directly: `Image::source` unwraps fields
+    // that validation does not require (a missing uri or mimeType)
+    let image = root.images.get(index).ok_or_else(|| format!("image {index} does not exist"))?;
+    let (reference, embedded) = match (&image.uri, image.buffer_view) {
+        (Some(uri), _) if uri.starts_with("data:") => (format!("#image{index}"), Some(data_uri(uri)?)),
+        (Some(uri), _) => (uri.clone(), None),
+        (None, Some(view)) => {
+            let view = root.buffer_views.get(view.value()).ok_or_else(|| format!("image {index}: no buffer view"))?;
+            let buffer = buffers.get(view.buffer.value()).ok_or_else(|| format!("image {index}: no buffer"))?;
+            let start = view.byte_offset.map_or(0, |o| o.0);
+            let range = usize::try_from(start)
+                .ok()
+                .zip(usize::try_from(start.saturating_add(view.byte_length.0)).ok())
+                .filter(|&(a, b)| a <= b && b <= buffer.len());
+            let Some((a, b)) = range else {
+                return Err(format!("image {index}'s buffer view lies beyond its buffer"));
+            };
+            (format!("#image{index}"), Some(buffer[a..b].to_vec()))
+        }
+        (None, None) => return Err(format!("image {index} has neither a uri nor a buffer view")),
+    };
+    if info.tex_coord() != 0 {
+        return Err(format!("texture coordinate set {} (only TEXCOORD_0 is read)", info.tex_coord()));
+    }
+    // KHR_texture_transform: T * R * S of the coordinates, then the flip
+    // v' = 1 - v to the image's v up
+    let (mut offset, mut rotation, mut scale) = ([0.0f64; 2], 0.0f64, [1.0f64; 2]);
+    if let Some(t) = info.texture_transform() {
+        if t.tex_coord().is_some_and(|c| c != 0) {
+            return Err("KHR_texture_transform's texCoord (only TEXCOORD_0 is read)".to_string());
+        }
+        offset = t.offset().map(f64::from);
+        rotation = f64::from(t.rotation());
+        scale = t.scale().map(f64::from);
+    }
+    let (sin, cos) = rotation.sin_cos();
+    let khr = [[cos * scale[0], sin * scale[1], offset[0]], [-sin * scale[0], cos * scale[1], offset[1]]];
+    if !khr.iter().flatten().all(|x| x.is_finite()) {
+        return Err("KHR_texture_transform is not finite".to_string());
+    }
+    let uv_transform = [khr[0], [-khr[1][0], -khr[1][1], 1.0 - khr[1][2]]];
+    let sampler = info.texture().sampler();
+    let wrap = match sampler.wrap_s() {
+        ::gltf::texture::WrappingMode::ClampToEdge => TextureWrap::Clamp,
+        ::gltf::texture::WrappingMode::MirroredRepeat => TextureWrap::Mirror,
+        ::gltf::texture::WrappingMode::Repeat => TextureWrap::Repeat,
+    };
+    let nearest = sampler.mag_filter() == Some(::gltf::texture::MagFilter::Nearest);
+    Ok(MeshTexture { reference, embedded, uv_transform, wrap, nearest })
+}
+
+/// The bytes of a base64 `data:` URI (`data:[<type>];base64,<data>`).
+fn data_uri(uri: &str) -> Result<Vec<u8>, String> {
+    let Some((head, payload)) = uri.split_once(',') else {
+        return Err("an image data URI without a comma".to_string());
+    };
+    if !head.ends_with(";base64") {
+        return Err("an image data URI that is not base64".to_string());
+    }
+    base64_decode(payload).ok_or_else(|| "an image data URI whose base64 is malformed".to_string())
+}
+
+/// Standard base64 (RFC 4648, padding optional, no whitespace), or `None`.
+fn base64_decode(text: &str) -> Option<Vec<u8>> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => Some(c - b'A'),
+        b'a'..=b'z' => Some(c - b'a' + 26),
+        b'0'..=b'9' => Some(c - b'0' + 52),
+        b'+' => Some(62),
+        b'/' => Some(63),
+        _ => None,
+    };
+    let text = text.trim_end_matches('=').as_bytes();
+    if text.len() % 4 == 1 {
+        return None;
+    }
+    let mut out = Vec::with_capacity(text.len() * 3 / 4);
+    for chunk in text.chunks(4) {
+        let mut bits = 0u32;
+        for (i, &c) in chunk.iter().enumerate() {
+            bits |= u32::from(value(c)?) << (18 - 6 * i);
+        }
+        let bytes = bits.to_be_bytes();
+        out.extend_from_slice(&bytes[1..chunk.len()]);
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{base64_decode, data_uri};
+
+    #[test]
+    fn base64_decodes_rfc_4648_vectors_and_refuses_malformed_text() {
+        let cases =
+            [("", ""), ("Zg==", "f"), ("Zm8=", "fo"), ("Zm9v", "foo"), ("Zm9vYg", "foob"), ("Zm9vYmE=", "fooba")];
+        for (text, bytes) in cases {
+            assert_eq!(base64_decode(text).as_deref(), Some(bytes.as_bytes()), "{text}");
+        }
+        assert_eq!(base64_decode("+/+/"), Some(vec![0xfb, 0xff, 0xbf]));
+        assert_eq!(base64_decode("Zm9v!"), None, "a character outside the alphabet");
+        assert_eq!(base64_decode("Zm9vY"), None, "a lone sixth of a byte");
+        assert_eq!(data_uri("data:image/png;base64,Zm9v").as_deref(), Ok(&b"foo"[..]));
+        assert!(data_uri("data:image/png,foo").is_err(), "not base64");
+    }
 }

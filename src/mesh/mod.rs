@@ -21,7 +21,9 @@
 //!   Primitives in triangle, strip and fan mode are imported; points and
 //!   lines are skipped with a warning. Sparse accessors, morph targets'
 //!   weights and skins are not applied (sparse accessors are an error).
-//!   Textures are not decoded: only their reference is kept.
+//!   The base-colour texture is kept as its reference, its embedded bytes
+//!   (a `data:` URI or a buffer view) and its coordinate map (the v flip,
+//!   `KHR_texture_transform`); the scene loader decodes it.
 //! - **PLY** ([`ply`]), `format ascii 1.0`, `binary_little_endian 1.0` and
 //!   `binary_big_endian 1.0`: `element vertex` with `x y z` (any scalar
 //!   type, any order), optional `nx ny nz` and `u v` / `s t` /
@@ -30,7 +32,8 @@
 //!   other property and element is skipped by its declared type.
 //!
 //! Texture coordinates are kept as stored: glTF's v axis runs down the
-//! image, OBJ's and PLY's up, so texture lookups must flip one of them.
+//! image, OBJ's and PLY's up; a [`MeshTexture`]'s `uv_transform` flips
+//! glTF's.
 //!
 //! # Materials
 //! Each format's materials map onto glint's Phong [`Material`]; anything
@@ -44,7 +47,7 @@
 //! | `d` (or `Tr`)        | `transparency` = 1 - `d` (or `Tr`)                 |
 //! | `Ni`                 | `ior`                                              |
 //! | `illum` 3, 5, 7      | `reflection` = largest channel of `Ks`             |
-//! | `map_Kd`             | `texture` (the reference as written)               |
+//! | `map_Kd`             | `texture` (the reference as written), tinted by `Kd` |
 //!
 //! A missing or unreadable MTL file is a one-line warning and every face
 //! gets the default material, as other renderers do.
@@ -52,7 +55,7 @@
 //! | glTF (metallic m, roughness r)         | glint                                   |
 //! |----------------------------------------|-----------------------------------------|
 //! | `baseColorFactor` (linear RGB)         | `color`                                 |
-//! | `baseColorTexture`                     | `texture`: image URI, or `#image<N>` for embedded images |
+//! | `baseColorTexture`                     | `texture`: image URI, or `#image<N>` with its bytes for embedded images; tinted by `baseColorFactor`; with `KHR_texture_transform`'s offset, rotation and scale, and the sampler's wrap (its `wrapS`) and `NEAREST` magnification |
 //! | m, r                                   | `specular` = (1 - r) (0.25 + 0.75 m)    |
 //! | r                                      | `shininess` = 2 / r^4 - 2, in [1, 1000] |
 //! | m, r                                   | `reflection` = m (1 - r)                |
@@ -116,8 +119,59 @@ pub struct MeshMaterial {
     pub name: String,
     /// The Phong material it maps to (see the module docs).
     pub material: Material,
-    /// The base-colour texture reference as written in the file, if any.
-    pub texture: Option<String>,
+    /// The base-colour texture, if any: `map_Kd`, or glTF's
+    /// `baseColorTexture`.
+    pub texture: Option<MeshTexture>,
+}
+
+/// How texture coordinates beyond `[0, 1]` read a mesh texture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TextureWrap {
+    /// The image repeats (OBJ's only mode, glTF's default).
+    #[default]
+    Repeat,
+    /// The nearest border texel (glTF's `CLAMP_TO_EDGE`).
+    Clamp,
+    /// The image repeats mirrored every other time (glTF's `MIRRORED_REPEAT`).
+    Mirror,
+}
+
+/// A base-colour texture imported with a mesh: where its image is and how
+/// the file's texture coordinates read it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshTexture {
+    /// The reference as written: a path relative to the mesh file, or
+    /// `#image<N>` for glTF image `N` embedded in the file.
+    pub reference: String,
+    /// The encoded image (PNG or JPEG) when the file embeds it (a glTF
+    /// `data:` URI or buffer view); `None` for a file to read.
+    pub embedded: Option<Vec<u8>>,
+    /// The file's texture coordinates `(u, v)` to the image's, v up the
+    /// image (row 0 of the file at `v = 1`): the rows of a 2 x 3 affine
+    /// map. OBJ's coordinates already are; glTF's run down the image and
+    /// may carry `KHR_texture_transform`.
+    pub uv_transform: [[f64; 3]; 2],
+    /// Beyond `[0, 1]`.
+    pub wrap: TextureWrap,
+    /// Texels read without filtering (glTF's `NEAREST` magnification).
+    pub nearest: bool,
+}
+
+impl MeshTexture {
+    /// The identity map of texture coordinates.
+    pub const IDENTITY_UV: [[f64; 3]; 2] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+    /// An image file `reference` read with the file's coordinates as they
+    /// are, repeated and bilinear (OBJ's `map_Kd`).
+    pub fn file(reference: &str) -> Self {
+        MeshTexture {
+            reference: reference.to_string(),
+            embedded: None,
+            uv_transform: Self::IDENTITY_UV,
+            wrap: TextureWrap::Repeat,
+            nearest: false,
+        }
+    }
 }
 
 /// A mesh file that cannot be imported.

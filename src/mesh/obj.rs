@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use glam::{Vec2, Vec3};
 
-use super::{index_u32, vertex_base, warn, Mesh, MeshError, MeshMaterial};
+use super::{index_u32, vertex_base, warn, Mesh, MeshError, MeshMaterial, MeshTexture};
 use crate::shared::Material;
 
 /// Loads the OBJ file at `path` and the MTL files it names (without the
@@ -149,7 +149,8 @@ fn convert_material(m: &tobj::Material) -> MeshMaterial {
     if matches!(m.illumination_model, Some(3) | Some(5) | Some(7)) {
         material.reflection = ks.unwrap_or(0.0);
     }
-    MeshMaterial { name: m.name.clone(), material, texture: m.diffuse_texture.clone() }
+    let texture = m.diffuse_texture.as_deref().map(MeshTexture::file);
+    MeshMaterial { name: m.name.clone(), material, texture }
 }
 
 /// Reads an MTL file's text, widening one-value colour lines to three

@@ -57,8 +57,11 @@ pub struct Scene {
 /// An image read for an image pattern.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TextureImage {
-    /// The file it was read from.
+    /// The file it was read from: the image file, or for an image embedded
+    /// in a mesh file, that file.
     pub file: PathBuf,
+    /// For an image embedded in a mesh file, its name there (`#image<N>`).
+    pub embedded: Option<String>,
     /// Width in texels.
     pub width: u32,
     /// Height in texels.

@@ -3,18 +3,23 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::{DMat4, DVec3};
+use glam::{DMat4, DVec3, DVec4, Vec3};
 use toml::Spanned;
 
 use super::objects::{describe, object_material, shape_keys, transform_matrix};
+use super::settings::image_index;
 use super::{Ctx, Inherited, Materials, Placed};
 use crate::error::SceneError;
 use crate::mesh::patch::{load_patches, tessellate, BezierPatch, DEFAULT_FLATNESS};
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, MeshTexture, TextureWrap};
 use crate::scene::format::ObjectDesc;
 use crate::scene::transform::check_placement;
 use crate::scene::{MeshInstance, SceneMesh};
 use crate::shapes::ShapeArgs;
+use crate::shared::Pattern;
+use crate::texture::{
+    DEFAULT_OCTAVES, FILTER_BILINEAR, FILTER_NEAREST, MAP_UV, PATTERN_IMAGE, WRAP_CLAMP, WRAP_MIRROR, WRAP_REPEAT,
+};
 
 /// The keys of a mesh beyond the common ones.
 const MESH_KEYS: &[&str] = &["file", "generate", "triangles", "bump"];
@@ -213,7 +218,13 @@ fn place_mesh(
                 eprintln!("{label}: dropped {} degenerate triangles of {key}", mesh.dropped_degenerate);
             }
             let material_base = ctx.index(mats.list.len(), obj.span(), "materials")?;
-            mats.list.extend(mesh.materials.iter().map(|m| m.material));
+            for m in &mesh.materials {
+                let mut material = m.material;
+                if let (Some(texture), Some(file)) = (&m.texture, &file) {
+                    material.pattern = texture_pattern(ctx, file, texture, material.color);
+                }
+                mats.list.push(material);
+            }
             let i = ctx.index(placed.meshes.len(), obj.span(), "meshes")?;
             placed.meshes.push(SceneMesh { source: key.clone(), file, mesh: std::sync::Arc::new(mesh), material_base });
             placed.mesh_index.insert(key, i);
@@ -267,6 +278,54 @@ fn generated_mesh(kind: Generator, n: usize, bump: f32) -> crate::mesh::Mesh {
             generate::height_field(k, 1)
         }
     }
+}
+
+/// The image pattern a mesh file's material shows for its texture: the
+/// image (a file beside the mesh file, or embedded in it) read at the
+/// mesh's texture coordinates through the texture's map, tinted by the
+/// material's colour; `None`, with a warning, when the image cannot be
+/// read (the material keeps its colour, as a missing MTL file keeps the
+/// default material).
+fn texture_pattern(ctx: &Ctx, mesh_file: &Path, texture: &MeshTexture, tint: Vec3) -> Option<Pattern> {
+    let found = match &texture.embedded {
+        Some(bytes) => image_index(ctx, mesh_file.to_path_buf(), Some((&texture.reference, bytes))),
+        None => image_index(ctx, mesh_file.parent().unwrap_or(Path::new("")).join(&texture.reference), None),
+    };
+    let image = match found.map(u32::try_from) {
+        Ok(Ok(image)) => image,
+        Ok(Err(_)) => {
+            eprintln!("warning: {}: more images than a scene can index", mesh_file.display());
+            return None;
+        }
+        Err(problem) => {
+            eprintln!("warning: {}: {problem}; the material shows its colour instead", mesh_file.display());
+            return None;
+        }
+    };
+    // The 2 x 3 map of (u, v) as a 4 x 4 one of (u, v, 0)
+    let [u, v] = texture.uv_transform;
+    let texture_from_model = DMat4::from_cols(
+        DVec4::new(u[0], v[0], 0.0, 0.0),
+        DVec4::new(u[1], v[1], 0.0, 0.0),
+        DVec4::Z,
+        DVec4::new(u[2], v[2], 0.0, 1.0),
+    );
+    let wrap = match texture.wrap {
+        TextureWrap::Repeat => WRAP_REPEAT,
+        TextureWrap::Clamp => WRAP_CLAMP,
+        TextureWrap::Mirror => WRAP_MIRROR,
+    };
+    let filter = if texture.nearest { FILTER_NEAREST } else { FILTER_BILINEAR };
+    Some(Pattern {
+        kind: PATTERN_IMAGE,
+        colors: [tint, Vec3::ZERO],
+        texture_from_model,
+        turbulence: 0.0,
+        octaves: DEFAULT_OCTAVES,
+        seed: 0,
+        image,
+        image_options: MAP_UV | wrap << 4 | filter << 8,
+    })
 }
 
 #[cfg(test)]

@@ -7,6 +7,8 @@ use super::objects::describe;
 use super::{Ctx, MAX_IMAGE_SIDE};
 use crate::error::SceneError;
 use crate::scene::format::{Color, ColorDesc, LightDesc, MaterialDesc, PatternDesc, SceneFile};
+use std::path::PathBuf;
+
 use crate::scene::transform::{check_placement, op_matrix};
 use crate::scene::{Camera, Light, Material, RenderSettings, TextureImage, MAX_TRACE_DEPTH};
 use crate::shared::Pattern;
@@ -292,20 +294,38 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -
 /// (relative to the scene file), reading it the first time.
 fn load_image(ctx: &Ctx, file: &Spanned<String>) -> Result<u32, SceneError> {
     let path = ctx.path.parent().unwrap_or(std::path::Path::new("")).join(file.get_ref());
-    if let Some(i) = ctx.images.borrow().iter().position(|i| i.file == path) {
-        return ctx.index(i, file.span(), "images");
+    match image_index(ctx, path, None) {
+        Ok(index) => ctx.index(index, file.span(), "images"),
+        Err(message) => ctx.err(file.span(), message),
     }
-    let decoded = match image::ImageReader::open(&path).and_then(|r| r.with_guessed_format()) {
-        Ok(reader) => reader.decode(),
-        Err(e) => return ctx.err(file.span(), format!("cannot read image `{}`: {e}", path.display())),
+}
+
+/// The index in the scene's images of the image at `path` (or, with
+/// `embedded`, of the image of that name whose encoded bytes the mesh file
+/// at `path` holds), decoding it the first time; or why it cannot be read.
+pub(super) fn image_index(ctx: &Ctx, path: PathBuf, embedded: Option<(&str, &[u8])>) -> Result<usize, String> {
+    let name = embedded.map(|(name, _)| name.to_owned());
+    if let Some(i) = ctx.images.borrow().iter().position(|i| i.file == path && i.embedded == name) {
+        return Ok(i);
+    }
+    let what = match &name {
+        Some(n) => format!("{}{n}", path.display()),
+        None => path.display().to_string(),
     };
-    let rgba = match decoded {
-        Ok(img) => img.to_rgba8(),
-        Err(e) => return ctx.err(file.span(), format!("cannot decode image `{}`: {e}", path.display())),
+    let decoded = match embedded {
+        Some((_, bytes)) => image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| format!("cannot read image `{what}`: {e}"))?
+            .decode(),
+        None => image::ImageReader::open(&path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|e| format!("cannot read image `{what}`: {e}"))?
+            .decode(),
     };
+    let rgba = decoded.map_err(|e| format!("cannot decode image `{what}`: {e}"))?.to_rgba8();
     let (width, height) = rgba.dimensions();
     let texels = rgba.pixels().map(|p| u32::from_le_bytes(p.0)).collect();
-    let index = ctx.index(ctx.images.borrow().len(), file.span(), "images")?;
-    ctx.images.borrow_mut().push(TextureImage { file: path, width, height, texels });
+    let index = ctx.images.borrow().len();
+    ctx.images.borrow_mut().push(TextureImage { file: path, embedded: name, width, height, texels });
     Ok(index)
 }

@@ -3,6 +3,7 @@
 import json
 import math
 import struct
+import zlib
 
 # Cube corners, and its six faces as counter-clockwise quads seen from outside
 CORNERS = [(x, y, z) for z in (-1, 1) for y in (-1, 1) for x in (-1, 1)]
@@ -191,7 +192,79 @@ def write_gltfs():
     open("hierarchy.glb", "wb").write(struct.pack("<III", 0x46546C67, 2, 12 + len(glb)) + glb)
 
 
+# The texels of textured_quad.glb's 4 x 4 image, rows from the top
+QUAD_TEXELS = [[(40 + 60 * x, 30 + 70 * y, 200 - 45 * x) for x in range(4)] for y in range(4)]
+
+
+def png(rows):
+    """An 8-bit RGB PNG of `rows` (lists of (r, g, b)), unfiltered."""
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    raw = b"".join(b"\0" + bytes(c for texel in row for c in texel) for row in rows)
+    header = struct.pack(">IIBBBBB", len(rows[0]), len(rows), 8, 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+
+
+def write_textured_quad():
+    """A 2 x 2 quad facing +z whose texture coordinates run down the image,
+    as glTF's do; its 4 x 4 image in the GLB's binary chunk, read nearest,
+    with KHR_texture_transform's offset [0.25, 0] and scale [2, 2]."""
+    positions = [(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)]
+    uvs = [(0, 1), (1, 1), (1, 0), (0, 0)]
+    data = b"".join(struct.pack("<3f", *p) for p in positions)
+    data += b"".join(struct.pack("<3f", 0, 0, 1) for _ in positions)
+    data += b"".join(struct.pack("<2f", *t) for t in uvs)
+    data += struct.pack("<6H", 0, 1, 2, 0, 2, 3) + b"\0\0"
+    image = png(QUAD_TEXELS)
+    views = [(0, 48), (48, 48), (96, 32), (128, 12), (len(data), len(image))]
+    data += image + b"\0" * (-len(image) % 4)
+    doc = {
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_texture_transform"],
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
+        "materials": [{
+            "name": "textured",
+            "pbrMetallicRoughness": {
+                "baseColorTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"offset": [0.25, 0], "scale": [2, 2]}}},
+                "metallicFactor": 0,
+                "roughnessFactor": 1,
+            },
+        }],
+        "textures": [{"source": 0, "sampler": 0}],
+        "samplers": [{"magFilter": 9728}],
+        "images": [{"bufferView": 4, "mimeType": "image/png"}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"},
+        ],
+        "bufferViews": [{"buffer": 0, "byteOffset": o, "byteLength": n} for o, n in views],
+        "buffers": [{"byteLength": len(data)}],
+    }
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    glb = struct.pack("<II", len(text), 0x4E4F534A) + text + struct.pack("<II", len(data), 0x004E4942) + data
+    open("textured_quad.glb", "wb").write(struct.pack("<III", 0x46546C67, 2, 12 + len(glb)) + glb)
+
+
+def write_textured_obj():
+    """The quad of textured_quad.glb as OBJ, its coordinates up the image as
+    OBJ's are, the same image beside it as its map_Kd."""
+    lines = ["# a 2 x 2 quad facing +z, textured", "mtllib quad.mtl"]
+    lines += ["v -1 -1 0", "v 1 -1 0", "v 1 1 0", "v -1 1 0"]
+    lines += ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1", "usemtl textured", "f 1/1 2/2 3/3 4/4"]
+    open("quad.obj", "w").write("\n".join(lines) + "\n")
+    open("quad.mtl", "w").write("newmtl textured\nKd 1 1 1\nmap_Kd quad.png\n")
+    open("quad.png", "wb").write(png(QUAD_TEXELS))
+
+
 write_obj_cube()
 write_obj_misc()
 write_plys()
 write_gltfs()
+write_textured_quad()
+write_textured_obj()
