@@ -23,11 +23,11 @@ fn surface_color(material: u32, prim: u32, tag: u32, p_object: vec3<f32>) -> vec
     if PATTERN_KINDS == 0u || mat.pattern == NO_PATTERN {
         return mat.color.xyz;
     }
-    var at = p_object;
-    if (PATTERN_KINDS & PATTERNS_UV) != 0u && pattern_map(mat.pattern) == MAP_UV {
-        at = vec3<f32>(surface_uv(prim, p_object, tag), 0.0);
+    var uv = vec2<f32>(0.0);
+    if (PATTERNS_UV & PATTERN_KINDS) != 0u && pattern_reads_uv(mat.pattern) {
+        uv = surface_uv(prim, p_object, tag);
     }
-    return pattern_color(mat.pattern, at);
+    return pattern_color(mat.pattern, p_object, uv);
 }
 
 // A surface being shaded while the shadow rays of its lights are traced:

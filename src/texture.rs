@@ -23,7 +23,7 @@
 //! Patterns are stored in the scene's `texture_data` (vec4s), one
 //! [`PATTERN_WORDS`]-vec4 record each (see [`encode`]).
 
-use glam::{DMat4, Mat4, Vec3, Vec4};
+use glam::{DMat4, Mat4, Vec2, Vec3, Vec4};
 
 use crate::math::{longitude, spherical_uv};
 use crate::shared::Pattern;
@@ -64,6 +64,15 @@ pub const MAP_CYLINDRICAL: u32 = 2;
 pub const MAP_UV: u32 = 3;
 /// The image maps of the scene format, by value.
 pub const MAP_NAMES: [&str; 4] = ["planar", "spherical", "cylindrical", "uv"];
+
+/// Options bit of a pattern record: it blends two patterns (the colour
+/// tables in its `colors`), whose records' offsets are in word 7's x and y
+/// (`NO_PATTERN` for a constant colour, kept in its colour words).
+pub const OPTION_TEXTURES: u32 = 1 << 12;
+
+/// Options bit of a pattern record: it, or a pattern it blends, reads
+/// surface coordinates.
+pub const OPTION_READS_UV: u32 = 1 << 13;
 
 /// A bit of `gpu::shader::ProgramKinds::patterns` beside the pattern tags:
 /// some material's pattern reads surface coordinates (`map = "uv"`), so
@@ -121,15 +130,19 @@ pub const DEFAULT_OCTAVES: u32 = 6;
 /// A pattern's record in `texture_data` for a primitive placed in its model
 /// space by `model_from_object`: the columns of its object space to pattern
 /// space map, the first colour (an image's tint, which multiplies its
-/// texels) with the turbulence in `w`, the second colour, then as the bits of f32s the kind, the octaves, the seed and the
-/// options (map, wrap << 4, filter << 8), and for an image `image`:
-/// its first texel in `texels`, its width and height, and the offset of the
-/// sRGB table in `texture_data`.
+/// texels) with the turbulence in `w`, the second colour, then as the bits
+/// of f32s the kind, the octaves, the seed and the options (map, wrap << 4,
+/// filter << 8, [`OPTION_READS_UV`] for the `uv` map, and `options`), and
+/// `words`: for an image its first texel in `texels`, its width and height,
+/// and the offset of the sRGB table in `texture_data`; for a pattern with
+/// [`OPTION_TEXTURES`] the records of the two it blends.
 ///
 /// A pattern with the `uv` map reads the surface coordinates instead of
 /// the object-space point: its map is `texture_from_model` alone, the
 /// coordinates being the same wherever the primitive is placed.
-pub fn encode(p: &Pattern, model_from_object: DMat4, image: [u32; 4]) -> [Vec4; PATTERN_WORDS] {
+pub fn encode(p: &Pattern, model_from_object: DMat4, words: [u32; 4], options: u32) -> [Vec4; PATTERN_WORDS] {
+    let reads_uv = if uses_uv(p) { OPTION_READS_UV } else { 0 };
+    let options = p.image_options | reads_uv | options;
     let m = if uses_uv(p) { p.texture_from_model } else { p.texture_from_model * model_from_object };
     let m = m.as_mat4();
     let bits = |x: u32| f32::from_bits(x);
@@ -140,8 +153,8 @@ pub fn encode(p: &Pattern, model_from_object: DMat4, image: [u32; 4]) -> [Vec4; 
         m.w_axis,
         p.colors[0].extend(p.turbulence),
         p.colors[1].extend(0.0),
-        Vec4::new(bits(p.kind), bits(p.octaves), bits(p.seed), bits(p.image_options)),
-        Vec4::new(bits(image[0]), bits(image[1]), bits(image[2]), bits(image[3])),
+        Vec4::new(bits(p.kind), bits(p.octaves), bits(p.seed), bits(options)),
+        Vec4::new(bits(words[0]), bits(words[1]), bits(words[2]), bits(words[3])),
     ]
 }
 
@@ -321,28 +334,72 @@ pub fn uses_uv(p: &Pattern) -> bool {
     p.image_options & 15 == MAP_UV
 }
 
-/// The map of the pattern whose record starts at `data[offset]`
-/// (`MAP_UV`: it reads surface coordinates).
-pub fn pattern_map(data: &[Vec4], offset: u32) -> u32 {
-    data[offset as usize + 6].w.to_bits() & 15
+/// Whether the pattern whose record starts at `data[offset]` (or one of
+/// the patterns it blends) reads surface coordinates.
+pub fn pattern_reads_uv(data: &[Vec4], offset: u32) -> bool {
+    data[offset as usize + 6].w.to_bits() & OPTION_READS_UV != 0
 }
 
-/// The colour of the pattern whose record starts at `data[offset]` at
-/// point `p`: the object-space point, or with the `uv` map the surface
-/// coordinates `(u, v, 0)`.
-pub fn pattern_color(data: &[Vec4], texels: &[u32], offset: u32, p: Vec3) -> Vec3 {
+/// The value of the pattern whose record starts at `data[offset]` (0 for
+/// an image) and the colour it gives, at the object-space point `p` or,
+/// for a pattern with the `uv` map, at the surface coordinates `uv`.
+pub fn pattern_leaf(data: &[Vec4], texels: &[u32], offset: u32, p: Vec3, uv: Vec2) -> (f32, Vec3) {
     let r = &data[offset as usize..offset as usize + PATTERN_WORDS];
     let m = Mat4::from_cols(r[0], r[1], r[2], r[3]);
-    let q = (m * p.extend(1.0)).truncate();
+    let options = r[6].w.to_bits();
+    let point = if options & 15 == MAP_UV { uv.extend(0.0) } else { p };
+    let q = (m * point.extend(1.0)).truncate();
     let kind = r[6].x.to_bits();
     if kind == PATTERN_IMAGE {
-        let options = r[6].w.to_bits();
         let (u, v) = image_uv(options & 15, q);
         let w = [r[7].x.to_bits(), r[7].y.to_bits(), r[7].z.to_bits(), r[7].w.to_bits()];
-        return image_color(data, texels, w, options, u, v) * r[4].truncate();
+        return (0.0, image_color(data, texels, w, options, u, v) * r[4].truncate());
     }
     let v = pattern_value(kind, q, r[4].w, r[6].y.to_bits(), r[6].z.to_bits());
-    r[4].truncate() * (1.0 - v) + r[5].truncate() * v
+    (v, r[4].truncate() * (1.0 - v) + r[5].truncate() * v)
+}
+
+/// The colour of the pattern whose record starts at `data[offset]` at the
+/// object-space point `p` (surface coordinates `uv`): its own (see
+/// [`pattern_leaf`]), or for a pattern with [`OPTION_TEXTURES`] the blend
+/// by its value of the two patterns its word 7 names (or of its constant
+/// colour where one names none), each evaluated only where its weight is
+/// not 0 (a checker evaluates one). The record and the two it blends are
+/// evaluated in one loop, so the WGSL twin holds the pattern code once.
+pub fn pattern_color(data: &[Vec4], texels: &[u32], offset: u32, p: Vec3, uv: Vec2) -> Vec3 {
+    let r = &data[offset as usize..offset as usize + PATTERN_WORDS];
+    let blends = r[6].w.to_bits() & OPTION_TEXTURES != 0;
+    let subs = [r[7].x.to_bits(), r[7].y.to_bits()];
+    let mut color = Vec3::ZERO;
+    let mut value = 0.0;
+    for i in 0..3usize {
+        let mut at = offset;
+        let mut weight = 1.0;
+        if i > 0 {
+            if !blends {
+                break;
+            }
+            weight = if i == 1 { 1.0 - value } else { value };
+            at = subs[i - 1];
+            if weight == 0.0 {
+                continue;
+            }
+            if at == NO_PATTERN {
+                color += weight * r[3 + i].truncate();
+                continue;
+            }
+        }
+        let (v, c) = pattern_leaf(data, texels, at, p, uv);
+        if i == 0 {
+            if !blends {
+                return c;
+            }
+            value = v;
+        } else {
+            color += weight * c;
+        }
+    }
+    color
 }
 
 #[cfg(test)]
@@ -363,8 +420,8 @@ mod tests {
     }
 
     fn color_at(p: &Pattern, at: Vec3) -> Vec3 {
-        let data: Vec<Vec4> = [Vec4::splat(9.0)].into_iter().chain(encode(p, DMat4::IDENTITY, [0; 4])).collect();
-        pattern_color(&data, &[], 1, at)
+        let data: Vec<Vec4> = [Vec4::splat(9.0)].into_iter().chain(encode(p, DMat4::IDENTITY, [0; 4], 0)).collect();
+        pattern_color(&data, &[], 1, at, Vec2::ZERO)
     }
 
     #[test]

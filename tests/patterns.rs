@@ -172,6 +172,10 @@ fn bad_pattern_tables_are_located_errors() {
         (r#"{ pattern = "checker", wrap = "clamp" }"#, "pattern `checker` has no `wrap`"),
         (r#"{ pattern = "checker", image = "../scenes/images/grid.png" }"#, "a `pattern` or an `image`, not both"),
         (r#"{ scale = 2 }"#, "a colour table needs a `pattern` or an `image`"),
+        (
+            r#"{ pattern = "checker", colors = [{ pattern = "stripes", colors = [{ pattern = "noise" }, 0] }, 1] }"#,
+            "a pattern inside another's `colors` takes colours, not patterns",
+        ),
         (r#"{ pattern = "checker", map = "spherical" }"#, "pattern `checker` takes no map but `map = \"uv\"`"),
     ];
     for (color, needle) in cases {
@@ -180,6 +184,29 @@ fn bad_pattern_tables_are_located_errors() {
         assert!(e.contains(needle), "{color}: {e:?} lacks {needle:?}");
         assert_eq!(e.lines().count(), 1, "{color}: not one line: {e}");
     }
+}
+
+#[test]
+fn a_checker_of_a_pattern_and_a_colour_shows_each_in_its_cells() {
+    // The floor's checker with stripes 0.1 wide along z in its first cells
+    // and a constant colour in the others
+    let floor = FLOOR.replace(
+        "colors = [[1, 0.5, 0.25], [0, 0.25, 1]]",
+        r#"colors = [{ pattern = "stripes", colors = [[0.5, 0.5, 0.5], [1, 1, 0]], scale = 0.1, transform = [{ rotate_y = 90 }] }, [0, 0.25, 1]]"#,
+    );
+    assert_ne!(floor, FLOOR);
+    check_floor_against(&floor, 2000, &|x, z| {
+        let cell = checker_at(x, z, 1e-3)?;
+        if cell != Vec3::new(1.0, 0.5, 0.25) {
+            return Some(cell);
+        }
+        // Turned about y, the stripes' x runs along -z
+        let s = -z / 0.1;
+        if (s - s.round()).abs() < 1e-2 {
+            return None;
+        }
+        Some(if s.floor().rem_euclid(2.0) == 0.0 { Vec3::splat(0.5) } else { Vec3::new(1.0, 1.0, 0.0) })
+    });
 }
 
 #[test]

@@ -153,7 +153,7 @@ const FIXED_TWINS: &[Twins] = &[
             ("srgb_table", Side::Rust, "the decode table the host writes into texture_data"),
             ("has_pattern", Side::Wgsl, "folds away the branches of pattern kinds a scene does not use"),
             ("encode", Side::Rust, "writes a pattern's record on the host"),
-            ("uses_uv", Side::Rust, "reads a pattern's options on the host; WGSL reads the record with pattern_map"),
+            ("uses_uv", Side::Rust, "reads a pattern's options on the host; WGSL reads the record's bit with pattern_reads_uv"),
             ("lattice", Side::Rust, "a saturating f32 -> i32 cast; WGSL converts with vec3<i32>"),
         ],
     },

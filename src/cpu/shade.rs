@@ -2,13 +2,13 @@
 //! shadow rays themselves are traced by `trace::trace_ray`). Twin:
 //! `shaders/shade.wgsl`.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::intersect::surface_uv;
 use crate::math::T_FAR;
 use crate::scene::build::SceneData;
 use crate::shared::{LightRecord, PrimitiveRecord, LIGHT_POINT};
-use crate::texture::{pattern_color, pattern_map, MAP_UV, NO_PATTERN};
+use crate::texture::{pattern_color, pattern_reads_uv, NO_PATTERN};
 
 /// Unit direction from `p` towards the light, and the distance to it
 /// (`T_FAR` for a directional light).
@@ -30,11 +30,11 @@ pub fn surface_color(data: &SceneData, material: u32, prim: &PrimitiveRecord, ta
     if mat.pattern == NO_PATTERN {
         return mat.color.truncate();
     }
-    let mut at = p_object;
-    if pattern_map(&data.texture_data, mat.pattern) == MAP_UV {
-        at = surface_uv(data, prim, p_object, tag).extend(0.0);
+    let mut uv = Vec2::ZERO;
+    if pattern_reads_uv(&data.texture_data, mat.pattern) {
+        uv = surface_uv(data, prim, p_object, tag);
     }
-    pattern_color(&data.texture_data, &data.texels, mat.pattern, at)
+    pattern_color(&data.texture_data, &data.texels, mat.pattern, p_object, uv)
 }
 
 /// A surface being shaded while the shadow rays of its lights are traced:

@@ -17,7 +17,9 @@ use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
     LIGHT_DIRECTIONAL, LIGHT_POINT,
 };
-use crate::texture::{encode, srgb_table, uses_uv, MAP_UV, NO_PATTERN, PATTERNS_UV, PATTERN_IMAGE};
+use crate::texture::{
+    encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERN_IMAGE,
+};
 
 /// Kinds with fewer bounded primitives than this get no BVH (CSG trees
 /// excepted): their primitives are all tested in the plain loop (on
@@ -99,7 +101,7 @@ impl<'s> MaterialTable<'s> {
             table.texels.extend_from_slice(&image.texels);
         }
         for m in materials {
-            let pattern = m.pattern.map_or(NO_PATTERN, |p| table.pattern(&p, DMat4::IDENTITY));
+            let pattern = table.pattern(m, DMat4::IDENTITY);
             table.records.push(MaterialRecord {
                 color: m.color.extend(0.0),
                 ambient: m.ambient,
@@ -115,26 +117,50 @@ impl<'s> MaterialTable<'s> {
         table
     }
 
-    /// Appends a pattern's record for a primitive placed by
-    /// `model_from_object`, returning its offset.
-    fn pattern(&mut self, p: &Pattern, model_from_object: DMat4) -> u32 {
+    /// Appends the records of material `m`'s pattern (after those of the
+    /// patterns it blends, if any) for a primitive placed by
+    /// `model_from_object`, returning the offset of its own; `NO_PATTERN`
+    /// for a constant colour.
+    fn pattern(&mut self, m: &Material, model_from_object: DMat4) -> u32 {
+        let Some(p) = m.pattern else { return NO_PATTERN };
+        let mut subs = [NO_PATTERN; 2];
+        let mut options = 0;
+        for (sub, texture) in subs.iter_mut().zip(&m.textures) {
+            if let Some(t) = texture {
+                *sub = self.leaf(t, model_from_object);
+                options |= OPTION_TEXTURES | if uses_uv(t) { OPTION_READS_UV } else { 0 };
+            }
+        }
+        if options == 0 {
+            return self.leaf(&p, model_from_object);
+        }
         let offset = index(self.texture_data.len());
-        let image = if p.kind == PATTERN_IMAGE { self.images[p.image as usize] } else { [0; 4] };
-        self.texture_data.extend(encode(p, model_from_object, image));
+        self.texture_data.extend(encode(&p, model_from_object, [subs[0], subs[1], 0, 0], options));
         offset
     }
 
-    /// The material record index for primitive `o`.
+    /// Appends one pattern's record (see `texture::encode`), returning its
+    /// offset.
+    fn leaf(&mut self, p: &Pattern, model_from_object: DMat4) -> u32 {
+        let offset = index(self.texture_data.len());
+        let image = if p.kind == PATTERN_IMAGE { self.images[p.image as usize] } else { [0; 4] };
+        self.texture_data.extend(encode(p, model_from_object, image, 0));
+        offset
+    }
+
+    /// The material record index for primitive `o`: its material's, or a
+    /// copy whose patterns are placed by `o`'s `model_from_object` where
+    /// one reads the object-space point.
     fn for_object(&mut self, o: &Object) -> u32 {
-        match self.materials[o.material as usize].pattern {
-            Some(p) if o.model_from_object != DMat4::IDENTITY && !uses_uv(&p) => {
-                let mut record = self.records[o.material as usize];
-                record.pattern = self.pattern(&p, o.model_from_object);
-                self.records.push(record);
-                index(self.records.len() - 1)
-            }
-            _ => o.material,
+        let m = &self.materials[o.material as usize];
+        let placed = m.pattern.iter().chain(m.textures.iter().flatten()).any(|p| !uses_uv(p));
+        if !placed || o.model_from_object == DMat4::IDENTITY {
+            return o.material;
         }
+        let mut record = self.records[o.material as usize];
+        record.pattern = self.pattern(m, o.model_from_object);
+        self.records.push(record);
+        index(self.records.len() - 1)
     }
 }
 
@@ -457,11 +483,20 @@ impl SceneData {
     /// tag, with `PATTERNS_UV` where one reads surface coordinates (read
     /// from their records).
     pub fn pattern_kinds(&self) -> u32 {
+        let kind = |offset: u32| 1u32 << self.texture_data[offset as usize + 6].x.to_bits();
         let used = self.materials.iter().filter(|m| m.pattern != NO_PATTERN);
         let bits = used.map(|m| {
-            let word = self.texture_data[m.pattern as usize + 6];
-            let uv = if word.w.to_bits() & 15 == MAP_UV { PATTERNS_UV } else { 0 };
-            (1u32 << word.x.to_bits()) | uv
+            let words = [6, 7].map(|w| self.texture_data[m.pattern as usize + w]);
+            let options = words[0].w.to_bits();
+            let mut bits = kind(m.pattern);
+            if options & OPTION_READS_UV != 0 {
+                bits |= PATTERNS_UV;
+            }
+            if options & OPTION_TEXTURES != 0 {
+                let subs = [words[1].x.to_bits(), words[1].y.to_bits()];
+                bits |= subs.iter().filter(|&&s| s != NO_PATTERN).map(|&s| kind(s)).fold(0, |a, b| a | b);
+            }
+            bits
         });
         bits.fold(0, |a, b| a | b)
     }

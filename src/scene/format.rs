@@ -220,8 +220,9 @@ pub struct PatternDesc {
     pub wrap: Option<Spanned<String>>,
     /// An image's filter: `"bilinear"` or `"nearest"`.
     pub filter: Option<Spanned<String>>,
-    /// The two colours the pattern blends (white and black by default).
-    pub colors: Option<Spanned<[Color; 2]>>,
+    /// The two colours the pattern blends (white and black by default):
+    /// each a colour, or a pattern or image table of its own.
+    pub colors: Option<Spanned<[Spanned<ColorDesc>; 2]>>,
     /// Size of one cell, stripe, ramp or noise feature, in object units.
     pub scale: Option<Spanned<Triple>>,
     /// Placement of the pattern in object space, after `scale`.

@@ -82,6 +82,9 @@ pub struct Material {
     pub ior: f32,
     /// A colour pattern in place of `color`, if any.
     pub pattern: Option<Pattern>,
+    /// Patterns in place of `pattern`'s two colours, where its `colors`
+    /// are patterns themselves (a checker of two textures).
+    pub textures: [Option<Pattern>; 2],
 }
 
 /// A procedural colour pattern (see `texture`): its kind, its two colours,
@@ -123,6 +126,7 @@ impl Default for Material {
             transparency: 0.0,
             ior: 1.0,
             pattern: None,
+            textures: [None; 2],
         }
     }
 }

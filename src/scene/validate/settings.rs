@@ -6,7 +6,7 @@ use toml::Spanned;
 use super::objects::describe;
 use super::{Ctx, MAX_IMAGE_SIDE};
 use crate::error::SceneError;
-use crate::scene::format::{Color, ColorDesc, LightDesc, MaterialDesc, PatternDesc, SceneFile};
+use crate::scene::format::{ColorDesc, LightDesc, MaterialDesc, PatternDesc, SceneFile};
 use std::path::PathBuf;
 
 use crate::scene::transform::{check_placement, op_matrix};
@@ -162,19 +162,20 @@ pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Li
 pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material, SceneError> {
     let d = Material::default();
     let inf = f64::INFINITY;
-    let (color, pattern) = match &m.color {
+    let (color, pattern, textures) = match &m.color {
         Some(c) => match c.get_ref() {
-            ColorDesc::Constant(k) => (ctx.color(&Spanned::new(c.span(), *k), "material color")?, None),
+            ColorDesc::Constant(k) => (ctx.color(&Spanned::new(c.span(), *k), "material color")?, None, [None; 2]),
             ColorDesc::Pattern(p) => {
-                let pattern = validate_pattern(ctx, p, c.span())?;
-                ((pattern.colors[0] + pattern.colors[1]) * 0.5, Some(pattern))
+                let (pattern, textures) = validate_pattern(ctx, p, c.span(), true)?;
+                ((pattern.colors[0] + pattern.colors[1]) * 0.5, Some(pattern), textures)
             }
         },
-        None => (d.color, None),
+        None => (d.color, None, [None; 2]),
     };
     Ok(Material {
         color,
         pattern,
+        textures,
         ambient: ctx.number_f32(&m.ambient, "ambient", d.ambient as f64, 0.0, inf)?,
         diffuse: ctx.number_f32(&m.diffuse, "diffuse", d.diffuse as f64, 0.0, inf)?,
         specular: ctx.number_f32(&m.specular, "specular", d.specular as f64, 0.0, inf)?,
@@ -188,8 +189,15 @@ pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material,
 /// A colour pattern: its name (or its image), colours, placement (`scale`
 /// first, then `transform`, inverted into `texture_from_model`) and, for the
 /// noisy ones, turbulence, octaves and seed; for an image, its map, wrap
-/// mode and filter.
-fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -> Result<Pattern, SceneError> {
+/// mode and filter. With `outer`, each of its colours may be a pattern of
+/// its own (returned beside it, its colour left black); one inside
+/// another's `colors` takes constant colours only.
+fn validate_pattern(
+    ctx: &Ctx,
+    p: &PatternDesc,
+    whole: std::ops::Range<usize>,
+    outer: bool,
+) -> Result<(Pattern, [Option<Pattern>; 2]), SceneError> {
     let (kind, name, at) = match (&p.pattern, &p.image) {
         (Some(n), None) => {
             let name = n.get_ref().as_str();
@@ -203,14 +211,22 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -
         (Some(_), Some(i)) => return ctx.err(i.span(), "a colour has a `pattern` or an `image`, not both"),
         (None, None) => return ctx.err(whole, "a colour table needs a `pattern` or an `image`"),
     };
-    let colors = match &p.colors {
-        Some(c) => {
-            let [a, b] = c.get_ref();
-            let color = |v: &Color| ctx.color(&Spanned::new(c.span(), *v), "pattern colors");
-            [color(a)?, color(b)?]
+    let mut colors = [Vec3::ONE, Vec3::ZERO];
+    let mut textures = [None; 2];
+    if let Some(c) = &p.colors {
+        for (i, entry) in c.get_ref().iter().enumerate() {
+            match entry.get_ref() {
+                ColorDesc::Constant(k) => colors[i] = ctx.color(&Spanned::new(entry.span(), *k), "pattern colors")?,
+                ColorDesc::Pattern(inner) if outer => {
+                    textures[i] = Some(validate_pattern(ctx, inner, entry.span(), false)?.0);
+                    colors[i] = Vec3::ZERO;
+                }
+                ColorDesc::Pattern(_) => {
+                    return ctx.err(entry.span(), "a pattern inside another's `colors` takes colours, not patterns");
+                }
+            }
         }
-        None => [Vec3::ONE, Vec3::ZERO],
-    };
+    }
     // Each key only where it is read: a seed by the noisy patterns,
     // turbulence by marble and wood, colours by the patterns, the image
     // options by images
@@ -287,7 +303,9 @@ fn validate_pattern(ctx: &Ctx, p: &PatternDesc, whole: std::ops::Range<usize>) -
     if let Err(problem) = check_placement(&m) {
         return ctx.err(at, format!("pattern placement: {}", describe(problem)));
     }
-    Ok(Pattern { kind, colors, texture_from_model: m.inverse(), turbulence, octaves, seed, image, image_options })
+    let pattern =
+        Pattern { kind, colors, texture_from_model: m.inverse(), turbulence, octaves, seed, image, image_options };
+    Ok((pattern, textures))
 }
 
 /// The index in the scene's images of the image file `file` names

@@ -58,6 +58,8 @@ const MAP_SPHERICAL: u32 = 1u;
 const MAP_CYLINDRICAL: u32 = 2u;
 const MAP_UV: u32 = 3u;
 const PATTERNS_UV: u32 = 2147483648u;
+const OPTION_TEXTURES: u32 = 4096u;
+const OPTION_READS_UV: u32 = 8192u;
 const WRAP_CLAMP: u32 = 1u;
 const WRAP_MIRROR: u32 = 2u;
 const FILTER_NEAREST: u32 = 1u;
@@ -3714,23 +3716,63 @@ fn image_color(w: vec4<u32>, options: u32, u: f32, v: f32) -> vec3<f32> {
     return top * (1.0 - fy) + bottom * fy;
 }
 
-fn pattern_map(offset: u32) -> u32 {
-    return bitcast<u32>(texture_data[offset + 6u].w) & 15u;
+fn pattern_reads_uv(offset: u32) -> bool {
+    return (bitcast<u32>(texture_data[offset + 6u].w) & OPTION_READS_UV) != 0u;
 }
 
-fn pattern_color(offset: u32, p: vec3<f32>) -> vec3<f32> {
+struct PatternLeaf {
+    value: f32,
+    color: vec3<f32>,
+}
+
+fn pattern_leaf(offset: u32, p: vec3<f32>, uv: vec2<f32>) -> PatternLeaf {
     let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
-    let q = (m * vec4<f32>(p, 1.0)).xyz;
     let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
-    if has_pattern(PATTERN_IMAGE) && word.x == PATTERN_IMAGE {
-        let uv = image_uv(word.w & 15u, q);
-        let tint = texture_data[offset + 4u].xyz;
-        return image_color(bitcast<vec4<u32>>(texture_data[offset + 7u]), word.w, uv.x, uv.y) * tint;
-    }
+    let point = select(p, vec3<f32>(uv, 0.0), (word.w & 15u) == MAP_UV);
+    let q = (m * vec4<f32>(point, 1.0)).xyz;
     let a = texture_data[offset + 4u];
+    if has_pattern(PATTERN_IMAGE) && word.x == PATTERN_IMAGE {
+        let image_at = image_uv(word.w & 15u, q);
+        return PatternLeaf(0.0, image_color(bitcast<vec4<u32>>(texture_data[offset + 7u]), word.w, image_at.x, image_at.y) * a.xyz);
+    }
     let b = texture_data[offset + 5u];
     let v = pattern_value(word.x, q, a.w, word.y, word.z);
-    return a.xyz * (1.0 - v) + b.xyz * v;
+    return PatternLeaf(v, a.xyz * (1.0 - v) + b.xyz * v);
+}
+
+fn pattern_color(offset: u32, p: vec3<f32>, uv: vec2<f32>) -> vec3<f32> {
+    let blends = (bitcast<u32>(texture_data[offset + 6u].w) & OPTION_TEXTURES) != 0u;
+    let subs = bitcast<vec4<u32>>(texture_data[offset + 7u]);
+    var color = vec3<f32>(0.0);
+    var value = 0.0;
+    for (var i = 0u; i < 3u; i++) {
+        var at = offset;
+        var weight = 1.0;
+        if i > 0u {
+            if !blends {
+                break;
+            }
+            weight = select(value, 1.0 - value, i == 1u);
+            at = select(subs.y, subs.x, i == 1u);
+            if weight == 0.0 {
+                continue;
+            }
+            if at == NO_PATTERN {
+                color += weight * texture_data[offset + 3u + i].xyz;
+                continue;
+            }
+        }
+        let leaf = pattern_leaf(at, p, uv);
+        if i == 0u {
+            if !blends {
+                return leaf.color;
+            }
+            value = leaf.value;
+        } else {
+            color += weight * leaf.color;
+        }
+    }
+    return color;
 }
 
 // ---- shaders/shade.wgsl ----
@@ -3759,11 +3801,11 @@ fn surface_color(material: u32, prim: u32, tag: u32, p_object: vec3<f32>) -> vec
     if PATTERN_KINDS == 0u || mat.pattern == NO_PATTERN {
         return mat.color.xyz;
     }
-    var at = p_object;
-    if (PATTERN_KINDS & PATTERNS_UV) != 0u && pattern_map(mat.pattern) == MAP_UV {
-        at = vec3<f32>(surface_uv(prim, p_object, tag), 0.0);
+    var uv = vec2<f32>(0.0);
+    if (PATTERNS_UV & PATTERN_KINDS) != 0u && pattern_reads_uv(mat.pattern) {
+        uv = surface_uv(prim, p_object, tag);
     }
-    return pattern_color(mat.pattern, at);
+    return pattern_color(mat.pattern, p_object, uv);
 }
 
 // A surface being shaded while the shadow rays of its lights are traced:
