@@ -59,7 +59,7 @@
 
 use std::path::Path;
 
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
 use super::{Mesh, MeshError};
 
@@ -256,6 +256,9 @@ pub fn tessellate(patches: &[BezierPatch], flatness: f64) -> Result<Tessellation
                 let n = patch.normal(t(i), t(j));
                 any_normal |= n.is_some();
                 mesh.normals.push(n.map_or(Vec3::Y, |n| n.as_vec3()));
+                // The patch's own parameters are its texture coordinates
+                #[expect(clippy::cast_possible_truncation, reason = "parameters in [0, 1]")]
+                mesh.uvs.push(Vec2::new(t(i) as f32, t(j) as f32));
             }
         }
         if !any_normal {
