@@ -79,18 +79,55 @@ pub fn max_component(v: Vec3) -> f32 {
     v.x.max(v.y).max(v.z)
 }
 
+/// `atan(a)` for `a` in `[0, 1]`, within about 2 ulp, by Cephes' `atanf`
+/// reduction (beyond `tan(pi/8)`, `pi/4 + atan((a - 1) / (a + 1))`) and
+/// its minimax polynomial. Made of additions, products and a quotient
+/// only, so both paths round it alike: WGSL's `atan2` is not correctly
+/// rounded on every device, and a checker edge in surface coordinates
+/// would land on different pixels.
+pub fn atan_unit(a: f32) -> f32 {
+    let mut x = a;
+    let mut base = 0.0;
+    if a > 0.414_213_57 {
+        x = (a - 1.0) / (a + 1.0);
+        base = std::f32::consts::FRAC_PI_4;
+    }
+    let z = x * x;
+    let y = (((8.053_744_6e-2 * z - 1.387_768_5e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * x + x;
+    base + y
+}
+
+/// `atan2(y, x)` in `(-pi, pi]` from [`atan_unit`] (0 at the origin).
+pub fn arctan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    if ax == 0.0 && ay == 0.0 {
+        return 0.0;
+    }
+    let swap = ay > ax;
+    let mut r = if swap { atan_unit(ax / ay) } else { atan_unit(ay / ax) };
+    if swap {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = std::f32::consts::PI - r;
+    }
+    if y < 0.0 {
+        r = -r;
+    }
+    r
+}
+
 /// The longitude of `p` about the +y axis as a fraction of a turn: 0.5
 /// towards +z, 0.75 towards +x, 0.25 towards -x (0 and 1 towards -z).
 pub fn longitude(p: Vec3) -> f32 {
-    0.5 + p.x.atan2(p.z) / std::f32::consts::TAU
+    0.5 + arctan2(p.x, p.z) / std::f32::consts::TAU
 }
 
 /// The spherical coordinates of the direction of `p` from the origin, as
 /// surface coordinates: u its [`longitude`], v its latitude from 0 at the
-/// bottom pole (-y) to 1 at the top; the origin itself has latitude 0.5.
+/// bottom pole (-y) to 1 at the top (0.5 at the origin itself).
 pub fn spherical_uv(p: Vec3) -> Vec2 {
-    let r = p.length();
-    let v = if r > 0.0 { 0.5 + (p.y / r).clamp(-1.0, 1.0).asin() / std::f32::consts::PI } else { 0.5 };
+    let v = 0.5 + arctan2(p.y, (p.x * p.x + p.z * p.z).sqrt()) / std::f32::consts::PI;
     Vec2::new(longitude(p), v)
 }
 
@@ -270,6 +307,26 @@ pub fn cubic_range(c: [f64; 4], h: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn arctan2_is_within_a_few_ulp_of_the_f64_angle_all_around() {
+        let mut worst = 0f64;
+        for i in 0..20_000 {
+            let angle = std::f64::consts::TAU * f64::from(i) / 20_000.0 - std::f64::consts::PI;
+            for r in [1e-3f64, 1.0, 7.5e4] {
+                #[expect(clippy::cast_possible_truncation, reason = "the f32 point the twins see")]
+                let (y, x) = ((r * angle.sin()) as f32, (r * angle.cos()) as f32);
+                let exact = f64::from(y).atan2(f64::from(x));
+                worst = worst.max((f64::from(arctan2(y, x)) - exact).abs());
+            }
+        }
+        // 2 ulp of pi in f32 is 4.8e-7
+        assert!(worst < 5e-7, "arctan2 error {worst:e}");
+        assert_eq!(arctan2(0.0, 0.0), 0.0);
+        assert_eq!(arctan2(0.0, -1.0), std::f32::consts::PI);
+        assert_eq!(arctan2(1.0, 0.0), std::f32::consts::FRAC_PI_2);
+        assert_eq!(arctan2(-1.0, 0.0), -std::f32::consts::FRAC_PI_2);
+    }
 
     /// Roots of a t^2 + 2 h t + c = 0 in f64, for reference.
     fn roots_f64(a: f64, h: f64, c: f64) -> Option<(f64, f64)> {

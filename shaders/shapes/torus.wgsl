@@ -171,7 +171,7 @@ fn torus_eval(s: f32, surface: bool, oc: vec3<f32>, u: vec3<f32>, params: vec4<f
 
 fn torus_uv(p: vec3<f32>, params: vec4<f32>) -> vec2<f32> {
     let rho = sqrt(p.x * p.x + p.z * p.z);
-    return vec2<f32>(longitude(p), 0.5 + atan2(p.y, rho - params.x) / (2.0 * PI));
+    return vec2<f32>(longitude(p), 0.5 + arctan2(p.y, rho - params.x) / (2.0 * PI));
 }
 
 fn torus_surface(p: vec3<f32>, params: vec4<f32>) -> ShapeSurface {

@@ -320,6 +320,8 @@ const TEMPLATES: &[Template] = &[
     SHAPE_SURFACE,
     SHADING_NORMAL,
     SHADING_NORMAL_BRANCH,
+    SHAPE_UV,
+    SHAPE_UV_NONE,
     BVH_WALK,
 ];
 

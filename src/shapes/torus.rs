@@ -55,7 +55,7 @@
 use glam::{Vec2, Vec3, Vec4};
 
 use super::{hit_tag, ray_near_origin, HitList, ShapeSurface, HIT_ENTER, HIT_LEAVE};
-use crate::math::{longitude, solve_quadratic};
+use crate::math::{arctan2, longitude, solve_quadratic};
 
 /// How much larger than R + r the bounding sphere is: there `g >= 2 r (R + r)
 /// / 1024 > 0`, so the chord's ends are outside the solid even where the bound
@@ -231,7 +231,7 @@ fn torus_eval(s: f32, surface: bool, oc: Vec3, u: Vec3, params: Vec4, b: Vec3) -
 /// 0.5 on the outer equator, 0.75 on top, 0 and 1 on the inner equator.
 pub fn torus_uv(p: Vec3, params: Vec4) -> Vec2 {
     let rho = (p.x * p.x + p.z * p.z).sqrt();
-    Vec2::new(longitude(p), 0.5 + p.y.atan2(rho - params.x) / std::f32::consts::TAU)
+    Vec2::new(longitude(p), 0.5 + arctan2(p.y, rho - params.x) / std::f32::consts::TAU)
 }
 
 /// The hit point projected onto the torus and the outward normal there:

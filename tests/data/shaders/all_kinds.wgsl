@@ -226,16 +226,44 @@ fn max_component(v: vec3<f32>) -> f32 {
     return max(max(v.x, v.y), v.z);
 }
 
+fn atan_unit(a: f32) -> f32 {
+    var x = a;
+    var base = 0.0;
+    if a > 0.41421357 {
+        x = (a - 1.0) / (a + 1.0);
+        base = PI / 4.0;
+    }
+    let z = x * x;
+    let y = (((8.0537446e-2 * z - 1.3877685e-1) * z + 1.9977711e-1) * z - 3.333295e-1) * z * x + x;
+    return base + y;
+}
+
+fn arctan2(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let ay = abs(y);
+    if ax == 0.0 && ay == 0.0 {
+        return 0.0;
+    }
+    let swap = ay > ax;
+    var r = atan_unit(select(ay / ax, ax / ay, swap));
+    if swap {
+        r = PI / 2.0 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 {
+        r = -r;
+    }
+    return r;
+}
+
 fn longitude(p: vec3<f32>) -> f32 {
-    return 0.5 + atan2(p.x, p.z) / (2.0 * PI);
+    return 0.5 + arctan2(p.x, p.z) / (2.0 * PI);
 }
 
 fn spherical_uv(p: vec3<f32>) -> vec2<f32> {
-    let r = length(p);
-    var v = 0.5;
-    if r > 0.0 {
-        v = 0.5 + asin(clamp(p.y / r, -1.0, 1.0)) / PI;
-    }
+    let v = 0.5 + arctan2(p.y, sqrt(p.x * p.x + p.z * p.z)) / PI;
     return vec2<f32>(longitude(p), v);
 }
 
@@ -1614,7 +1642,7 @@ fn torus_eval(s: f32, surface: bool, oc: vec3<f32>, u: vec3<f32>, params: vec4<f
 
 fn torus_uv(p: vec3<f32>, params: vec4<f32>) -> vec2<f32> {
     let rho = sqrt(p.x * p.x + p.z * p.z);
-    return vec2<f32>(longitude(p), 0.5 + atan2(p.y, rho - params.x) / (2.0 * PI));
+    return vec2<f32>(longitude(p), 0.5 + arctan2(p.y, rho - params.x) / (2.0 * PI));
 }
 
 fn torus_surface(p: vec3<f32>, params: vec4<f32>) -> ShapeSurface {
