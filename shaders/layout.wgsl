@@ -23,6 +23,9 @@ struct Material {
     transparency: f32,
     ior: f32,
     pattern: u32,
+    absorption: vec4<f32>,
+    flags: u32,
+    _pad: array<u32, 3>,
 }
 
 struct Light {

@@ -108,6 +108,18 @@ fn refract_dir(d: vec3<f32>, n: vec3<f32>, eta: f32) -> Refraction {
     return Refraction(true, eta * d + (eta * cos_i - sqrt(k)) * n);
 }
 
+fn fresnel_dielectric(cos_in: f32, eta: f32) -> f32 {
+    let cos_i = clamp(cos_in, 0.0, 1.0);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = sqrt(1.0 - sin2_t);
+    let r_s = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let r_p = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return 0.5 * (r_s * r_s + r_p * r_p);
+}
+
 fn offset_ray_origin(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
     let distance = OFFSET_SCALE * max_component(p_mag);
     let offset = select(distance, -distance, dot(w, n) < 0.0);

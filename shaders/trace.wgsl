@@ -50,11 +50,17 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
                 let mat = materials[sh.material];
 
                 // Spawn the refracted ray; on total internal reflection its
-                // weight goes to the reflected ray
+                // weight goes to the reflected ray. A Fresnel material first
+                // moves the share of the transmission the interface reflects
                 var kr = mat.reflection;
-                let kt = mat.transparency;
+                var kt = mat.transparency;
                 if kt > 0.0 {
                     let eta = select(mat.ior, 1.0 / mat.ior, sh.entering);
+                    if (mat.flags & MATERIAL_FRESNEL) != 0u {
+                        let f = fresnel_dielectric(-dot(sh.direction, sh.ns), eta);
+                        kr += kt * f;
+                        kt *= 1.0 - f;
+                    }
                     // A shading normal may bend the ray back out of the
                     // surface: then refract about the geometric normal instead
                     var refraction = refract_dir(sh.direction, sh.ns, eta);
@@ -129,6 +135,12 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         let n = select(-surf.n, surf.n, entering);
         let ns = select(surf.ns, -surf.ns, dot(surf.ns, n) < 0.0);
         let material = hit_material(hit.prim, hit.tag);
+        // A ray leaving a solid crossed its inside: Beer-Lambert
+        // absorption over the distance (rays are unit length)
+        let absorption = materials[material].absorption.xyz;
+        if !entering && any(absorption != vec3<f32>(0.0)) {
+            sh.weight *= exp(-absorption * hit.t);
+        }
         sh = Shading(
             surf.p,
             surf.p_mag,

@@ -163,6 +163,25 @@ pub fn refract_dir(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
     Some(eta * d + (eta * cos_i - k.sqrt()) * n)
 }
 
+/// The reflectance of a smooth dielectric interface for unpolarised light
+/// (the mean of the Fresnel equations' s and p terms), met at `cos_i` (the
+/// cosine between the incident ray and the normal, positive) with `eta`
+/// the index on the incident side over the index beyond; 1 beyond the
+/// critical angle (total internal reflection). `cos_i` is clamped to
+/// `[0, 1]`.
+pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
+    // A shading normal may face slightly away from the ray
+    let cos_i = cos_i.clamp(0.0, 1.0);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let r_s = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let r_p = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    0.5 * (r_s * r_s + r_p * r_p)
+}
+
 /// Moves a hit point `p` off its surface to the side of the unit geometric
 /// normal `n` that direction `w` leaves by, so that the ray from it does not
 /// hit the same surface again (shadow acne, speckles).

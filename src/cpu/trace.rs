@@ -6,11 +6,11 @@ use glam::Vec3;
 use super::camera::camera_ray;
 use super::intersect::{hit_material, scene_hit, surface_at};
 use super::shade::{next_light, shade_finish, shade_light, surface_color, Shading};
-use crate::math::{max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
+use crate::math::{fresnel_dielectric, max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
 use crate::sampling::sample_offset;
 use crate::scene::build::SceneData;
 use crate::scene::MAX_TRACE_DEPTH;
-use crate::shared::{FrameRecord, RayCounts, NO_PRIMITIVE};
+use crate::shared::{FrameRecord, RayCounts, MATERIAL_FRESNEL, NO_PRIMITIVE};
 
 /// A ray waiting to be traced, with the weight its colour contributes to the
 /// pixel and its depth (the primary ray is depth 1).
@@ -62,11 +62,17 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
                 let mat = &data.materials[sh.material as usize];
 
                 // Spawn the refracted ray; on total internal reflection its
-                // weight goes to the reflected ray
+                // weight goes to the reflected ray. A Fresnel material first
+                // moves the share of the transmission the interface reflects
                 let mut kr = mat.reflection;
-                let kt = mat.transparency;
+                let mut kt = mat.transparency;
                 if kt > 0.0 {
                     let eta = if sh.entering { 1.0 / mat.ior } else { mat.ior };
+                    if mat.flags & MATERIAL_FRESNEL != 0 {
+                        let f = fresnel_dielectric(-sh.direction.dot(sh.ns), eta);
+                        kr += kt * f;
+                        kt *= 1.0 - f;
+                    }
                     // A shading normal may bend the ray back out of the
                     // surface: then refract about the geometric normal instead
                     let refracted = match refract_dir(sh.direction, sh.ns, eta) {
@@ -143,6 +149,12 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
         let n = if entering { surf.n } else { -surf.n };
         let ns = if surf.ns.dot(n) < 0.0 { -surf.ns } else { surf.ns };
         let material = hit_material(data, prim, hit.tag);
+        // A ray leaving a solid crossed its inside: Beer-Lambert
+        // absorption over the distance (rays are unit length)
+        let absorption = data.materials[material as usize].absorption.truncate();
+        if !entering && absorption != Vec3::ZERO {
+            sh.weight *= (-absorption * hit.t).exp();
+        }
         sh = Shading {
             p: surf.p,
             p_mag: surf.p_mag,

@@ -15,7 +15,7 @@ use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
-    LIGHT_DIRECTIONAL, LIGHT_POINT,
+    LIGHT_DIRECTIONAL, LIGHT_POINT, MATERIAL_FRESNEL,
 };
 use crate::texture::{
     encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERN_IMAGE,
@@ -112,6 +112,9 @@ impl<'s> MaterialTable<'s> {
                 transparency: m.transparency,
                 ior: m.ior,
                 pattern,
+                absorption: m.absorption.extend(0.0),
+                flags: if m.fresnel { MATERIAL_FRESNEL } else { 0 },
+                _pad: [0; 3],
             });
         }
         table

@@ -102,6 +102,15 @@ pub struct MaterialDesc {
     pub transparency: Option<Spanned<f64>>,
     /// Index of refraction of the material's inside.
     pub ior: Option<Spanned<f64>>,
+    /// Split the transmission by the Fresnel equations.
+    pub fresnel: Option<Spanned<bool>>,
+    /// Beer-Lambert absorption per unit length inside.
+    pub absorption: Option<Spanned<Color>>,
+    /// The colour light keeps after `transmission_distance` inside (an
+    /// absorption written the way artists think of it).
+    pub transmission_color: Option<Spanned<Color>>,
+    /// The distance at which light inside keeps `transmission_color`.
+    pub transmission_distance: Option<Spanned<f64>>,
 }
 
 /// `[[object]]`: a primitive, a mesh or a CSG node, its material and its

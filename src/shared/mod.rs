@@ -85,7 +85,16 @@ pub struct Material {
     /// Patterns in place of `pattern`'s two colours, where its `colors`
     /// are patterns themselves (a checker of two textures).
     pub textures: [Option<Pattern>; 2],
+    /// Whether the dielectric Fresnel equations split the transmitted
+    /// weight between the reflected and the refracted ray at each hit.
+    pub fresnel: bool,
+    /// Beer-Lambert absorption per unit length inside the solid.
+    pub absorption: Vec3,
 }
+
+/// `MaterialRecord::flags` bit: the material splits its transmission by
+/// the Fresnel equations (see `cpu::trace`).
+pub const MATERIAL_FRESNEL: u32 = 1;
 
 /// A procedural colour pattern (see `texture`): its kind, its two colours,
 /// the map from the model space of the surface it colours (the shape's own
@@ -127,6 +136,8 @@ impl Default for Material {
             ior: 1.0,
             pattern: None,
             textures: [None; 2],
+            fresnel: false,
+            absorption: Vec3::ZERO,
         }
     }
 }

@@ -67,6 +67,13 @@ pub struct MaterialRecord {
     /// Offset of the material's colour pattern in `texture_data`
     /// (`texture::NO_PATTERN` for a constant colour).
     pub pattern: u32,
+    /// Absorption coefficient per unit length inside the solid, per
+    /// channel (Beer-Lambert); `w` unused.
+    pub absorption: Vec4,
+    /// `MATERIAL_FRESNEL`, or 0.
+    pub flags: u32,
+    /// Padding.
+    pub _pad: [u32; 3],
 }
 
 /// One light.
@@ -240,7 +247,7 @@ pub const LIGHT_POINT: u32 = 0;
 pub const LIGHT_DIRECTIONAL: u32 = 1;
 
 const _: () = assert!(std::mem::size_of::<PrimitiveRecord>() == 208);
-const _: () = assert!(std::mem::size_of::<MaterialRecord>() == 48);
+const _: () = assert!(std::mem::size_of::<MaterialRecord>() == 80);
 const _: () = assert!(std::mem::size_of::<LightRecord>() == 48);
 const _: () = assert!(std::mem::size_of::<FrameRecord>() == 112);
 const _: () = assert!(std::mem::size_of::<SceneRecord>() == 288);
@@ -286,7 +293,20 @@ pub fn struct_layouts() -> Vec<StructLayout> {
         ),
         layout_of!(
             "Material",
-            MaterialRecord { color, ambient, diffuse, specular, shininess, reflection, transparency, ior, pattern }
+            MaterialRecord {
+                color,
+                ambient,
+                diffuse,
+                specular,
+                shininess,
+                reflection,
+                transparency,
+                ior,
+                pattern,
+                absorption,
+                flags,
+                _pad
+            }
         ),
         layout_of!("Light", LightRecord { vector, radiance, kind, _pad }),
         layout_of!(

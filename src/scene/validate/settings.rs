@@ -176,6 +176,8 @@ pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material,
         color,
         pattern,
         textures,
+        fresnel: m.fresnel.as_ref().is_some_and(|f| *f.get_ref()),
+        absorption: absorption(ctx, m)?,
         ambient: ctx.number_f32(&m.ambient, "ambient", d.ambient as f64, 0.0, inf)?,
         diffuse: ctx.number_f32(&m.diffuse, "diffuse", d.diffuse as f64, 0.0, inf)?,
         specular: ctx.number_f32(&m.specular, "specular", d.specular as f64, 0.0, inf)?,
@@ -184,6 +186,31 @@ pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material,
         transparency: ctx.number_f32(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)?,
         ior: ctx.number_f32(&m.ior, "ior", d.ior as f64, 0.01, 100.0)?,
     })
+}
+
+/// A material's absorption per unit length: `absorption`, or from
+/// `transmission_color` kept after `transmission_distance`
+/// (`-ln(c) / d` per channel), or none.
+fn absorption(ctx: &Ctx, m: &MaterialDesc) -> Result<Vec3, SceneError> {
+    match (&m.absorption, &m.transmission_color, &m.transmission_distance) {
+        (Some(a), None, None) => ctx.color(a, "absorption"),
+        (None, Some(c), d) => {
+            let color = ctx.color(c, "transmission_color")?;
+            if color.min_element() <= 0.0 || color.max_element() > 1.0 {
+                return ctx.err(c.span(), "transmission_color must be above 0 and at most 1 in each channel");
+            }
+            let distance = ctx.number(d, "transmission_distance", 1.0, 1e-6, f64::INFINITY)?;
+            #[expect(clippy::cast_possible_truncation, reason = "at most -ln(f32::MIN_POSITIVE) / 1e-6, within f32")]
+            let a = |c: f32| (-f64::from(c).ln() / distance) as f32;
+            Ok(Vec3::new(a(color.x), a(color.y), a(color.z)))
+        }
+        (None, None, Some(d)) => ctx.err(d.span(), "transmission_distance needs transmission_color"),
+        (Some(_), Some(c), _) => ctx.err(c.span(), "a material has `absorption` or `transmission_color`, not both"),
+        (Some(_), None, Some(d)) => {
+            ctx.err(d.span(), "transmission_distance goes with transmission_color, not absorption")
+        }
+        (None, None, None) => Ok(Vec3::ZERO),
+    }
 }
 
 /// A colour pattern: its name (or its image), colours, placement (`scale`

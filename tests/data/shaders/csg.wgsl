@@ -37,6 +37,7 @@ const CSG_LISTS: u32 = 6u;
 const CSG_STACK_SLOTS: u32 = 192u;
 const MAX_SHAPE_HITS: u32 = 4u;
 const LIGHT_POINT: u32 = 0u;
+const MATERIAL_FRESNEL: u32 = 1u;
 const LIGHT_DIRECTIONAL: u32 = 1u;
 const MAX_TRACE_DEPTH: u32 = 16u;
 const BVH_MAX_LEAF_SIZE: u32 = 4u;
@@ -99,6 +100,9 @@ struct Material {
     transparency: f32,
     ior: f32,
     pattern: u32,
+    absorption: vec4<f32>,
+    flags: u32,
+    _pad: array<u32, 3>,
 }
 
 struct Light {
@@ -286,6 +290,18 @@ fn refract_dir(d: vec3<f32>, n: vec3<f32>, eta: f32) -> Refraction {
         return Refraction(false, vec3<f32>(0.0));
     }
     return Refraction(true, eta * d + (eta * cos_i - sqrt(k)) * n);
+}
+
+fn fresnel_dielectric(cos_in: f32, eta: f32) -> f32 {
+    let cos_i = clamp(cos_in, 0.0, 1.0);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = sqrt(1.0 - sin2_t);
+    let r_s = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let r_p = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return 0.5 * (r_s * r_s + r_p * r_p);
 }
 
 fn offset_ray_origin(p: vec3<f32>, p_mag: vec3<f32>, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
@@ -3955,11 +3971,17 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
                 let mat = materials[sh.material];
 
                 // Spawn the refracted ray; on total internal reflection its
-                // weight goes to the reflected ray
+                // weight goes to the reflected ray. A Fresnel material first
+                // moves the share of the transmission the interface reflects
                 var kr = mat.reflection;
-                let kt = mat.transparency;
+                var kt = mat.transparency;
                 if kt > 0.0 {
                     let eta = select(mat.ior, 1.0 / mat.ior, sh.entering);
+                    if (mat.flags & MATERIAL_FRESNEL) != 0u {
+                        let f = fresnel_dielectric(-dot(sh.direction, sh.ns), eta);
+                        kr += kt * f;
+                        kt *= 1.0 - f;
+                    }
                     // A shading normal may bend the ray back out of the
                     // surface: then refract about the geometric normal instead
                     var refraction = refract_dir(sh.direction, sh.ns, eta);
@@ -4034,6 +4056,12 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         let n = select(-surf.n, surf.n, entering);
         let ns = select(surf.ns, -surf.ns, dot(surf.ns, n) < 0.0);
         let material = hit_material(hit.prim, hit.tag);
+        // A ray leaving a solid crossed its inside: Beer-Lambert
+        // absorption over the distance (rays are unit length)
+        let absorption = materials[material].absorption.xyz;
+        if !entering && any(absorption != vec3<f32>(0.0)) {
+            sh.weight *= exp(-absorption * hit.t);
+        }
         sh = Shading(
             surf.p,
             surf.p_mag,

@@ -1,0 +1,127 @@
+//! Optics beyond constant weights: the Fresnel split of a dielectric and
+//! Beer-Lambert absorption, in closed form on both paths.
+
+mod common;
+
+use glam::DVec3;
+use glint::cpu::camera::camera_ray;
+
+/// Unpolarised dielectric reflectance in f64, `eta` = incident index over
+/// transmitted.
+fn fresnel(cos_i: f64, eta: f64) -> f64 {
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    0.5 * (rs * rs + rp * rp)
+}
+
+#[test]
+fn fresnel_reflectance_is_the_formulas_at_normal_incidence_and_beyond() {
+    for n in [1.33f32, 1.5, 2.4] {
+        let normal = glint::math::fresnel_dielectric(1.0, 1.0 / n);
+        let expected = ((n - 1.0) / (n + 1.0)).powi(2);
+        assert!((normal - expected).abs() < 1e-7, "n {n}: {normal} vs {expected}");
+        // From inside, the same at normal incidence, and total beyond the critical angle
+        assert!((glint::math::fresnel_dielectric(1.0, n) - expected).abs() < 1e-7);
+        let critical = (1.0 / n).asin();
+        assert_eq!(glint::math::fresnel_dielectric((critical + 0.01).cos(), n), 1.0);
+    }
+    for deg in [10.0f64, 30.0, 45.0, 60.0, 80.0, 89.0] {
+        let cos_i = deg.to_radians().cos();
+        #[expect(clippy::cast_possible_truncation, reason = "the f32 the renderers compute")]
+        let got = f64::from(glint::math::fresnel_dielectric(cos_i as f32, (1.0 / 1.5) as f32));
+        assert!((got - fresnel(cos_i, 1.0 / 1.5)).abs() < 1e-6, "{deg} degrees: {got}");
+    }
+    // At grazing incidence everything reflects
+    assert!(glint::math::fresnel_dielectric(0.0, 1.0 / 1.5) > 0.999_999);
+}
+
+/// A glass slab `z` in `[-0.5, 0]`, wide enough to fill the view, before a
+/// white background; it shows only what it reflects and transmits (no
+/// ambient, diffuse or highlight). With `max_depth = 3` each pixel is
+/// exactly `F1 + (1 - F1) e^(-a L) (1 - F2)`: the front face's reflection
+/// of the background, and the ray through both faces, `L` its path inside
+/// (the ray reflected inside the back face ends on the front face, dark).
+const SLAB: &str = r#"
+[camera]
+position = [0, 0, 2]
+look_at = [0, 0, 0]
+fov = 100
+width = 48
+height = 32
+
+[render]
+background = 1
+ambient_light = 0
+max_depth = 3
+
+[[object]]
+type = "box"
+min = [-100, -100, -0.5]
+max = [100, 100, 0]
+material = { ambient = 0, diffuse = 0, specular = 0, reflection = 0, transparency = 1, ior = 1.5, fresnel = true, absorption = [0.2, 0.9, 2.0] }
+"#;
+
+#[test]
+fn a_fresnel_slab_with_absorption_matches_its_closed_form_on_both_paths() {
+    let scene = common::parse(SLAB);
+    let (data, frame) = common::build(&scene, 48, 32, 1);
+    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
+    if let Some(gpu) = common::gpu() {
+        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
+    }
+    let absorption = DVec3::new(0.2, 0.9, 2.0);
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+    for (path, image) in &images {
+        for y in 0..frame.height {
+            for x in 0..frame.width {
+                let ray = camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
+                let d = ray.direction.as_dvec3();
+                let cos_i = -d.z;
+                let f1 = fresnel(cos_i, 1.0 / 1.5);
+                let sin_t = (1.0 - cos_i * cos_i).sqrt() / 1.5;
+                let cos_t = (1.0 - sin_t * sin_t).sqrt();
+                let f2 = fresnel(cos_t, 1.5);
+                let inside = 0.5 / cos_t;
+                let expected = DVec3::splat(f1) + (1.0 - f1) * (1.0 - f2) * (-absorption * inside).exp();
+                let px = image.pixels[(y * frame.width + x) as usize];
+                let got = DVec3::new(f64::from(px[0]), f64::from(px[1]), f64::from(px[2]));
+                // Within the ray origins' offsets off the faces, which
+                // shorten the path inside by about 1e-4
+                assert!((got - expected).abs().max_element() < 5e-4, "{path} ({x}, {y}): {got} vs {expected}");
+                lo = lo.min(f1);
+                hi = hi.max(f1);
+            }
+        }
+    }
+    // The view spans normal to oblique incidence
+    assert!(lo < 0.041 && hi > 0.1, "reflectance from {lo} to {hi}");
+}
+
+#[test]
+fn without_fresnel_the_constant_split_is_kept() {
+    // The same slab with fresnel off and no absorption: the background
+    // straight through, whatever the angle (the default model)
+    let source = SLAB.replace("fresnel = true, absorption = [0.2, 0.9, 2.0]", "fresnel = false");
+    assert_ne!(source, SLAB);
+    let scene = common::parse(&source);
+    let (data, frame) = common::build(&scene, 48, 32, 1);
+    let image = common::render_cpu(&data, &frame);
+    for px in &image.pixels {
+        assert!((px[0] - 1.0).abs() < 1e-6 && (px[2] - 1.0).abs() < 1e-6, "{px:?}");
+    }
+}
+
+#[test]
+fn transmission_color_at_a_distance_is_an_absorption() {
+    let scene = common::parse(
+        &SLAB.replace("absorption = [0.2, 0.9, 2.0]", "transmission_color = [0.5, 0.25, 1], transmission_distance = 2"),
+    );
+    let m = scene.materials.iter().find(|m| m.fresnel).unwrap();
+    let ln2 = std::f32::consts::LN_2;
+    assert!((m.absorption - glam::Vec3::new(ln2 / 2.0, ln2, 0.0)).abs().max_element() < 1e-6, "{}", m.absorption);
+}
