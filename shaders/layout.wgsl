@@ -31,6 +31,8 @@ struct Material {
 struct Light {
     vector: vec4<f32>,
     radiance: vec4<f32>,
+    axis: vec4<f32>,
+    cone: vec4<f32>,
     kind: u32,
     _pad: array<u32, 3>,
 }

@@ -6,12 +6,41 @@ struct LightSample {
 }
 
 fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
-    if lights[light].kind == LIGHT_POINT {
+    if lights[light].kind != LIGHT_DIRECTIONAL {
         let to_light = lights[light].vector.xyz - p;
         let dist = length(to_light);
         return LightSample(to_light / dist, dist);
     }
     return LightSample(lights[light].vector.xyz, T_FAR);
+}
+
+fn light_attenuation(light: u32, p: vec3<f32>) -> f32 {
+    if lights[light].kind == LIGHT_DIRECTIONAL {
+        return 1.0;
+    }
+    let ls = light_direction(light, p);
+    var a = 1.0;
+    let cone = lights[light].cone;
+    if cone.w > 0.0 {
+        a = 2.0 / (1.0 + pow(ls.dist / cone.z, cone.w));
+    }
+    if lights[light].kind == LIGHT_SPOT {
+        let axis = lights[light].axis;
+        let cos_angle = -dot(ls.l, axis.xyz);
+        let cos_falloff = axis.w;
+        let cos_radius = cone.x;
+        if cos_angle <= cos_falloff {
+            return 0.0;
+        }
+        if cos_angle < cos_radius {
+            let t = (cos_angle - cos_falloff) / (cos_radius - cos_falloff);
+            a *= t * t * (3.0 - 2.0 * t);
+        }
+        if cone.y > 0.0 {
+            a *= pow(cos_angle, cone.y);
+        }
+    }
+    return a;
 }
 
 // The colour of material `material` at the object-space surface point
@@ -64,7 +93,7 @@ struct NextLight {
 fn next_light(sh: Shading) -> NextLight {
     for (var i = sh.light; i < scene.num_lights; i++) {
         let ls = light_direction(i, sh.p);
-        if dot(sh.ns, ls.l) > 0.0 {
+        if dot(sh.ns, ls.l) > 0.0 && light_attenuation(i, sh.p) > 0.0 {
             return NextLight(true, i, ls.l, ls.dist);
         }
     }
@@ -78,7 +107,7 @@ fn shade_light(sh: ptr<function, Shading>) {
     let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
-    let radiance = lights[(*sh).light].radiance.xyz;
+    let radiance = lights[(*sh).light].radiance.xyz * light_attenuation((*sh).light, (*sh).p);
     (*sh).diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = dot(r, -(*sh).direction);

@@ -125,3 +125,136 @@ fn transmission_color_at_a_distance_is_an_absorption() {
     let ln2 = std::f32::consts::LN_2;
     assert!((m.absorption - glam::Vec3::new(ln2 / 2.0, ln2, 0.0)).abs().max_element() < 1e-6, "{}", m.absorption);
 }
+
+/// A white floor seen from above, lit only by `light` (diffuse 1, no
+/// ambient): each pixel is the light's radiance times its attenuation
+/// times `N.L`.
+fn floor_under(light: &str) -> String {
+    format!(
+        r#"
+[camera]
+position = [0, 10, 0]
+look_at = [0, 0, 0]
+up = [0, 0, -1]
+fov = 70
+width = 64
+height = 64
+
+[render]
+background = 0
+ambient_light = 0
+
+[[light]]
+{light}
+
+[[object]]
+type = "plane"
+material = {{ color = 1, ambient = 0, diffuse = 1 }}
+"#
+    )
+}
+
+/// Renders `source` (a floor at y = 0 under a camera looking down) on both
+/// paths and checks each pixel against `expected` at its floor point.
+fn check_floor(source: &str, expected: &dyn Fn(DVec3) -> f64) -> (usize, usize) {
+    let scene = common::parse(source);
+    let (data, frame) = common::build(&scene, 64, 64, 1);
+    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
+    if let Some(gpu) = common::gpu() {
+        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
+    }
+    let (mut dark, mut lit) = (0, 0);
+    for (path, image) in &images {
+        for y in 0..frame.height {
+            for x in 0..frame.width {
+                let ray = camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
+                let t = -ray.origin.y / ray.direction.y;
+                let p = (ray.origin + t * ray.direction).as_dvec3();
+                let e = expected(p);
+                let px = image.pixels[(y * frame.width + x) as usize];
+                assert!((f64::from(px[1]) - e).abs() < 1e-4 * e.max(1.0), "{path} ({x}, {y}) at {p}: {px:?} vs {e}");
+                if e == 0.0 {
+                    assert_eq!(px[1], 0.0, "{path} ({x}, {y}): light beyond the falloff cone");
+                    dark += 1;
+                } else {
+                    lit += 1;
+                }
+            }
+        }
+    }
+    (dark, lit)
+}
+
+#[test]
+fn a_spot_light_lights_its_cone_with_a_smooth_edge_in_closed_form() {
+    // 4 units up, aimed straight down: fully lit within 4 tan 20 = 1.46 of
+    // the axis, dark beyond 4 tan 35 = 2.80, a smooth step between
+    let source = floor_under(
+        "position = [0, 4, 0]\npoint_at = [0, 0, 0]\nradius = 20\nfalloff = 35\ntightness = 3\nintensity = 2",
+    );
+    let (cos_r, cos_f) = (20f64.to_radians().cos(), 35f64.to_radians().cos());
+    let (dark, lit) = check_floor(&source, &|p| {
+        let to_light = DVec3::new(0.0, 4.0, 0.0) - p;
+        let l = to_light.normalize();
+        let cos_angle = l.y; // the axis is -y
+        if cos_angle <= cos_f {
+            return 0.0;
+        }
+        let mut a = cos_angle.powi(3);
+        if cos_angle < cos_r {
+            let t = (cos_angle - cos_f) / (cos_r - cos_f);
+            a *= t * t * (3.0 - 2.0 * t);
+        }
+        2.0 * a * l.y
+    });
+    assert!(dark > 1000 && lit > 1000, "dark {dark}, lit {lit}");
+}
+
+#[test]
+fn a_fading_point_light_follows_povrays_formula() {
+    // fade_distance 3, fade_power 2: 2 / (1 + (d / 3)^2)
+    let source = floor_under("position = [1, 3, -1]\nfade_distance = 3\nfade_power = 2");
+    check_floor(&source, &|p| {
+        let to_light = DVec3::new(1.0, 3.0, -1.0) - p;
+        let d = to_light.length();
+        2.0 / (1.0 + (d / 3.0).powi(2)) * to_light.y / d
+    });
+}
+
+#[test]
+fn bad_light_and_material_keys_are_located_errors() {
+    let cases = [
+        ("position = [0, 4, 0]\nradius = 20", "a point light has no `radius`"),
+        ("type = \"spot\"\nposition = [0, 4, 0]", "a spot light needs `point_at`"),
+        ("position = [0, 4, 0]\npoint_at = [0, 4, 0]", "point_at must differ from its position"),
+        (
+            "position = [0, 4, 0]\npoint_at = [0, 0, 0]\nradius = 40\nfalloff = 30",
+            "falloff (30 degrees) must be at least radius",
+        ),
+        ("direction = [0, -1, 0]\nfade_power = 2", "a directional light has no `fade_power`"),
+        ("position = [0, 4, 0]\nfade_distance = 2", "fade_distance needs a fade_power above 0"),
+        ("position = [0, 4, 0]\nfade_power = -1", "fade_power"),
+    ];
+    for (light, needle) in cases {
+        let source = floor_under(light);
+        match glint::scene::Scene::parse(std::path::Path::new("lights.toml"), &source) {
+            Ok(_) => panic!("{light}: accepted"),
+            Err(e) => {
+                let e = e.to_string();
+                assert!(e.starts_with("lights.toml:"), "{light}: not located: {e}");
+                assert!(e.contains(needle), "{light}: {e:?} lacks {needle:?}");
+            }
+        }
+    }
+    let material = |keys: &str| SLAB.replace("fresnel = true, absorption = [0.2, 0.9, 2.0]", keys);
+    for (keys, needle) in [
+        ("absorption = 1, transmission_color = 0.5", "`absorption` or `transmission_color`, not both"),
+        ("transmission_distance = 2", "transmission_distance needs transmission_color"),
+        ("transmission_color = [0.5, 0, 1]", "transmission_color must be above 0 and at most 1"),
+        ("absorption = -1", "absorption must be finite and not negative"),
+        ("fresnel = 1", "invalid type"),
+    ] {
+        let e = glint::scene::Scene::parse(std::path::Path::new("slab.toml"), &material(keys)).unwrap_err().to_string();
+        assert!(e.starts_with("slab.toml:") && e.contains(needle), "{keys}: {e}");
+    }
+}

@@ -7,18 +7,50 @@ use glam::{Vec2, Vec3};
 use super::intersect::surface_uv;
 use crate::math::T_FAR;
 use crate::scene::build::SceneData;
-use crate::shared::{LightRecord, PrimitiveRecord, LIGHT_POINT};
+use crate::shared::{LightRecord, PrimitiveRecord, LIGHT_DIRECTIONAL, LIGHT_SPOT};
 use crate::texture::{pattern_color, pattern_reads_uv, NO_PATTERN};
 
 /// Unit direction from `p` towards the light, and the distance to it
 /// (`T_FAR` for a directional light).
 pub fn light_direction(light: &LightRecord, p: Vec3) -> (Vec3, f32) {
-    if light.kind == LIGHT_POINT {
+    if light.kind != LIGHT_DIRECTIONAL {
         let to_light = light.vector.truncate() - p;
         let dist = to_light.length();
         return (to_light / dist, dist);
     }
     (light.vector.truncate(), T_FAR)
+}
+
+/// The fraction of light `light`'s radiance that reaches `p` (its shadow
+/// aside): 1 for a directional light; for a point or spot light its
+/// distance fading `2 / (1 + (d / fade_distance)^fade_power)` when
+/// `fade_power` is above 0; for a spot light, 0 beyond its `falloff` cone,
+/// a smooth step (`3t^2 - 2t^3`) between its `falloff` and `radius` cones,
+/// and `cos^tightness` of the angle off its axis.
+pub fn light_attenuation(light: &LightRecord, p: Vec3) -> f32 {
+    if light.kind == LIGHT_DIRECTIONAL {
+        return 1.0;
+    }
+    let (l, dist) = light_direction(light, p);
+    let mut a = 1.0;
+    if light.cone.w > 0.0 {
+        a = 2.0 / (1.0 + (dist / light.cone.z).powf(light.cone.w));
+    }
+    if light.kind == LIGHT_SPOT {
+        let cos_angle = -l.dot(light.axis.truncate());
+        let (cos_falloff, cos_radius) = (light.axis.w, light.cone.x);
+        if cos_angle <= cos_falloff {
+            return 0.0;
+        }
+        if cos_angle < cos_radius {
+            let t = (cos_angle - cos_falloff) / (cos_radius - cos_falloff);
+            a *= t * t * (3.0 - 2.0 * t);
+        }
+        if light.cone.y > 0.0 {
+            a *= cos_angle.powf(light.cone.y);
+        }
+    }
+    a
 }
 
 /// The colour of material `material` at the object-space surface point
@@ -74,12 +106,14 @@ pub struct Shading {
     pub specular_sum: Vec3,
 }
 
-/// The next light from `sh.light` on that the shading normal faces, with
+/// The next light from `sh.light` on that the shading normal faces and
+/// whose light reaches the point (not a spot light aimed elsewhere), with
 /// the unit direction and the distance to it.
 pub fn next_light(data: &SceneData, sh: &Shading) -> Option<(u32, Vec3, f32)> {
     for i in sh.light..data.scene.num_lights {
-        let (l, dist) = light_direction(&data.lights[i as usize], sh.p);
-        if sh.ns.dot(l) > 0.0 {
+        let light = &data.lights[i as usize];
+        let (l, dist) = light_direction(light, sh.p);
+        if sh.ns.dot(l) > 0.0 && light_attenuation(light, sh.p) > 0.0 {
             return Some((i, l, dist));
         }
     }
@@ -94,7 +128,7 @@ pub fn shade_light(data: &SceneData, sh: &mut Shading) {
     let l = sh.l;
     let ns = sh.ns;
     let n_dot_l = ns.dot(l);
-    let radiance = light.radiance.truncate();
+    let radiance = light.radiance.truncate() * light_attenuation(light, sh.p);
     sh.diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = r.dot(-sh.direction);

@@ -15,7 +15,7 @@ use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
-    LIGHT_DIRECTIONAL, LIGHT_POINT, MATERIAL_FRESNEL,
+    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MATERIAL_FRESNEL,
 };
 use crate::texture::{
     encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERN_IMAGE,
@@ -424,18 +424,34 @@ impl SceneData {
             .lights
             .iter()
             .map(|l| match *l {
-                Light::Point { position, radiance } => LightRecord {
+                Light::Point { position, radiance, fade } => LightRecord {
                     vector: position.as_vec3().extend(1.0),
                     radiance: radiance.extend(0.0),
+                    axis: Vec4::ZERO,
+                    cone: Vec4::new(1.0, 0.0, fade.distance, fade.power),
                     kind: LIGHT_POINT,
                     _pad: [0; 3],
                 },
                 Light::Directional { direction, radiance } => LightRecord {
                     vector: (-direction).as_vec3().extend(0.0),
                     radiance: radiance.extend(0.0),
+                    axis: Vec4::ZERO,
+                    cone: Vec4::new(1.0, 0.0, 1.0, 0.0),
                     kind: LIGHT_DIRECTIONAL,
                     _pad: [0; 3],
                 },
+                Light::Spot { position, axis, radius, falloff, tightness, radiance, fade } => {
+                    #[expect(clippy::cast_possible_truncation, reason = "cosines, in [0, 1]")]
+                    let (cos_radius, cos_falloff) = (radius.cos() as f32, falloff.cos() as f32);
+                    LightRecord {
+                        vector: position.as_vec3().extend(1.0),
+                        radiance: radiance.extend(0.0),
+                        axis: axis.as_vec3().extend(cos_falloff),
+                        cone: Vec4::new(cos_radius, tightness, fade.distance, fade.power),
+                        kind: LIGHT_SPOT,
+                        _pad: [0; 3],
+                    }
+                }
             })
             .collect();
 

@@ -68,8 +68,8 @@ pub struct RenderDesc {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightDesc {
-    /// `"point"` or `"directional"`; inferred from `position`/`direction`
-    /// when absent.
+    /// `"point"`, `"directional"` or `"spot"`; inferred from
+    /// `position`/`direction`/`point_at` when absent.
     #[serde(rename = "type")]
     pub kind: Option<Spanned<String>>,
     /// Position of a point light.
@@ -80,6 +80,18 @@ pub struct LightDesc {
     pub color: Option<Spanned<Color>>,
     /// Scale of `color`.
     pub intensity: Option<Spanned<f64>>,
+    /// The point a spot light aims at.
+    pub point_at: Option<Spanned<[f64; 3]>>,
+    /// A spot light's fully lit half-angle, degrees.
+    pub radius: Option<Spanned<f64>>,
+    /// A spot light's outer half-angle, degrees.
+    pub falloff: Option<Spanned<f64>>,
+    /// A spot light's narrowing exponent.
+    pub tightness: Option<Spanned<f64>>,
+    /// The distance at which a fading light has its full intensity.
+    pub fade_distance: Option<Spanned<f64>>,
+    /// How a light fades: 0 none, 1 linear, 2 quadratic.
+    pub fade_power: Option<Spanned<f64>>,
 }
 
 /// `[material.NAME]`, or an inline `material = { ... }` table.

@@ -130,12 +130,32 @@ pub struct RenderSettings {
 /// A light source. `radiance` is colour times intensity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Light {
-    /// A point light, not attenuated with distance.
+    /// A point light.
     Point {
         /// Where it is.
         position: DVec3,
         /// Colour times intensity.
         radiance: Vec3,
+        /// How it fades with distance.
+        fade: Fade,
+    },
+    /// A spot light: a point light shining in a cone.
+    Spot {
+        /// Where it is.
+        position: DVec3,
+        /// Unit direction of the cone's axis, from the light.
+        axis: DVec3,
+        /// Half-angle of the fully lit cone, radians.
+        radius: f64,
+        /// Half-angle beyond which it gives no light, radians (at least `radius`).
+        falloff: f64,
+        /// Exponent of the cosine of the angle off the axis that further
+        /// narrows the beam (0: none).
+        tightness: f32,
+        /// Colour times intensity.
+        radiance: Vec3,
+        /// How it fades with distance.
+        fade: Fade,
     },
     /// A light at infinity.
     Directional {
@@ -144,6 +164,18 @@ pub enum Light {
         /// Colour times intensity.
         radiance: Vec3,
     },
+}
+
+/// Distance attenuation of a point or spot light, as POV-Ray's
+/// `fade_distance` and `fade_power`: the light is scaled by
+/// `2 / (1 + (d / distance)^power)` at distance `d` (1 at `distance`);
+/// `power = 0` is no fading.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Fade {
+    /// The distance at which the light has its full intensity.
+    pub distance: f32,
+    /// 1 linear, 2 quadratic (physical), 0 none.
+    pub power: f32,
 }
 
 /// A primitive placed in the world.

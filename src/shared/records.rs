@@ -80,11 +80,19 @@ pub struct MaterialRecord {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct LightRecord {
-    /// Point light: position. Directional light: unit vector towards the light.
+    /// Point and spot light: position. Directional light: unit vector
+    /// towards the light.
     pub vector: Vec4,
     /// Colour times intensity; `w` unused.
     pub radiance: Vec4,
-    /// `LIGHT_POINT` or `LIGHT_DIRECTIONAL`.
+    /// Spot light: the unit axis it shines along, and in `w` the cosine of
+    /// its `falloff` angle (no light beyond).
+    pub axis: Vec4,
+    /// Spot light: the cosine of its `radius` angle (full light within) and
+    /// its `tightness`; point and spot light: `fade_distance` and
+    /// `fade_power` (0: no fading).
+    pub cone: Vec4,
+    /// `LIGHT_POINT`, `LIGHT_DIRECTIONAL` or `LIGHT_SPOT`.
     pub kind: u32,
     /// Padding.
     pub _pad: [u32; 3],
@@ -245,10 +253,13 @@ impl BvhNode {
 pub const LIGHT_POINT: u32 = 0;
 /// Light kind tag of a directional light.
 pub const LIGHT_DIRECTIONAL: u32 = 1;
+/// Light kind tag of a spot light.
+pub const LIGHT_SPOT: u32 = 2;
+
+const _: () = assert!(std::mem::size_of::<LightRecord>() == 80);
 
 const _: () = assert!(std::mem::size_of::<PrimitiveRecord>() == 208);
 const _: () = assert!(std::mem::size_of::<MaterialRecord>() == 80);
-const _: () = assert!(std::mem::size_of::<LightRecord>() == 48);
 const _: () = assert!(std::mem::size_of::<FrameRecord>() == 112);
 const _: () = assert!(std::mem::size_of::<SceneRecord>() == 288);
 const _: () = assert!(std::mem::size_of::<RayCounterRecord>() == 24);
@@ -308,7 +319,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 _pad
             }
         ),
-        layout_of!("Light", LightRecord { vector, radiance, kind, _pad }),
+        layout_of!("Light", LightRecord { vector, radiance, axis, cone, kind, _pad }),
         layout_of!(
             "Frame",
             FrameRecord {

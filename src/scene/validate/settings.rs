@@ -10,7 +10,7 @@ use crate::scene::format::{ColorDesc, LightDesc, MaterialDesc, PatternDesc, Scen
 use std::path::PathBuf;
 
 use crate::scene::transform::{check_placement, op_matrix};
-use crate::scene::{Camera, Light, Material, RenderSettings, TextureImage, MAX_TRACE_DEPTH};
+use crate::scene::{Camera, Fade, Light, Material, RenderSettings, TextureImage, MAX_TRACE_DEPTH};
 use crate::shared::Pattern;
 use crate::texture::{
     DEFAULT_OCTAVES, FILTER_NAMES, MAP_NAMES, MAP_UV, MAX_OCTAVES, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NAMES,
@@ -118,36 +118,43 @@ pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Li
     let radiance = color * intensity;
     let kind = match &l.kind {
         Some(k) => match k.get_ref().as_str() {
-            "point" | "directional" => k.get_ref().as_str(),
+            "point" | "directional" | "spot" => k.get_ref().as_str(),
             other => {
-                return ctx.err(k.span(), format!("unknown light type `{other}` (expected `point` or `directional`)"))
+                return ctx
+                    .err(k.span(), format!("unknown light type `{other}` (expected `point`, `directional` or `spot`)"))
             }
         },
-        None => match (&l.position, &l.direction) {
-            (Some(_), None) => "point",
-            (None, Some(_)) => "directional",
-            (Some(_), Some(d)) => {
+        None => match (&l.position, &l.direction, &l.point_at) {
+            (Some(_), None, None) => "point",
+            (Some(_), None, Some(_)) => "spot",
+            (None, Some(_), _) => "directional",
+            (Some(_), Some(d), _) => {
                 return ctx
                     .err(d.span(), "a light has either `position` (point) or `direction` (directional), not both")
             }
-            (None, None) => {
+            (None, None, _) => {
                 return ctx
                     .err(light.span(), "a light needs `position` (point light) or `direction` (directional light)")
             }
         },
     };
-    if kind == "point" {
-        if let Some(d) = &l.direction {
-            return ctx.err(d.span(), "a point light has no `direction`");
+    // Each key only where it is read
+    let span = |v: &Option<Spanned<f64>>| v.as_ref().map(Spanned::span);
+    for (key, at, allowed) in [
+        ("point_at", l.point_at.as_ref().map(Spanned::span), kind == "spot"),
+        ("radius", span(&l.radius), kind == "spot"),
+        ("falloff", span(&l.falloff), kind == "spot"),
+        ("tightness", span(&l.tightness), kind == "spot"),
+        ("fade_distance", span(&l.fade_distance), kind != "directional"),
+        ("fade_power", span(&l.fade_power), kind != "directional"),
+        ("direction", l.direction.as_ref().map(Spanned::span), kind == "directional"),
+        ("position", l.position.as_ref().map(Spanned::span), kind != "directional"),
+    ] {
+        if let (Some(at), false) = (at, allowed) {
+            return ctx.err(at, format!("a {kind} light has no `{key}`"));
         }
-        let Some(p) = &l.position else {
-            return ctx.err(light.span(), "a point light needs `position`");
-        };
-        Ok(Light::Point { position: ctx.finite3(p, "light.position")?, radiance })
-    } else {
-        if let Some(p) = &l.position {
-            return ctx.err(p.span(), "a directional light has no `position`");
-        }
+    }
+    if kind == "directional" {
         let Some(d) = &l.direction else {
             return ctx.err(light.span(), "a directional light needs `direction`");
         };
@@ -155,8 +162,44 @@ pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Li
         if dir.length() < 1e-12 {
             return ctx.err(d.span(), "light.direction must not be zero");
         }
-        Ok(Light::Directional { direction: dir.normalize(), radiance })
+        return Ok(Light::Directional { direction: dir.normalize(), radiance });
     }
+    let Some(p) = &l.position else {
+        return ctx.err(light.span(), format!("a {kind} light needs `position`"));
+    };
+    let position = ctx.finite3(p, "light.position")?;
+    let fade = Fade {
+        power: ctx.number_f32(&l.fade_power, "fade_power", 0.0, 0.0, 10.0)?,
+        distance: ctx.number_f32(&l.fade_distance, "fade_distance", 1.0, 1e-6, f64::INFINITY)?,
+    };
+    if let (Some(d), 0.0) = (&l.fade_distance, fade.power) {
+        return ctx.err(d.span(), "fade_distance needs a fade_power above 0 (1 linear, 2 quadratic)");
+    }
+    if kind == "point" {
+        return Ok(Light::Point { position, radiance, fade });
+    }
+    let Some(at) = &l.point_at else {
+        return ctx.err(light.span(), "a spot light needs `point_at`");
+    };
+    let axis = ctx.finite3(at, "light.point_at")? - position;
+    if axis.length() < 1e-12 {
+        return ctx.err(at.span(), "a spot light's point_at must differ from its position");
+    }
+    let radius = ctx.number(&l.radius, "radius", 30.0, 0.0, 90.0)?;
+    let falloff = ctx.number(&l.falloff, "falloff", radius.max(45.0), 0.0, 90.0)?;
+    if falloff < radius {
+        let at = l.falloff.as_ref().map_or(light.span(), Spanned::span);
+        return ctx.err(at, format!("falloff ({falloff} degrees) must be at least radius ({radius} degrees)"));
+    }
+    Ok(Light::Spot {
+        position,
+        axis: axis.normalize(),
+        radius: radius.to_radians(),
+        falloff: falloff.to_radians(),
+        tightness: ctx.number_f32(&l.tightness, "tightness", 0.0, 0.0, 1000.0)?,
+        radiance,
+        fade,
+    })
 }
 
 pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material, SceneError> {

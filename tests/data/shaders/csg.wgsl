@@ -37,6 +37,7 @@ const CSG_LISTS: u32 = 6u;
 const CSG_STACK_SLOTS: u32 = 192u;
 const MAX_SHAPE_HITS: u32 = 4u;
 const LIGHT_POINT: u32 = 0u;
+const LIGHT_SPOT: u32 = 2u;
 const MATERIAL_FRESNEL: u32 = 1u;
 const LIGHT_DIRECTIONAL: u32 = 1u;
 const MAX_TRACE_DEPTH: u32 = 16u;
@@ -108,6 +109,8 @@ struct Material {
 struct Light {
     vector: vec4<f32>,
     radiance: vec4<f32>,
+    axis: vec4<f32>,
+    cone: vec4<f32>,
     kind: u32,
     _pad: array<u32, 3>,
 }
@@ -3828,12 +3831,41 @@ struct LightSample {
 }
 
 fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
-    if lights[light].kind == LIGHT_POINT {
+    if lights[light].kind != LIGHT_DIRECTIONAL {
         let to_light = lights[light].vector.xyz - p;
         let dist = length(to_light);
         return LightSample(to_light / dist, dist);
     }
     return LightSample(lights[light].vector.xyz, T_FAR);
+}
+
+fn light_attenuation(light: u32, p: vec3<f32>) -> f32 {
+    if lights[light].kind == LIGHT_DIRECTIONAL {
+        return 1.0;
+    }
+    let ls = light_direction(light, p);
+    var a = 1.0;
+    let cone = lights[light].cone;
+    if cone.w > 0.0 {
+        a = 2.0 / (1.0 + pow(ls.dist / cone.z, cone.w));
+    }
+    if lights[light].kind == LIGHT_SPOT {
+        let axis = lights[light].axis;
+        let cos_angle = -dot(ls.l, axis.xyz);
+        let cos_falloff = axis.w;
+        let cos_radius = cone.x;
+        if cos_angle <= cos_falloff {
+            return 0.0;
+        }
+        if cos_angle < cos_radius {
+            let t = (cos_angle - cos_falloff) / (cos_radius - cos_falloff);
+            a *= t * t * (3.0 - 2.0 * t);
+        }
+        if cone.y > 0.0 {
+            a *= pow(cos_angle, cone.y);
+        }
+    }
+    return a;
 }
 
 // The colour of material `material` at the object-space surface point
@@ -3886,7 +3918,7 @@ struct NextLight {
 fn next_light(sh: Shading) -> NextLight {
     for (var i = sh.light; i < scene.num_lights; i++) {
         let ls = light_direction(i, sh.p);
-        if dot(sh.ns, ls.l) > 0.0 {
+        if dot(sh.ns, ls.l) > 0.0 && light_attenuation(i, sh.p) > 0.0 {
             return NextLight(true, i, ls.l, ls.dist);
         }
     }
@@ -3900,7 +3932,7 @@ fn shade_light(sh: ptr<function, Shading>) {
     let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
-    let radiance = lights[(*sh).light].radiance.xyz;
+    let radiance = lights[(*sh).light].radiance.xyz * light_attenuation((*sh).light, (*sh).p);
     (*sh).diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = dot(r, -(*sh).direction);
