@@ -54,7 +54,8 @@ struct Frame {
     max_depth: u32,
     pass_samples: u32,
     accumulate: u32,
-    _pad: u32,
+    projection: u32,
+    lens: vec4<f32>,
 }
 
 // What is fixed for a scene: lighting settings and the kind tables.

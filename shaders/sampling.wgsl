@@ -35,3 +35,15 @@ fn sample_offset(x: u32, y: u32, s: u32, spp: u32) -> vec2<f32> {
     let v = (f32(cy) + hash_to_unit(h1)) / f32(n.y);
     return vec2<f32>(u, v);
 }
+
+fn lens_sample(x: u32, y: u32, s: u32, spp: u32) -> vec2<f32> {
+    if spp <= 1u {
+        return vec2<f32>(0.0, 0.0);
+    }
+    let seed = pcg_hash(x ^ pcg_hash(y ^ pcg_hash(s ^ LENS_STREAM)));
+    let h0 = pcg_hash(seed);
+    let h1 = pcg_hash(h0);
+    let r = sqrt(hash_to_unit(h0));
+    let angle = 2.0 * PI * hash_to_unit(h1);
+    return vec2<f32>(r * cos(angle), r * sin(angle));
+}

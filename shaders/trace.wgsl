@@ -166,8 +166,12 @@ fn sample_sum(x: u32, y: u32, first: u32, count: u32, counts: ptr<function, RayC
     var sum = vec3<f32>(0.0);
     for (var s = first; s < first + count; s++) {
         let uv = sample_offset(x, y, s, frame.spp);
-        let ray = camera_ray(f32(x) + uv.x, f32(y) + uv.y);
-        sum += trace_ray(ray, counts);
+        let lens = lens_sample(x, y, s, frame.spp);
+        let ray = camera_sample_ray(f32(x) + uv.x, f32(y) + uv.y, lens);
+        // A fisheye has no ray beyond its circle: black
+        if any(ray.direction != vec3<f32>(0.0)) {
+            sum += trace_ray(ray, counts);
+        }
     }
     return sum;
 }

@@ -50,6 +50,27 @@ pub fn sample_offset(x: u32, y: u32, s: u32, spp: u32) -> (f32, f32) {
     (u, v)
 }
 
+/// The point of the unit disk where sample `s` of pixel `(x, y)` crosses
+/// the lens: its centre when `spp == 1` (a pinhole image, as the pixel's
+/// centre is its one sample); otherwise uniform over the disk (radius the
+/// square root of one number, angle the other), from a hash stream of its
+/// own, so it does not follow the pixel jitter.
+pub fn lens_sample(x: u32, y: u32, s: u32, spp: u32) -> (f32, f32) {
+    if spp <= 1 {
+        return (0.0, 0.0);
+    }
+    let seed = pcg_hash(x ^ pcg_hash(y ^ pcg_hash(s ^ LENS_STREAM)));
+    let h0 = pcg_hash(seed);
+    let h1 = pcg_hash(h0);
+    let r = hash_to_unit(h0).sqrt();
+    let angle = std::f32::consts::TAU * hash_to_unit(h1);
+    (r * angle.cos(), r * angle.sin())
+}
+
+/// The salt that separates the lens samples' hashes from the pixel
+/// jitter's.
+pub const LENS_STREAM: u32 = 0x9e37_79b9;
+
 #[cfg(test)]
 mod tests {
     use super::*;

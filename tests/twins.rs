@@ -111,7 +111,12 @@ const FIXED_TWINS: &[Twins] = &[
         state: &[("vertices", "the mesh_vertices binding"), ("triangles", "the mesh_triangles binding")],
         one_sided: &[],
     },
-    Twins { rust: "src/cpu/camera.rs", wgsl: "camera.wgsl", state: &[("frame", "the frame uniform")], one_sided: &[] },
+    Twins {
+        rust: "src/cpu/camera.rs",
+        wgsl: "camera.wgsl",
+        state: &[("frame", "the frame uniform")],
+        one_sided: &[("camera_ray", Side::Rust, "the ray through the lens centre, for the host and the tests")],
+    },
     Twins {
         rust: "src/cpu/intersect.rs",
         wgsl: "intersect.wgsl",

@@ -1,13 +1,13 @@
 //! Whitted ray tracing with an explicit stack of pending rays in place of
 //! recursion, exactly as the GPU does it. Twin: `shaders/trace.wgsl`.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
-use super::camera::camera_ray;
+use super::camera::camera_sample_ray;
 use super::intersect::{hit_material, scene_hit, surface_at};
 use super::shade::{next_light, shade_finish, shade_light, surface_color, Shading};
 use crate::math::{fresnel_dielectric, max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
-use crate::sampling::sample_offset;
+use crate::sampling::{lens_sample, sample_offset};
 use crate::scene::build::SceneData;
 use crate::scene::MAX_TRACE_DEPTH;
 use crate::shared::{FrameRecord, RayCounts, MATERIAL_FRESNEL, NO_PRIMITIVE};
@@ -190,8 +190,12 @@ pub fn sample_sum(
     let mut sum = Vec3::ZERO;
     for s in first..first + count {
         let (u, v) = sample_offset(x, y, s, frame.spp);
-        let ray = camera_ray(frame, x as f32 + u, y as f32 + v);
-        sum += trace_ray(data, frame, ray, counts);
+        let (lx, ly) = lens_sample(x, y, s, frame.spp);
+        let ray = camera_sample_ray(frame, x as f32 + u, y as f32 + v, Vec2::new(lx, ly));
+        // A fisheye has no ray beyond its circle: black
+        if ray.direction != Vec3::ZERO {
+            sum += trace_ray(data, frame, ray, counts);
+        }
     }
     sum
 }

@@ -5,17 +5,18 @@
 //! CPU reference path reads the very same records that are uploaded to the
 //! GPU, so the two consume identical data.
 
-use glam::{DMat4, Mat4, UVec4, Vec4};
+use glam::{DMat4, DVec4, Mat4, UVec4, Vec4};
 
 use super::transform::normal_from_object;
-use super::{Camera, CsgNode, Light, Material, Object, Scene, TextureImage};
+use super::{Camera, CsgNode, Light, Material, Object, Projection, Scene, TextureImage};
 use crate::bvh::bounds::{object_bounds, world_bounds};
 use crate::bvh::{Aabb, Bvh, BvhNode};
 use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
-    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MATERIAL_FRESNEL,
+    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MATERIAL_FRESNEL, PROJECTION_EQUIRECTANGULAR, PROJECTION_FISHEYE,
+    PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE,
 };
 use crate::texture::{
     encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERN_IMAGE,
@@ -210,15 +211,35 @@ fn csg_postfix<'s>(node: &'s CsgNode, first_leaf: u32, leaves: &mut Vec<&'s Obje
 /// (`frame.width` by `frame.height`). The basis is computed in f64, then
 /// stored in f32.
 pub fn set_camera(frame: &mut FrameRecord, cam: &Camera) {
-    let forward = (cam.look_at - cam.position).normalize();
+    let mut forward = (cam.look_at - cam.position).normalize();
+    // A panorama keeps its poles on `up` and its horizon level: longitude 0
+    // is the view direction's heading
+    if cam.projection == Projection::Equirectangular {
+        let pole = cam.up.normalize();
+        forward = (forward - forward.dot(pole) * pole).normalize();
+    }
     let right = forward.cross(cam.up).normalize();
     let up = right.cross(forward);
-    let half_height = (cam.fov_deg.to_radians() * 0.5).tan();
+    let distance = (cam.look_at - cam.position).length();
+    let mut half_height = (cam.fov_deg.to_radians() * 0.5).tan();
+    // The orthographic image is as tall as the pinhole's view at the look_at distance
+    if cam.projection == Projection::Orthographic {
+        half_height *= distance;
+    }
     let half_width = half_height * frame.width as f64 / frame.height as f64;
     frame.camera_origin = cam.position.as_vec3().extend(1.0);
     frame.camera_forward = forward.as_vec3().extend(0.0);
     frame.camera_right = (right * half_width).as_vec3().extend(0.0);
     frame.camera_up = (up * half_height).as_vec3().extend(0.0);
+    let (projection, half_angle) = match cam.projection {
+        Projection::Pinhole => (PROJECTION_PINHOLE, 0.0),
+        Projection::Orthographic => (PROJECTION_ORTHOGRAPHIC, 0.0),
+        Projection::Equirectangular => (PROJECTION_EQUIRECTANGULAR, 0.0),
+        Projection::Fisheye(angle) => (PROJECTION_FISHEYE, angle.to_radians() * 0.5),
+    };
+    frame.projection = projection;
+    let focal = cam.focal_distance.unwrap_or(distance);
+    frame.lens = DVec4::new(cam.aperture * 0.5, focal, half_angle, 0.0).as_vec4();
 }
 
 /// The frame record of one render of `scene` with `options` applied: the
@@ -245,7 +266,8 @@ pub fn frame_record(scene: &Scene, options: &RenderOptions) -> FrameRecord {
         max_depth: options.max_depth.unwrap_or(scene.render.max_depth),
         pass_samples: spp,
         accumulate: 0,
-        _pad: 0,
+        projection: PROJECTION_PINHOLE,
+        lens: Vec4::ZERO,
     };
     set_camera(&mut frame, &scene.camera);
     frame

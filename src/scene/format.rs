@@ -48,6 +48,14 @@ pub struct CameraDesc {
     pub width: Option<Spanned<i64>>,
     /// Default image height in pixels.
     pub height: Option<Spanned<i64>>,
+    /// `"pinhole"`, `"orthographic"`, `"equirectangular"` or `"fisheye"`.
+    pub projection: Option<Spanned<String>>,
+    /// A fisheye's full angle across its circle, degrees.
+    pub fisheye_angle: Option<Spanned<f64>>,
+    /// Diameter of the thin lens.
+    pub aperture: Option<Spanned<f64>>,
+    /// Distance of the plane in focus.
+    pub focal_distance: Option<Spanned<f64>>,
 }
 
 /// `[render]`.

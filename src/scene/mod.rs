@@ -112,6 +112,29 @@ pub struct Camera {
     pub width: u32,
     /// Default image height in pixels.
     pub height: u32,
+    /// How rays leave the camera.
+    pub projection: Projection,
+    /// Diameter of the thin lens (0: a pinhole, everything sharp).
+    pub aperture: f64,
+    /// Distance of the plane in focus along the view direction; `None`:
+    /// the distance to `look_at`.
+    pub focal_distance: Option<f64>,
+}
+
+/// A camera's projection (see `scenes/README.md`, `[camera]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Projection {
+    /// Perspective through a pinhole (or a thin lens), `fov` vertical.
+    Pinhole,
+    /// Parallel rays; the image is as tall as the pinhole's view at the
+    /// `look_at` distance.
+    Orthographic,
+    /// The whole sphere of directions: longitude across, latitude up.
+    Equirectangular,
+    /// Angle off the view direction proportional to the distance from the
+    /// image centre, up to half of this angle (degrees) at the edge of the
+    /// circle inscribed in the image.
+    Fisheye(f64),
 }
 
 /// `[render]` settings.

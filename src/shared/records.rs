@@ -137,8 +137,12 @@ pub struct FrameRecord {
     /// Non-zero: add this dispatch's sample sum to the tile buffer rather
     /// than overwrite it.
     pub accumulate: u32,
-    /// Padding.
-    pub _pad: u32,
+    /// `PROJECTION_PINHOLE`, `_ORTHOGRAPHIC`, `_EQUIRECTANGULAR` or
+    /// `_FISHEYE`.
+    pub projection: u32,
+    /// The lens's radius (0: a pinhole), the focal distance, and a fisheye's
+    /// half-angle in radians; `w` unused.
+    pub lens: Vec4,
 }
 
 /// What is fixed for a scene (a uniform buffer): its lighting settings and
@@ -249,6 +253,15 @@ impl BvhNode {
     }
 }
 
+/// Projection tag of the pinhole camera (perspective).
+pub const PROJECTION_PINHOLE: u32 = 0;
+/// Projection tag of the orthographic camera: parallel rays.
+pub const PROJECTION_ORTHOGRAPHIC: u32 = 1;
+/// Projection tag of the equirectangular camera: the full sphere.
+pub const PROJECTION_EQUIRECTANGULAR: u32 = 2;
+/// Projection tag of the fisheye camera: angle proportional to the radius.
+pub const PROJECTION_FISHEYE: u32 = 3;
+
 /// Light kind tag of a point light.
 pub const LIGHT_POINT: u32 = 0;
 /// Light kind tag of a directional light.
@@ -260,7 +273,7 @@ const _: () = assert!(std::mem::size_of::<LightRecord>() == 80);
 
 const _: () = assert!(std::mem::size_of::<PrimitiveRecord>() == 208);
 const _: () = assert!(std::mem::size_of::<MaterialRecord>() == 80);
-const _: () = assert!(std::mem::size_of::<FrameRecord>() == 112);
+const _: () = assert!(std::mem::size_of::<FrameRecord>() == 128);
 const _: () = assert!(std::mem::size_of::<SceneRecord>() == 288);
 const _: () = assert!(std::mem::size_of::<RayCounterRecord>() == 24);
 const _: () = assert!(std::mem::size_of::<BatchHitRecord>() == 48);
@@ -338,7 +351,8 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 max_depth,
                 pass_samples,
                 accumulate,
-                _pad
+                projection,
+                lens
             }
         ),
         layout_of!(

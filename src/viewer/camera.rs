@@ -213,6 +213,9 @@ mod tests {
             fov_deg: 45.0,
             width: 64,
             height: 48,
+            projection: crate::scene::Projection::Pinhole,
+            aperture: 0.0,
+            focal_distance: None,
         }
     }
 

@@ -10,7 +10,7 @@ use crate::scene::format::{ColorDesc, LightDesc, MaterialDesc, PatternDesc, Scen
 use std::path::PathBuf;
 
 use crate::scene::transform::{check_placement, op_matrix};
-use crate::scene::{Camera, Fade, Light, Material, RenderSettings, TextureImage, MAX_TRACE_DEPTH};
+use crate::scene::{Camera, Fade, Light, Material, Projection, RenderSettings, TextureImage, MAX_TRACE_DEPTH};
 use crate::shared::Pattern;
 use crate::texture::{
     DEFAULT_OCTAVES, FILTER_NAMES, MAP_NAMES, MAP_UV, MAX_OCTAVES, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NAMES,
@@ -70,6 +70,34 @@ pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, Sce
             None => Ok(default),
         }
     };
+    let projection = match &cam.projection {
+        None => Projection::Pinhole,
+        Some(p) => match p.get_ref().as_str() {
+            "pinhole" => Projection::Pinhole,
+            "orthographic" => Projection::Orthographic,
+            "equirectangular" => Projection::Equirectangular,
+            "fisheye" => {
+                Projection::Fisheye(ctx.number(&cam.fisheye_angle, "camera.fisheye_angle", 180.0, 1.0, 360.0)?)
+            }
+            other => {
+                return ctx.err(
+                    p.span(),
+                    format!("unknown projection `{other}`; expected pinhole, orthographic, equirectangular or fisheye"),
+                )
+            }
+        },
+    };
+    if let (Some(a), false) = (&cam.fisheye_angle, matches!(projection, Projection::Fisheye(_))) {
+        return ctx.err(a.span(), "camera.fisheye_angle goes with projection = \"fisheye\"");
+    }
+    let aperture = ctx.number(&cam.aperture, "camera.aperture", 0.0, 0.0, f64::INFINITY)?;
+    if let (Some(a), true) = (&cam.aperture, aperture > 0.0 && projection != Projection::Pinhole) {
+        return ctx.err(a.span(), "depth of field (camera.aperture) needs the pinhole projection");
+    }
+    let focal_distance = match &cam.focal_distance {
+        Some(_) => Some(ctx.number(&cam.focal_distance, "camera.focal_distance", 1.0, 1e-9, f64::INFINITY)?),
+        None => None,
+    };
     Ok(Camera {
         position,
         look_at,
@@ -77,6 +105,9 @@ pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, Sce
         fov_deg,
         width: side(&cam.width, "camera.width", 640)?,
         height: side(&cam.height, "camera.height", 480)?,
+        projection,
+        aperture,
+        focal_distance,
     })
 }
 

@@ -38,6 +38,10 @@ const CSG_STACK_SLOTS: u32 = 192u;
 const MAX_SHAPE_HITS: u32 = 4u;
 const LIGHT_POINT: u32 = 0u;
 const LIGHT_SPOT: u32 = 2u;
+const PROJECTION_ORTHOGRAPHIC: u32 = 1u;
+const PROJECTION_EQUIRECTANGULAR: u32 = 2u;
+const PROJECTION_FISHEYE: u32 = 3u;
+const LENS_STREAM: u32 = 2654435769u;
 const MATERIAL_FRESNEL: u32 = 1u;
 const LIGHT_DIRECTIONAL: u32 = 1u;
 const MAX_TRACE_DEPTH: u32 = 16u;
@@ -132,7 +136,8 @@ struct Frame {
     max_depth: u32,
     pass_samples: u32,
     accumulate: u32,
-    _pad: u32,
+    projection: u32,
+    lens: vec4<f32>,
 }
 
 // What is fixed for a scene: lighting settings and the kind tables.
@@ -421,6 +426,18 @@ fn sample_offset(x: u32, y: u32, s: u32, spp: u32) -> vec2<f32> {
     let u = (f32(cx) + hash_to_unit(h0)) / f32(n.x);
     let v = (f32(cy) + hash_to_unit(h1)) / f32(n.y);
     return vec2<f32>(u, v);
+}
+
+fn lens_sample(x: u32, y: u32, s: u32, spp: u32) -> vec2<f32> {
+    if spp <= 1u {
+        return vec2<f32>(0.0, 0.0);
+    }
+    let seed = pcg_hash(x ^ pcg_hash(y ^ pcg_hash(s ^ LENS_STREAM)));
+    let h0 = pcg_hash(seed);
+    let h1 = pcg_hash(h0);
+    let r = sqrt(hash_to_unit(h0));
+    let angle = 2.0 * PI * hash_to_unit(h1);
+    return vec2<f32>(r * cos(angle), r * sin(angle));
 }
 
 // ---- shaders/shapes/shapes.wgsl ----
@@ -3372,15 +3389,47 @@ fn mesh_shading_normal(p: vec3<f32>, part: u32, tri_base: u32, flags: u32, n_g: 
 // ---- shaders/camera.wgsl ----
 // Camera rays. Twin: src/cpu/camera.rs.
 
-fn camera_ray(x: f32, y: f32) -> Ray {
+fn camera_sample_ray(x: f32, y: f32, lens: vec2<f32>) -> Ray {
     // Map the pixel position to [-1, 1] on the image plane, y up
     let ndc_x = 2.0 * x / f32(frame.width) - 1.0;
     let ndc_y = 1.0 - 2.0 * y / f32(frame.height);
+    let origin = frame.camera_origin.xyz;
     let forward = frame.camera_forward.xyz;
     let right = frame.camera_right.xyz;
     let up = frame.camera_up.xyz;
+    if frame.projection == PROJECTION_ORTHOGRAPHIC {
+        return Ray(origin + ndc_x * right + ndc_y * up, forward);
+    }
+    if frame.projection == PROJECTION_EQUIRECTANGULAR {
+        let longitude = ndc_x * PI;
+        let latitude = ndc_y * (PI / 2.0);
+        let across = sin(longitude) * normalize(right) + cos(longitude) * forward;
+        return Ray(origin, normalize(cos(latitude) * across + sin(latitude) * normalize(up)));
+    }
+    if frame.projection == PROJECTION_FISHEYE {
+        // The circle inscribed in the image: the shorter side spans [-1, 1]
+        let side = f32(min(frame.width, frame.height));
+        let a = ndc_x * f32(frame.width) / side;
+        let b = ndc_y * f32(frame.height) / side;
+        let r = sqrt(a * a + b * b);
+        if r > 1.0 {
+            return Ray(origin, vec3<f32>(0.0));
+        }
+        let angle = r * frame.lens.z;
+        var off = vec3<f32>(0.0);
+        if r > 0.0 {
+            off = (a / r) * normalize(right) + (b / r) * normalize(up);
+        }
+        return Ray(origin, normalize(cos(angle) * forward + sin(angle) * off));
+    }
     let direction = forward + ndc_x * right + ndc_y * up;
-    return Ray(frame.camera_origin.xyz, normalize(direction));
+    if frame.lens.x > 0.0 {
+        // The pinhole ray meets the plane in focus at distance lens.y along forward
+        let focus = origin + frame.lens.y * direction;
+        let start = origin + frame.lens.x * (lens.x * normalize(right) + lens.y * normalize(up));
+        return Ray(start, normalize(focus - start));
+    }
+    return Ray(origin, normalize(direction));
 }
 
 // ---- shaders/intersect.wgsl ----
@@ -4119,8 +4168,12 @@ fn sample_sum(x: u32, y: u32, first: u32, count: u32, counts: ptr<function, RayC
     var sum = vec3<f32>(0.0);
     for (var s = first; s < first + count; s++) {
         let uv = sample_offset(x, y, s, frame.spp);
-        let ray = camera_ray(f32(x) + uv.x, f32(y) + uv.y);
-        sum += trace_ray(ray, counts);
+        let lens = lens_sample(x, y, s, frame.spp);
+        let ray = camera_sample_ray(f32(x) + uv.x, f32(y) + uv.y, lens);
+        // A fisheye has no ray beyond its circle: black
+        if any(ray.direction != vec3<f32>(0.0)) {
+            sum += trace_ray(ray, counts);
+        }
     }
     return sum;
 }
