@@ -12,7 +12,7 @@ use glint::cpu;
 use glint::error::Error;
 use glint::gpu::context::{self, GpuContext};
 use glint::gpu::renderer::GpuRenderer;
-use glint::image::{save_rgba8_png, Image};
+use glint::image::{save_rgba8_png, Image, ToneMap, OUTPUT_EXTENSIONS};
 use glint::scene::build::{self, frame_record, RenderOptions, SceneData};
 use glint::scene::validate::MAX_IMAGE_SIDE;
 use glint::scene::{Scene, MAX_TRACE_DEPTH};
@@ -101,9 +101,18 @@ pub struct SizeArgs {
 pub struct RenderArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
-    /// Output PNG (default: the scene's file stem with .png, in the current folder).
+    /// Output image: .png (8-bit sRGB), .exr (OpenEXR, linear 32-bit
+    /// float) or .hdr (Radiance, linear); default: the scene's file stem
+    /// with .png, in the current folder.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Scale the image by 2^STOPS before writing it (any format).
+    #[arg(long, default_value_t = 0.0, value_name = "STOPS", allow_negative_numbers = true)]
+    pub exposure: f32,
+    /// How a PNG shows values above 1: `clamp` them, or `reinhard`
+    /// (x / (1 + x) per channel). EXR and HDR keep the values.
+    #[arg(long, value_enum, default_value_t = ToneMapArg::Clamp)]
+    pub tonemap: ToneMapArg,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub size: SizeArgs,
@@ -116,6 +125,15 @@ pub struct RenderArgs {
     /// Print the time split, ray counts and Mrays/s.
     #[arg(long)]
     pub stats: bool,
+}
+
+/// `--tonemap`: see `image::ToneMap`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ToneMapArg {
+    /// Clamp each channel to [0, 1].
+    Clamp,
+    /// x / (1 + x) per channel.
+    Reinhard,
 }
 
 /// `glint compare`.
@@ -373,9 +391,17 @@ pub fn default_output(scene: &Path) -> PathBuf {
 }
 
 fn check_png_path(path: &Path) -> Result<(), Error> {
-    let ok = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    check_output_path(path, &["png"])
+}
+
+/// An output path whose extension is one of `extensions` (any case), in a
+/// folder that exists.
+fn check_output_path(path: &Path, extensions: &[&str]) -> Result<(), Error> {
+    let ok =
+        path.extension().and_then(|e| e.to_str()).is_some_and(|e| extensions.iter().any(|x| e.eq_ignore_ascii_case(x)));
     if !ok {
-        return Err(Error::usage(format!("{}: output must be a .png file", path.display())));
+        let what = extensions.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(", ");
+        return Err(Error::usage(format!("{}: output must be a {what} file", path.display())));
     }
     match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => {
@@ -446,7 +472,14 @@ fn render_cpu(data: &SceneData, frame: &FrameRecord, bar: &indicatif::ProgressBa
 fn render(args: &RenderArgs) -> Result<i32, Error> {
     let options = render_options(&args.size)?;
     let output = args.output.clone().unwrap_or_else(|| default_output(&args.scene));
-    check_png_path(&output)?;
+    check_output_path(&output, &OUTPUT_EXTENSIONS)?;
+    if !args.exposure.is_finite() || args.exposure.abs() > 64.0 {
+        return Err(Error::usage(format!("--exposure must be between -64 and 64 stops, not {}", args.exposure)));
+    }
+    let tone = match args.tonemap {
+        ToneMapArg::Clamp => ToneMap::Clamp,
+        ToneMapArg::Reinhard => ToneMap::Reinhard,
+    };
 
     let t = Instant::now();
     let scene = Scene::load(&args.scene)?;
@@ -468,7 +501,7 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
     bar.finish_and_clear();
 
     let t = Instant::now();
-    image.save_png(&output)?;
+    image.save(&output, args.exposure, tone)?;
     let write_secs = t.elapsed().as_secs_f64();
 
     println!("adapter: {adapter}");

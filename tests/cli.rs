@@ -121,6 +121,9 @@ fn bad_flags_exit_with_code_2() {
         vec!["--cpu", "--gpu"],
         vec!["-o", "picture.jpg"],
         vec!["-o", "no/such/folder/out.png"],
+        vec!["--exposure", "100"],
+        vec!["--exposure", "nan"],
+        vec!["--tonemap", "filmic"],
     ] {
         let o = glint().arg("render").arg(&scene).args(&args).current_dir(&dir).output().unwrap();
         let err = stderr(&o);
@@ -150,6 +153,47 @@ fn render_writes_the_scene_stem_png_in_the_current_folder() {
     // No temporary file is left beside the output
     let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names.len(), 2, "{names:?}");
+}
+
+#[test]
+fn exr_and_hdr_keep_linear_radiance_and_png_takes_exposure_and_tone_mapping() {
+    let dir = Scratch::new("cli-formats");
+    let scene = dir.join("ball.toml");
+    // A bright light: the sphere's lit side is above 1
+    std::fs::write(&scene, GOOD.replace("position = [2, 3, 4]", "position = [2, 3, 4]\nintensity = 3")).unwrap();
+    let render = |out: &str, extra: &[&str]| {
+        let o =
+            glint().args(["render", "--cpu", "-o", out]).args(extra).arg(&scene).current_dir(&dir).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{out}: {}", stderr(&o));
+    };
+    render("a.exr", &[]);
+    render("a.hdr", &[]);
+    render("a.png", &[]);
+    render("b.exr", &["--exposure", "-1"]);
+    render("r.png", &["--tonemap", "reinhard"]);
+    let exr = image::open(dir.join("a.exr")).unwrap().to_rgba32f();
+    let hdr = image::open(dir.join("a.hdr")).unwrap().to_rgb32f();
+    let half = image::open(dir.join("b.exr")).unwrap().to_rgba32f();
+    let png = image::open(dir.join("a.png")).unwrap().to_rgba8();
+    let reinhard = image::open(dir.join("r.png")).unwrap().to_rgba8();
+    assert_eq!(exr.dimensions(), (32, 24));
+    let (mut above_one, mut checked) = (0, 0);
+    for (x, y, p) in exr.enumerate_pixels() {
+        let r = p[0];
+        above_one += usize::from(r > 1.0);
+        // RGBE keeps 8 bits of mantissa per pixel
+        assert!((hdr.get_pixel(x, y)[0] - r).abs() <= 0.01 * r.max(0.01), "hdr at ({x}, {y})");
+        assert_eq!(half.get_pixel(x, y)[0], r * 0.5, "exposure -1 halves");
+        // The PNG is the same value clamped and sRGB-encoded; Reinhard's
+        // r / (1 + r)
+        let srgb = |v: f32| (glint::image::linear_to_srgb(v) * 255.0 + 0.5).floor();
+        assert_eq!(f32::from(png.get_pixel(x, y)[0]), srgb(r), "png at ({x}, {y})");
+        assert_eq!(f32::from(reinhard.get_pixel(x, y)[0]), srgb(r / (1.0 + r)), "reinhard at ({x}, {y})");
+        checked += 1;
+    }
+    assert!(above_one > 20 && checked == 32 * 24, "{above_one} pixels above 1");
+    // Only the five images, no temporary files
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 6);
 }
 
 #[test]
