@@ -65,7 +65,7 @@ struct Scene {
     num_primitives: u32,
     num_lights: u32,
     min_weight: f32,
-    _pad: u32,
+    flags: u32,
     kind_start: array<vec4<u32>, KIND_TABLE_VEC4S>,
     kind_bounded: array<vec4<u32>, KIND_TABLE_VEC4S>,
     kind_bvh: array<vec4<u32>, KIND_TABLE_VEC4S>,

@@ -79,6 +79,10 @@ struct Shading {
     l: vec3<f32>,
     diffuse_sum: vec3<f32>,
     specular_sum: vec3<f32>,
+    shadow_filter: vec3<f32>,
+    through: bool,
+    shadow_origin: vec3<f32>,
+    shadow_t: f32,
 }
 
 // The next light from sh.light on that the shading normal faces, with the
@@ -107,7 +111,7 @@ fn shade_light(sh: ptr<function, Shading>) {
     let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
-    let radiance = lights[(*sh).light].radiance.xyz * light_attenuation((*sh).light, (*sh).p);
+    let radiance = lights[(*sh).light].radiance.xyz * light_attenuation((*sh).light, (*sh).p) * (*sh).shadow_filter;
     (*sh).diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = dot(r, -(*sh).direction);
@@ -123,4 +127,25 @@ fn shade_finish(sh: Shading) -> vec3<f32> {
     let color = sh.color;
     let ambient = mat.ambient * color * scene.ambient_light.xyz;
     return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum;
+}
+
+fn pass_shadow(sh: ptr<function, Shading>, ray: Ray, hit: Hit, t_max: f32) -> bool {
+    let material = hit_material(hit.prim, hit.tag);
+    let mat = materials[material];
+    if mat.transparency <= 0.0 {
+        return false;
+    }
+    let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
+    var passed = mat.transparency * surface_color(material, hit.prim, hit.tag, surf.p_object);
+    if dot(surf.n, ray.direction) > 0.0 {
+        passed *= exp(-mat.absorption.xyz * hit.t);
+    }
+    (*sh).shadow_filter *= passed;
+    if max_component((*sh).shadow_filter) < scene.min_weight {
+        return false;
+    }
+    (*sh).shadow_origin = offset_ray_origin(surf.p, surf.p_mag, surf.n, ray.direction);
+    (*sh).shadow_t = t_max - hit.t;
+    (*sh).through = true;
+    return true;
 }

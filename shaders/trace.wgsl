@@ -32,10 +32,21 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         var t_max = T_FAR;
         var shadow = false;
         if shading {
-            let next = next_light(sh);
-            if next.found {
+            var next = NextLight(false, 0u, vec3<f32>(0.0), 0.0);
+            if !sh.through {
+                next = next_light(sh);
+            }
+            if sh.through {
+                // The shadow ray goes on past a transparent surface
+                sh.through = false;
+                ray = Ray(sh.shadow_origin, sh.l);
+                t_max = sh.shadow_t;
+                shadow = true;
+                (*counts).shadow += 1u;
+            } else if next.found {
                 sh.light = next.light;
                 sh.l = next.l;
+                sh.shadow_filter = vec3<f32>(1.0);
                 ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
                 t_max = next.dist;
                 shadow = true;
@@ -112,11 +123,15 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             break;
         }
 
-        // Trace it: a shadow ray stops at any blocker before the light
-        let hit = scene_hit(ray, t_max, shadow);
+        // Trace it: a shadow ray stops at any blocker before the light;
+        // where shadows pass transparent surfaces, at the nearest one
+        let transparent_shadows = (scene.flags & SCENE_TRANSPARENT_SHADOWS) != 0u;
+        let hit = scene_hit(ray, t_max, shadow && !transparent_shadows);
         if shadow {
             if hit.prim == NO_PRIMITIVE {
                 shade_light(&sh);
+            } else if transparent_shadows && pass_shadow(&sh, ray, hit, t_max) {
+                continue;
             }
             sh.light += 1u;
             continue;
@@ -156,6 +171,10 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             vec3<f32>(0.0),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
+            vec3<f32>(1.0),
+            false,
+            vec3<f32>(0.0),
+            0.0,
         );
         shading = true;
     }

@@ -258,3 +258,86 @@ fn bad_light_and_material_keys_are_located_errors() {
         assert!(e.starts_with("slab.toml:") && e.contains(needle), "{keys}: {e}");
     }
 }
+
+/// A white floor seen from the side, under a glass slab (`y` in `[2, 2.5]`,
+/// 4 x 4 across) lit from straight above.
+const SLAB_SHADOW: &str = r#"
+[camera]
+position = [0, 1, 6]
+look_at = [0, 0, 0]
+fov = 50
+width = 64
+height = 48
+
+[render]
+background = 0
+ambient_light = 0
+TRANSPARENT
+
+[[light]]
+direction = [0, -1, 0]
+intensity = 2
+
+[[object]]
+type = "plane"
+material = { color = 1, ambient = 0, diffuse = 1 }
+
+[[object]]
+type = "box"
+min = [-2, 2, -2]
+max = [2, 2.5, 2]
+material = { color = [1, 0.5, 0.25], ambient = 0, diffuse = 0, transparency = 0.5, ior = 1.5, absorption = [0, 0.4, 1] }
+"#;
+
+#[test]
+fn shadows_through_glass_are_filtered_by_its_transparency_colour_and_absorption() {
+    for transparent in [true, false] {
+        let source = SLAB_SHADOW.replace(
+            "TRANSPARENT",
+            if transparent { "transparent_shadows = true" } else { "transparent_shadows = false" },
+        );
+        let scene = common::parse(&source);
+        let (data, frame) = common::build(&scene, 64, 48, 1);
+        let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
+        if let Some(gpu) = common::gpu() {
+            images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
+        }
+        // Through both faces: (kt c)^2, and the absorption over the 0.5 inside
+        let through = (DVec3::new(1.0, 0.5, 0.25) * 0.5).powf(2.0) * (-DVec3::new(0.0, 0.4, 1.0) * 0.5).exp();
+        for (path, image) in &images {
+            let (mut under, mut open) = (0, 0);
+            for y in 0..frame.height {
+                for x in 0..frame.width {
+                    let ray = camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
+                    if ray.direction.y >= 0.0 {
+                        continue;
+                    }
+                    let t = -ray.origin.y / ray.direction.y;
+                    let p = (ray.origin + t * ray.direction).as_dvec3();
+                    let edge = |v: f64| (v.abs() - 2.0).abs() < 1e-3;
+                    if edge(p.x) || edge(p.z) || p.length() > 50.0 {
+                        continue;
+                    }
+                    let shaded = p.x.abs() < 2.0 && p.z.abs() < 2.0;
+                    let expected = match (shaded, transparent) {
+                        (false, _) => DVec3::splat(2.0),
+                        (true, true) => 2.0 * through,
+                        (true, false) => DVec3::ZERO,
+                    };
+                    let px = image.pixels[(y * frame.width + x) as usize];
+                    let got = DVec3::new(f64::from(px[0]), f64::from(px[1]), f64::from(px[2]));
+                    assert!(
+                        (got - expected).abs().max_element() < 1e-5,
+                        "{path} ({x}, {y}) at {p}: {got} vs {expected}"
+                    );
+                    if shaded {
+                        under += 1;
+                    } else {
+                        open += 1;
+                    }
+                }
+            }
+            assert!(under > 200 && open > 200, "{path}: {under} under the slab, {open} in the open");
+        }
+    }
+}

@@ -4,10 +4,10 @@
 
 use glam::{Vec2, Vec3};
 
-use super::intersect::surface_uv;
-use crate::math::T_FAR;
+use super::intersect::{hit_material, surface_at, surface_uv};
+use crate::math::{max_component, offset_ray_origin, Ray, T_FAR};
 use crate::scene::build::SceneData;
-use crate::shared::{LightRecord, PrimitiveRecord, LIGHT_DIRECTIONAL, LIGHT_SPOT};
+use crate::shared::{Hit, LightRecord, PrimitiveRecord, LIGHT_DIRECTIONAL, LIGHT_SPOT};
 use crate::texture::{pattern_color, pattern_reads_uv, NO_PATTERN};
 
 /// Unit direction from `p` towards the light, and the distance to it
@@ -104,6 +104,16 @@ pub struct Shading {
     pub diffuse_sum: Vec3,
     /// Sum of the lights' specular terms so far.
     pub specular_sum: Vec3,
+    /// What the transparent surfaces the shadow ray of `light` has passed
+    /// so far let through (`render.transparent_shadows`).
+    pub shadow_filter: Vec3,
+    /// Whether that shadow ray goes on past a transparent surface, from
+    /// `shadow_origin` for `shadow_t`.
+    pub through: bool,
+    /// Where the continued shadow ray starts.
+    pub shadow_origin: Vec3,
+    /// How far the continued shadow ray goes (to the light).
+    pub shadow_t: f32,
 }
 
 /// The next light from `sh.light` on that the shading normal faces and
@@ -128,7 +138,7 @@ pub fn shade_light(data: &SceneData, sh: &mut Shading) {
     let l = sh.l;
     let ns = sh.ns;
     let n_dot_l = ns.dot(l);
-    let radiance = light.radiance.truncate() * light_attenuation(light, sh.p);
+    let radiance = light.radiance.truncate() * light_attenuation(light, sh.p) * sh.shadow_filter;
     sh.diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = r.dot(-sh.direction);
@@ -145,4 +155,32 @@ pub fn shade_finish(data: &SceneData, sh: &Shading) -> Vec3 {
     let color = sh.color;
     let ambient = mat.ambient * color * data.scene.ambient_light.truncate();
     (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum
+}
+
+/// With `render.transparent_shadows`: whether the shadow ray `ray` (to
+/// light `sh.light`, `t_max` long) goes on past the surface it hit. A
+/// transparent one (`kt > 0`) filters it by `kt` times its colour there,
+/// and when the ray leaves a solid by it, by the solid's absorption over
+/// the length inside; unless that leaves less than `min_weight`, the ray
+/// continues from just past the surface (`sh.through`).
+pub fn pass_shadow(data: &SceneData, sh: &mut Shading, ray: &Ray, hit: &Hit, t_max: f32) -> bool {
+    let prim = &data.primitives[hit.prim as usize];
+    let material = hit_material(data, prim, hit.tag);
+    let mat = &data.materials[material as usize];
+    if mat.transparency <= 0.0 {
+        return false;
+    }
+    let surf = surface_at(data, prim, ray, hit.t, hit.tag);
+    let mut passed = mat.transparency * surface_color(data, material, prim, hit.tag, surf.p_object);
+    if surf.n.dot(ray.direction) > 0.0 {
+        passed *= (-mat.absorption.truncate() * hit.t).exp();
+    }
+    sh.shadow_filter *= passed;
+    if max_component(sh.shadow_filter) < data.scene.min_weight {
+        return false;
+    }
+    sh.shadow_origin = offset_ray_origin(surf.p, surf.p_mag, surf.n, ray.direction);
+    sh.shadow_t = t_max - hit.t;
+    sh.through = true;
+    true
 }

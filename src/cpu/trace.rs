@@ -5,12 +5,12 @@ use glam::{Vec2, Vec3};
 
 use super::camera::camera_sample_ray;
 use super::intersect::{hit_material, scene_hit, surface_at};
-use super::shade::{next_light, shade_finish, shade_light, surface_color, Shading};
+use super::shade::{next_light, pass_shadow, shade_finish, shade_light, surface_color, Shading};
 use crate::math::{fresnel_dielectric, max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
 use crate::sampling::{lens_sample, sample_offset};
 use crate::scene::build::SceneData;
 use crate::scene::MAX_TRACE_DEPTH;
-use crate::shared::{FrameRecord, RayCounts, MATERIAL_FRESNEL, NO_PRIMITIVE};
+use crate::shared::{FrameRecord, RayCounts, MATERIAL_FRESNEL, NO_PRIMITIVE, SCENE_TRANSPARENT_SHADOWS};
 
 /// A ray waiting to be traced, with the weight its colour contributes to the
 /// pixel and its depth (the primary ray is depth 1).
@@ -45,9 +45,17 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
         let mut t_max = T_FAR;
         let mut shadow = false;
         if shading {
-            if let Some((light, l, dist)) = next_light(data, &sh) {
+            if sh.through {
+                // The shadow ray goes on past a transparent surface
+                sh.through = false;
+                ray = Ray::new(sh.shadow_origin, sh.l);
+                t_max = sh.shadow_t;
+                shadow = true;
+                counts.shadow += 1;
+            } else if let Some((light, l, dist)) = next_light(data, &sh) {
                 sh.light = light;
                 sh.l = l;
+                sh.shadow_filter = Vec3::ONE;
                 ray = Ray::new(offset_ray_origin(sh.p, sh.p_mag, sh.n, l), l);
                 t_max = dist;
                 shadow = true;
@@ -125,11 +133,15 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
             break;
         }
 
-        // Trace it: a shadow ray stops at any blocker before the light
-        let hit = scene_hit(data, &ray, t_max, shadow);
+        // Trace it: a shadow ray stops at any blocker before the light;
+        // where shadows pass transparent surfaces, at the nearest one
+        let transparent_shadows = data.scene.flags & SCENE_TRANSPARENT_SHADOWS != 0;
+        let hit = scene_hit(data, &ray, t_max, shadow && !transparent_shadows);
         if shadow {
             if hit.prim == NO_PRIMITIVE {
                 shade_light(data, &mut sh);
+            } else if transparent_shadows && pass_shadow(data, &mut sh, &ray, &hit, t_max) {
+                continue;
             }
             sh.light += 1;
             continue;
@@ -170,6 +182,10 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
             l: Vec3::ZERO,
             diffuse_sum: Vec3::ZERO,
             specular_sum: Vec3::ZERO,
+            shadow_filter: Vec3::ONE,
+            through: false,
+            shadow_origin: Vec3::ZERO,
+            shadow_t: 0.0,
         };
         shading = true;
     }

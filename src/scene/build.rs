@@ -16,7 +16,7 @@ use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
     LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MATERIAL_FRESNEL, PROJECTION_EQUIRECTANGULAR, PROJECTION_FISHEYE,
-    PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE,
+    PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE, SCENE_TRANSPARENT_SHADOWS,
 };
 use crate::texture::{
     encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERN_IMAGE,
@@ -431,7 +431,7 @@ impl SceneData {
             num_primitives: top_level,
             num_lights: index(scene.lights.len()),
             min_weight: scene.render.min_weight,
-            _pad: 0,
+            flags: if scene.render.transparent_shadows { SCENE_TRANSPARENT_SHADOWS } else { 0 },
             kind_start: quads(&kind_start),
             kind_bounded: quads(&kind_bounded),
             kind_bvh: quads(&kind_bvh),

@@ -70,6 +70,8 @@ pub struct RenderDesc {
     pub background: Option<Spanned<Color>>,
     /// Ambient light, scaled by each material's `ambient`.
     pub ambient_light: Option<Spanned<Color>>,
+    /// Shadow rays pass transparent surfaces, filtered by them.
+    pub transparent_shadows: Option<Spanned<bool>>,
 }
 
 /// `[[light]]`.

@@ -148,6 +148,8 @@ pub struct RenderSettings {
     pub background: Vec3,
     /// Ambient light.
     pub ambient_light: Vec3,
+    /// Whether shadow rays pass transparent surfaces, filtered by them.
+    pub transparent_shadows: bool,
 }
 
 /// A light source. `radiance` is colour times intensity.

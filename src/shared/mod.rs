@@ -12,7 +12,7 @@ use glam::{DMat4, UVec4, Vec3};
 pub use records::{
     normal_from_object, BatchHitRecord, BvhNode, FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord,
     RayCounterRecord, SceneRecord, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, PROJECTION_EQUIRECTANGULAR,
-    PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE,
+    PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE, SCENE_TRANSPARENT_SHADOWS,
 };
 
 /// The number of shape-kind slots in [`SceneRecord`]'s kind tables (and in

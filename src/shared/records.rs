@@ -161,8 +161,8 @@ pub struct SceneRecord {
     pub num_lights: u32,
     /// Weight below which secondary rays are not traced.
     pub min_weight: f32,
-    /// Padding.
-    pub _pad: u32,
+    /// `SCENE_TRANSPARENT_SHADOWS`, or 0.
+    pub flags: u32,
     /// Index of the first primitive of each shape kind (primitives are
     /// ordered by kind): kind k occupies `kind_start[k]..kind_start[k + 1]`
     /// of the [`KIND_SLOTS`] entries, read as `[k / 4][k % 4]`.
@@ -261,6 +261,10 @@ pub const PROJECTION_ORTHOGRAPHIC: u32 = 1;
 pub const PROJECTION_EQUIRECTANGULAR: u32 = 2;
 /// Projection tag of the fisheye camera: angle proportional to the radius.
 pub const PROJECTION_FISHEYE: u32 = 3;
+
+/// `SceneRecord::flags` bit: shadow rays pass transparent surfaces,
+/// filtered by them (`render.transparent_shadows`).
+pub const SCENE_TRANSPARENT_SHADOWS: u32 = 1;
 
 /// Light kind tag of a point light.
 pub const LIGHT_POINT: u32 = 0;
@@ -363,7 +367,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 num_primitives,
                 num_lights,
                 min_weight,
-                _pad,
+                flags,
                 kind_start,
                 kind_bounded,
                 kind_bvh

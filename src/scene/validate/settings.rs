@@ -112,8 +112,13 @@ pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, Sce
 }
 
 pub(super) fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSettings, SceneError> {
-    let mut settings =
-        RenderSettings { max_depth: 5, min_weight: 1.0 / 255.0, background: Vec3::ZERO, ambient_light: Vec3::ONE };
+    let mut settings = RenderSettings {
+        max_depth: 5,
+        min_weight: 1.0 / 255.0,
+        background: Vec3::ZERO,
+        ambient_light: Vec3::ONE,
+        transparent_shadows: false,
+    };
     let Some(r) = &file.render else {
         return Ok(settings);
     };
@@ -133,6 +138,7 @@ pub(super) fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSetti
     if let Some(c) = &r.background {
         settings.background = ctx.color(c, "render.background")?;
     }
+    settings.transparent_shadows = r.transparent_shadows.as_ref().is_some_and(|t| *t.get_ref());
     if let Some(c) = &r.ambient_light {
         settings.ambient_light = ctx.color(c, "render.ambient_light")?;
     }

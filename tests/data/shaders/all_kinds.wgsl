@@ -38,6 +38,7 @@ const CSG_STACK_SLOTS: u32 = 192u;
 const MAX_SHAPE_HITS: u32 = 4u;
 const LIGHT_POINT: u32 = 0u;
 const LIGHT_SPOT: u32 = 2u;
+const SCENE_TRANSPARENT_SHADOWS: u32 = 1u;
 const PROJECTION_ORTHOGRAPHIC: u32 = 1u;
 const PROJECTION_EQUIRECTANGULAR: u32 = 2u;
 const PROJECTION_FISHEYE: u32 = 3u;
@@ -147,7 +148,7 @@ struct Scene {
     num_primitives: u32,
     num_lights: u32,
     min_weight: f32,
-    _pad: u32,
+    flags: u32,
     kind_start: array<vec4<u32>, KIND_TABLE_VEC4S>,
     kind_bounded: array<vec4<u32>, KIND_TABLE_VEC4S>,
     kind_bvh: array<vec4<u32>, KIND_TABLE_VEC4S>,
@@ -3953,6 +3954,10 @@ struct Shading {
     l: vec3<f32>,
     diffuse_sum: vec3<f32>,
     specular_sum: vec3<f32>,
+    shadow_filter: vec3<f32>,
+    through: bool,
+    shadow_origin: vec3<f32>,
+    shadow_t: f32,
 }
 
 // The next light from sh.light on that the shading normal faces, with the
@@ -3981,7 +3986,7 @@ fn shade_light(sh: ptr<function, Shading>) {
     let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
-    let radiance = lights[(*sh).light].radiance.xyz * light_attenuation((*sh).light, (*sh).p);
+    let radiance = lights[(*sh).light].radiance.xyz * light_attenuation((*sh).light, (*sh).p) * (*sh).shadow_filter;
     (*sh).diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = dot(r, -(*sh).direction);
@@ -3997,6 +4002,27 @@ fn shade_finish(sh: Shading) -> vec3<f32> {
     let color = sh.color;
     let ambient = mat.ambient * color * scene.ambient_light.xyz;
     return (1.0 - mat.transparency) * (ambient + mat.diffuse * color * sh.diffuse_sum) + mat.specular * sh.specular_sum;
+}
+
+fn pass_shadow(sh: ptr<function, Shading>, ray: Ray, hit: Hit, t_max: f32) -> bool {
+    let material = hit_material(hit.prim, hit.tag);
+    let mat = materials[material];
+    if mat.transparency <= 0.0 {
+        return false;
+    }
+    let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
+    var passed = mat.transparency * surface_color(material, hit.prim, hit.tag, surf.p_object);
+    if dot(surf.n, ray.direction) > 0.0 {
+        passed *= exp(-mat.absorption.xyz * hit.t);
+    }
+    (*sh).shadow_filter *= passed;
+    if max_component((*sh).shadow_filter) < scene.min_weight {
+        return false;
+    }
+    (*sh).shadow_origin = offset_ray_origin(surf.p, surf.p_mag, surf.n, ray.direction);
+    (*sh).shadow_t = t_max - hit.t;
+    (*sh).through = true;
+    return true;
 }
 
 // ---- shaders/trace.wgsl ----
@@ -4034,10 +4060,21 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         var t_max = T_FAR;
         var shadow = false;
         if shading {
-            let next = next_light(sh);
-            if next.found {
+            var next = NextLight(false, 0u, vec3<f32>(0.0), 0.0);
+            if !sh.through {
+                next = next_light(sh);
+            }
+            if sh.through {
+                // The shadow ray goes on past a transparent surface
+                sh.through = false;
+                ray = Ray(sh.shadow_origin, sh.l);
+                t_max = sh.shadow_t;
+                shadow = true;
+                (*counts).shadow += 1u;
+            } else if next.found {
                 sh.light = next.light;
                 sh.l = next.l;
+                sh.shadow_filter = vec3<f32>(1.0);
                 ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
                 t_max = next.dist;
                 shadow = true;
@@ -4114,11 +4151,15 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             break;
         }
 
-        // Trace it: a shadow ray stops at any blocker before the light
-        let hit = scene_hit(ray, t_max, shadow);
+        // Trace it: a shadow ray stops at any blocker before the light;
+        // where shadows pass transparent surfaces, at the nearest one
+        let transparent_shadows = (scene.flags & SCENE_TRANSPARENT_SHADOWS) != 0u;
+        let hit = scene_hit(ray, t_max, shadow && !transparent_shadows);
         if shadow {
             if hit.prim == NO_PRIMITIVE {
                 shade_light(&sh);
+            } else if transparent_shadows && pass_shadow(&sh, ray, hit, t_max) {
+                continue;
             }
             sh.light += 1u;
             continue;
@@ -4158,6 +4199,10 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             vec3<f32>(0.0),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
+            vec3<f32>(1.0),
+            false,
+            vec3<f32>(0.0),
+            0.0,
         );
         shading = true;
     }
