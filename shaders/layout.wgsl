@@ -34,7 +34,8 @@ struct Light {
     axis: vec4<f32>,
     cone: vec4<f32>,
     kind: u32,
-    _pad: array<u32, 3>,
+    samples: array<u32, 2>,
+    _pad: u32,
 }
 
 // What changes from frame to frame: camera, image size, tile, samples.

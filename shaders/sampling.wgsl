@@ -47,3 +47,7 @@ fn lens_sample(x: u32, y: u32, s: u32, spp: u32) -> vec2<f32> {
     let angle = 2.0 * PI * hash_to_unit(h1);
     return vec2<f32>(r * cos(angle), r * sin(angle));
 }
+
+fn shading_seed(x: u32, y: u32, s: u32) -> u32 {
+    return pcg_hash(x ^ pcg_hash(y ^ pcg_hash(s ^ SHADING_STREAM)));
+}

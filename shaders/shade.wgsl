@@ -5,9 +5,37 @@ struct LightSample {
     dist: f32,
 }
 
-fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
+fn light_samples(light: u32) -> u32 {
+    return lights[light].samples[0] * lights[light].samples[1];
+}
+
+fn light_point(light: u32, p: vec3<f32>, k: u32, seed: u32) -> vec3<f32> {
+    let centre = lights[light].vector.xyz;
+    let kind = lights[light].kind;
+    if kind != LIGHT_RECT && kind != LIGHT_SPHERE {
+        return centre;
+    }
+    let nx = lights[light].samples[0];
+    let ny = lights[light].samples[1];
+    let h0 = pcg_hash(seed ^ pcg_hash(k));
+    let h1 = pcg_hash(h0);
+    let u = (f32(k % nx) + hash_to_unit(h0)) / f32(nx);
+    let v = (f32(k / nx) + hash_to_unit(h1)) / f32(ny);
+    if kind == LIGHT_RECT {
+        return centre + (u - 0.5) * lights[light].axis.xyz + (v - 0.5) * lights[light].cone.xyz;
+    }
+    let w = normalize(p - centre);
+    let a = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(w.x) > 0.9);
+    let e1 = normalize(cross(a, w));
+    let e2 = cross(w, e1);
+    let r = lights[light].axis.x * sqrt(u);
+    let angle = 2.0 * PI * v;
+    return centre + (r * cos(angle)) * e1 + (r * sin(angle)) * e2;
+}
+
+fn light_direction(light: u32, p: vec3<f32>, k: u32, seed: u32) -> LightSample {
     if lights[light].kind != LIGHT_DIRECTIONAL {
-        let to_light = lights[light].vector.xyz - p;
+        let to_light = light_point(light, p, k, seed) - p;
         let dist = length(to_light);
         return LightSample(to_light / dist, dist);
     }
@@ -15,10 +43,10 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
 }
 
 fn light_attenuation(light: u32, p: vec3<f32>) -> f32 {
-    if lights[light].kind == LIGHT_DIRECTIONAL {
+    if lights[light].kind != LIGHT_POINT && lights[light].kind != LIGHT_SPOT {
         return 1.0;
     }
-    let ls = light_direction(light, p);
+    let ls = light_direction(light, p, 0u, 0u);
     var a = 1.0;
     let cone = lights[light].cone;
     if cone.w > 0.0 {
@@ -76,6 +104,8 @@ struct Shading {
     weight: vec3<f32>,
     depth: u32,
     light: u32,
+    light_sample: u32,
+    seed: u32,
     l: vec3<f32>,
     diffuse_sum: vec3<f32>,
     specular_sum: vec3<f32>,
@@ -90,18 +120,27 @@ struct Shading {
 struct NextLight {
     found: bool,
     light: u32,
+    sample: u32,
     l: vec3<f32>,
     dist: f32,
 }
 
 fn next_light(sh: Shading) -> NextLight {
-    for (var i = sh.light; i < scene.num_lights; i++) {
-        let ls = light_direction(i, sh.p);
-        if dot(sh.ns, ls.l) > 0.0 && light_attenuation(i, sh.p) > 0.0 {
-            return NextLight(true, i, ls.l, ls.dist);
+    var i = sh.light;
+    var k = sh.light_sample;
+    while i < scene.num_lights {
+        if k >= light_samples(i) {
+            i += 1u;
+            k = 0u;
+            continue;
         }
+        let ls = light_direction(i, sh.p, k, sh.seed);
+        if dot(sh.ns, ls.l) > 0.0 && light_attenuation(i, sh.p) > 0.0 {
+            return NextLight(true, i, k, ls.l, ls.dist);
+        }
+        k += 1u;
     }
-    return NextLight(false, scene.num_lights, vec3<f32>(0.0), 0.0);
+    return NextLight(false, scene.num_lights, 0u, vec3<f32>(0.0), 0.0);
 }
 
 // Adds the diffuse and specular terms of light sh.light, in direction sh.l,
@@ -111,7 +150,8 @@ fn shade_light(sh: ptr<function, Shading>) {
     let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
-    let radiance = lights[(*sh).light].radiance.xyz * light_attenuation((*sh).light, (*sh).p) * (*sh).shadow_filter;
+    let share = light_attenuation((*sh).light, (*sh).p) / f32(light_samples((*sh).light));
+    let radiance = lights[(*sh).light].radiance.xyz * share * (*sh).shadow_filter;
     (*sh).diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = dot(r, -(*sh).direction);

@@ -18,13 +18,14 @@ struct PendingRay {
 // traces every ray of the tree, path rays and shadow rays alike, through one
 // call of scene_hit: a driver that inlines every call (lavapipe) then holds
 // the intersection code once, not once per query.
-fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
+fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<f32> {
     var stack: array<PendingRay, MAX_TRACE_DEPTH>;
     stack[0] = PendingRay(primary.origin, primary.direction, vec3<f32>(1.0), 1u);
     var sp = 1u;
     var color = vec3<f32>(0.0);
     var sh: Shading;
     var shading = false;
+    var events = 0u;
     loop {
         // Choose the next ray: a shadow ray of the surface being shaded,
         // else the next pending ray
@@ -32,7 +33,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         var t_max = T_FAR;
         var shadow = false;
         if shading {
-            var next = NextLight(false, 0u, vec3<f32>(0.0), 0.0);
+            var next = NextLight(false, 0u, 0u, vec3<f32>(0.0), 0.0);
             if !sh.through {
                 next = next_light(sh);
             }
@@ -45,6 +46,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
                 (*counts).shadow += 1u;
             } else if next.found {
                 sh.light = next.light;
+                sh.light_sample = next.sample;
                 sh.l = next.l;
                 sh.shadow_filter = vec3<f32>(1.0);
                 ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
@@ -133,7 +135,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             } else if transparent_shadows && pass_shadow(&sh, ray, hit, t_max) {
                 continue;
             }
-            sh.light += 1u;
+            sh.light_sample += 1u;
             continue;
         }
         // Rays leaving the scene see the background
@@ -156,6 +158,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         if !entering && any(absorption != vec3<f32>(0.0)) {
             sh.weight *= exp(-absorption * hit.t);
         }
+        events += 1u;
         sh = Shading(
             surf.p,
             surf.p_mag,
@@ -168,6 +171,8 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             sh.weight,
             sh.depth,
             0u,
+            0u,
+            pcg_hash(seed ^ pcg_hash(events)),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
@@ -189,7 +194,7 @@ fn sample_sum(x: u32, y: u32, first: u32, count: u32, counts: ptr<function, RayC
         let ray = camera_sample_ray(f32(x) + uv.x, f32(y) + uv.y, lens);
         // A fisheye has no ray beyond its circle: black
         if any(ray.direction != vec3<f32>(0.0)) {
-            sum += trace_ray(ray, counts);
+            sum += trace_ray(ray, shading_seed(x, y, s), counts);
         }
     }
     return sum;

@@ -71,6 +71,15 @@ pub fn lens_sample(x: u32, y: u32, s: u32, spp: u32) -> (f32, f32) {
 /// jitter's.
 pub const LENS_STREAM: u32 = 0x9e37_79b9;
 
+/// The salt of the shading events' hashes (area lights' shadow rays).
+pub const SHADING_STREAM: u32 = 0x85eb_ca6b;
+
+/// The hash of sample `s` of pixel `(x, y)` from which each of its
+/// shading events takes its own (see `cpu::trace::trace_ray`).
+pub fn shading_seed(x: u32, y: u32, s: u32) -> u32 {
+    pcg_hash(x ^ pcg_hash(y ^ pcg_hash(s ^ SHADING_STREAM)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

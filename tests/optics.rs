@@ -341,3 +341,91 @@ fn shadows_through_glass_are_filtered_by_its_transparency_colour_and_absorption(
         }
     }
 }
+
+/// A white floor seen from the side, lit by a 2 x 2 rectangle light at
+/// height 4 (16 strata across x), with (OCCLUDER) a board over `x < 0` at
+/// height 2.
+const PENUMBRA: &str = r#"
+[camera]
+position = [0, 1, 6]
+look_at = [0, 0, 0]
+fov = 50
+width = 96
+height = 64
+
+[render]
+background = 0
+ambient_light = 0
+
+[[light]]
+type = "area"
+position = [0, 4, 0]
+axis1 = [2, 0, 0]
+axis2 = [0, 0, 2]
+samples = [16, 1]
+intensity = 2
+
+[[object]]
+type = "plane"
+material = { color = 1, ambient = 0, diffuse = 1 }
+OCCLUDER
+"#;
+
+#[test]
+fn an_area_lights_penumbra_spans_the_width_its_geometry_gives() {
+    // The board's edge at x = 0, half way up to a light 2 across: a floor
+    // point at x sees the light's points beyond -x, so the penumbra runs
+    // from x = -1 (dark) to x = 1 (lit), half the light at x = 0
+    let board = "[[object]]\ntype = \"box\"\nmin = [-50, 1.99, -50]\nmax = [0, 2, 50]\nmaterial = { color = 0, ambient = 0, diffuse = 0 }";
+    let open = PENUMBRA.replace("OCCLUDER", "");
+    let shaded = PENUMBRA.replace("OCCLUDER", board);
+    for (path, (lit, dim)) in
+        ["CPU", "GPU"].into_iter().zip(render_both(&open, 96, 64).into_iter().zip(render_both(&shaded, 96, 64)))
+    {
+        let frame = common::build(&common::parse(&open), 96, 64, 1).1;
+        let (mut dark, mut full, mut partial) = (0, 0, 0);
+        for y in 0..frame.height {
+            for x in 0..frame.width {
+                let ray = camera_ray(&frame, x as f32 + 0.5, y as f32 + 0.5);
+                if ray.direction.y >= -1e-3 {
+                    continue;
+                }
+                let t = -ray.origin.y / ray.direction.y;
+                let p = ray.origin + t * ray.direction;
+                if p.z.abs() > 4.0 {
+                    continue;
+                }
+                let i = (y * frame.width + x) as usize;
+                let (a, b) = (f64::from(lit.pixels[i][0]), f64::from(dim.pixels[i][0]));
+                assert!(a > 0.01, "{path} ({x}, {y}): the open floor is lit");
+                let px = f64::from(p.x);
+                if px < -1.01 {
+                    assert_eq!(b, 0.0, "{path} ({x}, {y}) at x {px}: the umbra");
+                    dark += 1;
+                } else if px > 1.01 {
+                    assert!((b - a).abs() < 1e-6 * a, "{path} ({x}, {y}) at x {px}: fully lit");
+                    full += 1;
+                } else {
+                    // The visible share of the light, to a stratum and the
+                    // spread of N.L over the light
+                    let expected = (1.0 + px) / 2.0;
+                    assert!((b / a - expected).abs() < 1.0 / 16.0 + 0.05, "{path} at x {px}: {} vs {expected}", b / a);
+                    partial += 1;
+                }
+            }
+        }
+        assert!(dark > 100 && full > 100 && partial > 100, "{path}: {dark} dark, {partial} partial, {full} lit");
+    }
+}
+
+/// Renders `source` at `width x height`, 1 spp, on the CPU and (when there
+/// is one) the GPU, in that order.
+fn render_both(source: &str, width: u32, height: u32) -> Vec<glint::image::Image> {
+    let scene = common::parse(source);
+    let (data, frame) = common::build(&scene, width, height, 1);
+    let mut images = vec![common::render_cpu(&data, &frame)];
+    if let Some(gpu) = common::gpu() {
+        images.push(common::render_gpu(gpu, &data, &frame));
+    }
+    images
+}

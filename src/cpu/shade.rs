@@ -6,15 +6,53 @@ use glam::{Vec2, Vec3};
 
 use super::intersect::{hit_material, surface_at, surface_uv};
 use crate::math::{max_component, offset_ray_origin, Ray, T_FAR};
+use crate::sampling::{hash_to_unit, pcg_hash};
 use crate::scene::build::SceneData;
-use crate::shared::{Hit, LightRecord, PrimitiveRecord, LIGHT_DIRECTIONAL, LIGHT_SPOT};
+use crate::shared::{
+    Hit, LightRecord, PrimitiveRecord, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT,
+};
 use crate::texture::{pattern_color, pattern_reads_uv, NO_PATTERN};
 
-/// Unit direction from `p` towards the light, and the distance to it
-/// (`T_FAR` for a directional light).
-pub fn light_direction(light: &LightRecord, p: Vec3) -> (Vec3, f32) {
+/// How many shadow rays light `light` takes: an area light's strata, 1
+/// for the others.
+pub fn light_samples(light: &LightRecord) -> u32 {
+    light.samples[0] * light.samples[1]
+}
+
+/// The point of light `light` that shadow ray `k` from `p` aims at, for
+/// the shading event `seed`: the light's position, or on an area light a
+/// jittered point of stratum `k` (row-major over `samples`), by a hash of
+/// the event and `k`: on a rectangle a point of its cell; on a sphere a
+/// point of the disk through its centre facing `p`, the strata radial
+/// (equal areas) and around.
+pub fn light_point(light: &LightRecord, p: Vec3, k: u32, seed: u32) -> Vec3 {
+    let centre = light.vector.truncate();
+    if light.kind != LIGHT_RECT && light.kind != LIGHT_SPHERE {
+        return centre;
+    }
+    let [nx, ny] = light.samples;
+    let h0 = pcg_hash(seed ^ pcg_hash(k));
+    let h1 = pcg_hash(h0);
+    let u = ((k % nx) as f32 + hash_to_unit(h0)) / nx as f32;
+    let v = ((k / nx) as f32 + hash_to_unit(h1)) / ny as f32;
+    if light.kind == LIGHT_RECT {
+        return centre + (u - 0.5) * light.axis.truncate() + (v - 0.5) * light.cone.truncate();
+    }
+    let w = (p - centre).normalize();
+    let a = if w.x.abs() > 0.9 { Vec3::Y } else { Vec3::X };
+    let e1 = a.cross(w).normalize();
+    let e2 = w.cross(e1);
+    let r = light.axis.x * u.sqrt();
+    let angle = std::f32::consts::TAU * v;
+    centre + (r * angle.cos()) * e1 + (r * angle.sin()) * e2
+}
+
+/// Unit direction from `p` towards shadow ray `k`'s point of the light
+/// (see [`light_point`]), and the distance to it (`T_FAR` for a
+/// directional light).
+pub fn light_direction(light: &LightRecord, p: Vec3, k: u32, seed: u32) -> (Vec3, f32) {
     if light.kind != LIGHT_DIRECTIONAL {
-        let to_light = light.vector.truncate() - p;
+        let to_light = light_point(light, p, k, seed) - p;
         let dist = to_light.length();
         return (to_light / dist, dist);
     }
@@ -22,16 +60,16 @@ pub fn light_direction(light: &LightRecord, p: Vec3) -> (Vec3, f32) {
 }
 
 /// The fraction of light `light`'s radiance that reaches `p` (its shadow
-/// aside): 1 for a directional light; for a point or spot light its
+/// aside): 1 for a directional or area light; for a point or spot light its
 /// distance fading `2 / (1 + (d / fade_distance)^fade_power)` when
 /// `fade_power` is above 0; for a spot light, 0 beyond its `falloff` cone,
 /// a smooth step (`3t^2 - 2t^3`) between its `falloff` and `radius` cones,
 /// and `cos^tightness` of the angle off its axis.
 pub fn light_attenuation(light: &LightRecord, p: Vec3) -> f32 {
-    if light.kind == LIGHT_DIRECTIONAL {
+    if light.kind != LIGHT_POINT && light.kind != LIGHT_SPOT {
         return 1.0;
     }
-    let (l, dist) = light_direction(light, p);
+    let (l, dist) = light_direction(light, p, 0, 0);
     let mut a = 1.0;
     if light.cone.w > 0.0 {
         a = 2.0 / (1.0 + (dist / light.cone.z).powf(light.cone.w));
@@ -98,6 +136,10 @@ pub struct Shading {
     pub depth: u32,
     /// The light whose shadow ray is next.
     pub light: u32,
+    /// Which of that light's shadow rays (an area light has several).
+    pub light_sample: u32,
+    /// The hash of this shading event, which jitters area lights' samples.
+    pub seed: u32,
     /// Unit direction to that light (from `next_light`).
     pub l: Vec3,
     /// Sum of the lights' diffuse terms so far.
@@ -116,16 +158,24 @@ pub struct Shading {
     pub shadow_t: f32,
 }
 
-/// The next light from `sh.light` on that the shading normal faces and
-/// whose light reaches the point (not a spot light aimed elsewhere), with
-/// the unit direction and the distance to it.
-pub fn next_light(data: &SceneData, sh: &Shading) -> Option<(u32, Vec3, f32)> {
-    for i in sh.light..data.scene.num_lights {
+/// The next shadow ray from sample `sh.light_sample` of light `sh.light`
+/// on (each light's samples in turn) whose direction the shading normal
+/// faces and whose light reaches the point (not a spot light aimed
+/// elsewhere): the light, the sample, the unit direction and the distance.
+pub fn next_light(data: &SceneData, sh: &Shading) -> Option<(u32, u32, Vec3, f32)> {
+    let (mut i, mut k) = (sh.light, sh.light_sample);
+    while i < data.scene.num_lights {
         let light = &data.lights[i as usize];
-        let (l, dist) = light_direction(light, sh.p);
-        if sh.ns.dot(l) > 0.0 && light_attenuation(light, sh.p) > 0.0 {
-            return Some((i, l, dist));
+        if k >= light_samples(light) {
+            i += 1;
+            k = 0;
+            continue;
         }
+        let (l, dist) = light_direction(light, sh.p, k, sh.seed);
+        if sh.ns.dot(l) > 0.0 && light_attenuation(light, sh.p) > 0.0 {
+            return Some((i, k, l, dist));
+        }
+        k += 1;
     }
     None
 }
@@ -138,7 +188,8 @@ pub fn shade_light(data: &SceneData, sh: &mut Shading) {
     let l = sh.l;
     let ns = sh.ns;
     let n_dot_l = ns.dot(l);
-    let radiance = light.radiance.truncate() * light_attenuation(light, sh.p) * sh.shadow_filter;
+    let share = light_attenuation(light, sh.p) / light_samples(light) as f32;
+    let radiance = light.radiance.truncate() * share * sh.shadow_filter;
     sh.diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = r.dot(-sh.direction);

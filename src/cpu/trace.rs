@@ -7,7 +7,7 @@ use super::camera::camera_sample_ray;
 use super::intersect::{hit_material, scene_hit, surface_at};
 use super::shade::{next_light, pass_shadow, shade_finish, shade_light, surface_color, Shading};
 use crate::math::{fresnel_dielectric, max_component, offset_ray_origin, reflect_dir, refract_dir, Ray, T_FAR};
-use crate::sampling::{lens_sample, sample_offset};
+use crate::sampling::{lens_sample, pcg_hash, sample_offset, shading_seed};
 use crate::scene::build::SceneData;
 use crate::scene::MAX_TRACE_DEPTH;
 use crate::shared::{FrameRecord, RayCounts, MATERIAL_FRESNEL, NO_PRIMITIVE, SCENE_TRANSPARENT_SHADOWS};
@@ -32,12 +32,17 @@ struct PendingRay {
 /// pushes at most two children one level deeper, so at most one sibling
 /// per level waits: a stack of `MAX_TRACE_DEPTH` entries holds any tree up
 /// to that depth.
-pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &mut RayCounts) -> Vec3 {
+///
+/// `seed` (from the pixel and the sample, see `sampling::shading_seed`)
+/// and the count of surfaces shaded so far make each shading event's
+/// hash, which jitters the area lights' shadow rays.
+pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, seed: u32, counts: &mut RayCounts) -> Vec3 {
     let mut stack = [PendingRay { ray: primary, weight: Vec3::ONE, depth: 1 }; MAX_TRACE_DEPTH as usize];
     let mut sp = 1usize;
     let mut color = Vec3::ZERO;
     let mut sh = Shading::default();
     let mut shading = false;
+    let mut events = 0u32;
     loop {
         // Choose the next ray: a shadow ray of the surface being shaded,
         // else the next pending ray
@@ -52,8 +57,9 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
                 t_max = sh.shadow_t;
                 shadow = true;
                 counts.shadow += 1;
-            } else if let Some((light, l, dist)) = next_light(data, &sh) {
+            } else if let Some((light, k, l, dist)) = next_light(data, &sh) {
                 sh.light = light;
+                sh.light_sample = k;
                 sh.l = l;
                 sh.shadow_filter = Vec3::ONE;
                 ray = Ray::new(offset_ray_origin(sh.p, sh.p_mag, sh.n, l), l);
@@ -143,7 +149,7 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
             } else if transparent_shadows && pass_shadow(data, &mut sh, &ray, &hit, t_max) {
                 continue;
             }
-            sh.light += 1;
+            sh.light_sample += 1;
             continue;
         }
         // Rays leaving the scene see the background
@@ -167,6 +173,7 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
         if !entering && absorption != Vec3::ZERO {
             sh.weight *= (-absorption * hit.t).exp();
         }
+        events += 1;
         sh = Shading {
             p: surf.p,
             p_mag: surf.p_mag,
@@ -179,6 +186,8 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, counts: &m
             weight: sh.weight,
             depth: sh.depth,
             light: 0,
+            light_sample: 0,
+            seed: pcg_hash(seed ^ pcg_hash(events)),
             l: Vec3::ZERO,
             diffuse_sum: Vec3::ZERO,
             specular_sum: Vec3::ZERO,
@@ -210,7 +219,7 @@ pub fn sample_sum(
         let ray = camera_sample_ray(frame, x as f32 + u, y as f32 + v, Vec2::new(lx, ly));
         // A fisheye has no ray beyond its circle: black
         if ray.direction != Vec3::ZERO {
-            sum += trace_ray(data, frame, ray, counts);
+            sum += trace_ray(data, frame, ray, shading_seed(x, y, s), counts);
         }
     }
     sum

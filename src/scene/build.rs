@@ -15,8 +15,8 @@ use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
-    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MATERIAL_FRESNEL, PROJECTION_EQUIRECTANGULAR, PROJECTION_FISHEYE,
-    PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE, SCENE_TRANSPARENT_SHADOWS,
+    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT, MATERIAL_FRESNEL, PROJECTION_EQUIRECTANGULAR,
+    PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE, SCENE_TRANSPARENT_SHADOWS,
 };
 use crate::texture::{
     encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERN_IMAGE,
@@ -452,7 +452,8 @@ impl SceneData {
                     axis: Vec4::ZERO,
                     cone: Vec4::new(1.0, 0.0, fade.distance, fade.power),
                     kind: LIGHT_POINT,
-                    _pad: [0; 3],
+                    samples: [1, 1],
+                    _pad: 0,
                 },
                 Light::Directional { direction, radiance } => LightRecord {
                     vector: (-direction).as_vec3().extend(0.0),
@@ -460,7 +461,8 @@ impl SceneData {
                     axis: Vec4::ZERO,
                     cone: Vec4::new(1.0, 0.0, 1.0, 0.0),
                     kind: LIGHT_DIRECTIONAL,
-                    _pad: [0; 3],
+                    samples: [1, 1],
+                    _pad: 0,
                 },
                 Light::Spot { position, axis, radius, falloff, tightness, radiance, fade } => {
                     #[expect(clippy::cast_possible_truncation, reason = "cosines, in [0, 1]")]
@@ -471,9 +473,28 @@ impl SceneData {
                         axis: axis.as_vec3().extend(cos_falloff),
                         cone: Vec4::new(cos_radius, tightness, fade.distance, fade.power),
                         kind: LIGHT_SPOT,
-                        _pad: [0; 3],
+                        samples: [1, 1],
+                        _pad: 0,
                     }
                 }
+                Light::Rect { center, axis1, axis2, samples, radiance } => LightRecord {
+                    vector: center.as_vec3().extend(1.0),
+                    radiance: radiance.extend(0.0),
+                    axis: axis1.as_vec3().extend(0.0),
+                    cone: axis2.as_vec3().extend(0.0),
+                    kind: LIGHT_RECT,
+                    samples,
+                    _pad: 0,
+                },
+                Light::Sphere { center, radius, samples, radiance } => LightRecord {
+                    vector: center.as_vec3().extend(1.0),
+                    radiance: radiance.extend(0.0),
+                    axis: DVec4::new(radius, 0.0, 0.0, 0.0).as_vec4(),
+                    cone: Vec4::ZERO,
+                    kind: LIGHT_SPHERE,
+                    samples,
+                    _pad: 0,
+                },
             })
             .collect();
 

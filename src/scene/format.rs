@@ -78,8 +78,8 @@ pub struct RenderDesc {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightDesc {
-    /// `"point"`, `"directional"` or `"spot"`; inferred from
-    /// `position`/`direction`/`point_at` when absent.
+    /// `"point"`, `"directional"`, `"spot"`, `"area"` or `"sphere"`;
+    /// inferred from `position`/`direction`/`point_at` when absent.
     #[serde(rename = "type")]
     pub kind: Option<Spanned<String>>,
     /// Position of a point light.
@@ -92,8 +92,15 @@ pub struct LightDesc {
     pub intensity: Option<Spanned<f64>>,
     /// The point a spot light aims at.
     pub point_at: Option<Spanned<[f64; 3]>>,
-    /// A spot light's fully lit half-angle, degrees.
+    /// A spot light's fully lit half-angle, degrees; a sphere light's
+    /// radius.
     pub radius: Option<Spanned<f64>>,
+    /// A rectangular light's edges.
+    pub axis1: Option<Spanned<[f64; 3]>>,
+    /// A rectangular light's other edge.
+    pub axis2: Option<Spanned<[f64; 3]>>,
+    /// An area light's strata of shadow rays.
+    pub samples: Option<Spanned<[i64; 2]>>,
     /// A spot light's outer half-angle, degrees.
     pub falloff: Option<Spanned<f64>>,
     /// A spot light's narrowing exponent.

@@ -182,6 +182,30 @@ pub enum Light {
         /// How it fades with distance.
         fade: Fade,
     },
+    /// A rectangular area light, lighting both its sides.
+    Rect {
+        /// Its centre.
+        center: DVec3,
+        /// One edge, the full length across.
+        axis1: DVec3,
+        /// The other edge.
+        axis2: DVec3,
+        /// Strata of shadow rays along `axis1` and `axis2`.
+        samples: [u32; 2],
+        /// Colour times intensity, shared by its shadow rays.
+        radiance: Vec3,
+    },
+    /// A spherical area light.
+    Sphere {
+        /// Its centre.
+        center: DVec3,
+        /// Its radius.
+        radius: f64,
+        /// Strata of shadow rays across its disk: radially and around.
+        samples: [u32; 2],
+        /// Colour times intensity, shared by its shadow rays.
+        radiance: Vec3,
+    },
     /// A light at infinity.
     Directional {
         /// Unit direction the light travels in.

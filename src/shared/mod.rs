@@ -11,8 +11,9 @@ use glam::{DMat4, UVec4, Vec3};
 
 pub use records::{
     normal_from_object, BatchHitRecord, BvhNode, FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord,
-    RayCounterRecord, SceneRecord, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, PROJECTION_EQUIRECTANGULAR,
-    PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE, SCENE_TRANSPARENT_SHADOWS,
+    RayCounterRecord, SceneRecord, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT,
+    PROJECTION_EQUIRECTANGULAR, PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE,
+    SCENE_TRANSPARENT_SHADOWS,
 };
 
 /// The number of shape-kind slots in [`SceneRecord`]'s kind tables (and in

@@ -92,10 +92,16 @@ pub struct LightRecord {
     /// its `tightness`; point and spot light: `fade_distance` and
     /// `fade_power` (0: no fading).
     pub cone: Vec4,
-    /// `LIGHT_POINT`, `LIGHT_DIRECTIONAL` or `LIGHT_SPOT`.
+    /// `LIGHT_POINT`, `LIGHT_DIRECTIONAL`, `LIGHT_SPOT`, `LIGHT_RECT` or
+    /// `LIGHT_SPHERE`. An area light (the last two) keeps its centre in
+    /// `vector`; a rectangle its edges in `axis.xyz` and `cone.xyz`, a
+    /// sphere its radius in `axis.x`.
     pub kind: u32,
+    /// An area light's strata of shadow rays, across and along (1 and 1
+    /// for the others).
+    pub samples: [u32; 2],
     /// Padding.
-    pub _pad: [u32; 3],
+    pub _pad: u32,
 }
 
 /// What changes from frame to frame (a uniform buffer): the camera, the
@@ -272,6 +278,10 @@ pub const LIGHT_POINT: u32 = 0;
 pub const LIGHT_DIRECTIONAL: u32 = 1;
 /// Light kind tag of a spot light.
 pub const LIGHT_SPOT: u32 = 2;
+/// Light kind tag of a rectangular area light.
+pub const LIGHT_RECT: u32 = 3;
+/// Light kind tag of a spherical area light.
+pub const LIGHT_SPHERE: u32 = 4;
 
 const _: () = assert!(std::mem::size_of::<LightRecord>() == 80);
 
@@ -336,7 +346,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 _pad
             }
         ),
-        layout_of!("Light", LightRecord { vector, radiance, axis, cone, kind, _pad }),
+        layout_of!("Light", LightRecord { vector, radiance, axis, cone, kind, samples, _pad }),
         layout_of!(
             "Frame",
             FrameRecord {

@@ -145,6 +145,9 @@ pub(super) fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSetti
     Ok(settings)
 }
 
+/// The most shadow-ray strata an area light may have along each edge.
+pub const MAX_LIGHT_SAMPLES: u32 = 64;
+
 pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Light, SceneError> {
     let l = light.get_ref();
     let color = match &l.color {
@@ -155,10 +158,12 @@ pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Li
     let radiance = color * intensity;
     let kind = match &l.kind {
         Some(k) => match k.get_ref().as_str() {
-            "point" | "directional" | "spot" => k.get_ref().as_str(),
+            "point" | "directional" | "spot" | "area" | "sphere" => k.get_ref().as_str(),
             other => {
-                return ctx
-                    .err(k.span(), format!("unknown light type `{other}` (expected `point`, `directional` or `spot`)"))
+                return ctx.err(
+                    k.span(),
+                    format!("unknown light type `{other}` (expected point, directional, spot, area or sphere)"),
+                )
             }
         },
         None => match (&l.position, &l.direction, &l.point_at) {
@@ -177,13 +182,17 @@ pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Li
     };
     // Each key only where it is read
     let span = |v: &Option<Spanned<f64>>| v.as_ref().map(Spanned::span);
+    let area = kind == "area" || kind == "sphere";
     for (key, at, allowed) in [
         ("point_at", l.point_at.as_ref().map(Spanned::span), kind == "spot"),
-        ("radius", span(&l.radius), kind == "spot"),
+        ("radius", span(&l.radius), kind == "spot" || kind == "sphere"),
         ("falloff", span(&l.falloff), kind == "spot"),
         ("tightness", span(&l.tightness), kind == "spot"),
-        ("fade_distance", span(&l.fade_distance), kind != "directional"),
-        ("fade_power", span(&l.fade_power), kind != "directional"),
+        ("fade_distance", span(&l.fade_distance), kind == "point" || kind == "spot"),
+        ("fade_power", span(&l.fade_power), kind == "point" || kind == "spot"),
+        ("axis1", l.axis1.as_ref().map(Spanned::span), kind == "area"),
+        ("axis2", l.axis2.as_ref().map(Spanned::span), kind == "area"),
+        ("samples", l.samples.as_ref().map(Spanned::span), area),
         ("direction", l.direction.as_ref().map(Spanned::span), kind == "directional"),
         ("position", l.position.as_ref().map(Spanned::span), kind != "directional"),
     ] {
@@ -205,6 +214,36 @@ pub(super) fn validate_light(ctx: &Ctx, light: &Spanned<LightDesc>) -> Result<Li
         return ctx.err(light.span(), format!("a {kind} light needs `position`"));
     };
     let position = ctx.finite3(p, "light.position")?;
+    if area {
+        let samples = match &l.samples {
+            Some(s) => {
+                let [a, b] = *s.get_ref();
+                match (u32::try_from(a), u32::try_from(b)) {
+                    (Ok(a), Ok(b)) if (1..=MAX_LIGHT_SAMPLES).contains(&a) && (1..=MAX_LIGHT_SAMPLES).contains(&b) => {
+                        [a, b]
+                    }
+                    _ => {
+                        return ctx
+                            .err(s.span(), format!("light.samples must be two counts from 1 to {MAX_LIGHT_SAMPLES}"))
+                    }
+                }
+            }
+            None => [4, 4],
+        };
+        if kind == "sphere" {
+            let radius = ctx.number(&l.radius, "radius", 1.0, 1e-9, f64::INFINITY)?;
+            return Ok(Light::Sphere { center: position, radius, samples, radiance });
+        }
+        let (Some(a1), Some(a2)) = (&l.axis1, &l.axis2) else {
+            return ctx.err(light.span(), "an area light needs `axis1` and `axis2`, its two edges");
+        };
+        let (axis1, axis2) = (ctx.finite3(a1, "light.axis1")?, ctx.finite3(a2, "light.axis2")?);
+        if axis1.cross(axis2).length() < 1e-12 * axis1.length().max(1.0) * axis2.length().max(1.0) {
+            return ctx
+                .err(a2.span(), "an area light's axis1 and axis2 must span a rectangle (non-zero, not parallel)");
+        }
+        return Ok(Light::Rect { center: position, axis1, axis2, samples, radiance });
+    }
     let fade = Fade {
         power: ctx.number_f32(&l.fade_power, "fade_power", 0.0, 0.0, 10.0)?,
         distance: ctx.number_f32(&l.fade_distance, "fade_distance", 1.0, 1e-6, f64::INFINITY)?,

@@ -43,6 +43,9 @@ const PROJECTION_ORTHOGRAPHIC: u32 = 1u;
 const PROJECTION_EQUIRECTANGULAR: u32 = 2u;
 const PROJECTION_FISHEYE: u32 = 3u;
 const LENS_STREAM: u32 = 2654435769u;
+const SHADING_STREAM: u32 = 2246822507u;
+const LIGHT_RECT: u32 = 3u;
+const LIGHT_SPHERE: u32 = 4u;
 const MATERIAL_FRESNEL: u32 = 1u;
 const LIGHT_DIRECTIONAL: u32 = 1u;
 const MAX_TRACE_DEPTH: u32 = 16u;
@@ -117,7 +120,8 @@ struct Light {
     axis: vec4<f32>,
     cone: vec4<f32>,
     kind: u32,
-    _pad: array<u32, 3>,
+    samples: array<u32, 2>,
+    _pad: u32,
 }
 
 // What changes from frame to frame: camera, image size, tile, samples.
@@ -439,6 +443,10 @@ fn lens_sample(x: u32, y: u32, s: u32, spp: u32) -> vec2<f32> {
     let r = sqrt(hash_to_unit(h0));
     let angle = 2.0 * PI * hash_to_unit(h1);
     return vec2<f32>(r * cos(angle), r * sin(angle));
+}
+
+fn shading_seed(x: u32, y: u32, s: u32) -> u32 {
+    return pcg_hash(x ^ pcg_hash(y ^ pcg_hash(s ^ SHADING_STREAM)));
 }
 
 // ---- shaders/shapes/shapes.wgsl ----
@@ -3880,9 +3888,37 @@ struct LightSample {
     dist: f32,
 }
 
-fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
+fn light_samples(light: u32) -> u32 {
+    return lights[light].samples[0] * lights[light].samples[1];
+}
+
+fn light_point(light: u32, p: vec3<f32>, k: u32, seed: u32) -> vec3<f32> {
+    let centre = lights[light].vector.xyz;
+    let kind = lights[light].kind;
+    if kind != LIGHT_RECT && kind != LIGHT_SPHERE {
+        return centre;
+    }
+    let nx = lights[light].samples[0];
+    let ny = lights[light].samples[1];
+    let h0 = pcg_hash(seed ^ pcg_hash(k));
+    let h1 = pcg_hash(h0);
+    let u = (f32(k % nx) + hash_to_unit(h0)) / f32(nx);
+    let v = (f32(k / nx) + hash_to_unit(h1)) / f32(ny);
+    if kind == LIGHT_RECT {
+        return centre + (u - 0.5) * lights[light].axis.xyz + (v - 0.5) * lights[light].cone.xyz;
+    }
+    let w = normalize(p - centre);
+    let a = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(w.x) > 0.9);
+    let e1 = normalize(cross(a, w));
+    let e2 = cross(w, e1);
+    let r = lights[light].axis.x * sqrt(u);
+    let angle = 2.0 * PI * v;
+    return centre + (r * cos(angle)) * e1 + (r * sin(angle)) * e2;
+}
+
+fn light_direction(light: u32, p: vec3<f32>, k: u32, seed: u32) -> LightSample {
     if lights[light].kind != LIGHT_DIRECTIONAL {
-        let to_light = lights[light].vector.xyz - p;
+        let to_light = light_point(light, p, k, seed) - p;
         let dist = length(to_light);
         return LightSample(to_light / dist, dist);
     }
@@ -3890,10 +3926,10 @@ fn light_direction(light: u32, p: vec3<f32>) -> LightSample {
 }
 
 fn light_attenuation(light: u32, p: vec3<f32>) -> f32 {
-    if lights[light].kind == LIGHT_DIRECTIONAL {
+    if lights[light].kind != LIGHT_POINT && lights[light].kind != LIGHT_SPOT {
         return 1.0;
     }
-    let ls = light_direction(light, p);
+    let ls = light_direction(light, p, 0u, 0u);
     var a = 1.0;
     let cone = lights[light].cone;
     if cone.w > 0.0 {
@@ -3951,6 +3987,8 @@ struct Shading {
     weight: vec3<f32>,
     depth: u32,
     light: u32,
+    light_sample: u32,
+    seed: u32,
     l: vec3<f32>,
     diffuse_sum: vec3<f32>,
     specular_sum: vec3<f32>,
@@ -3965,18 +4003,27 @@ struct Shading {
 struct NextLight {
     found: bool,
     light: u32,
+    sample: u32,
     l: vec3<f32>,
     dist: f32,
 }
 
 fn next_light(sh: Shading) -> NextLight {
-    for (var i = sh.light; i < scene.num_lights; i++) {
-        let ls = light_direction(i, sh.p);
-        if dot(sh.ns, ls.l) > 0.0 && light_attenuation(i, sh.p) > 0.0 {
-            return NextLight(true, i, ls.l, ls.dist);
+    var i = sh.light;
+    var k = sh.light_sample;
+    while i < scene.num_lights {
+        if k >= light_samples(i) {
+            i += 1u;
+            k = 0u;
+            continue;
         }
+        let ls = light_direction(i, sh.p, k, sh.seed);
+        if dot(sh.ns, ls.l) > 0.0 && light_attenuation(i, sh.p) > 0.0 {
+            return NextLight(true, i, k, ls.l, ls.dist);
+        }
+        k += 1u;
     }
-    return NextLight(false, scene.num_lights, vec3<f32>(0.0), 0.0);
+    return NextLight(false, scene.num_lights, 0u, vec3<f32>(0.0), 0.0);
 }
 
 // Adds the diffuse and specular terms of light sh.light, in direction sh.l,
@@ -3986,7 +4033,8 @@ fn shade_light(sh: ptr<function, Shading>) {
     let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
-    let radiance = lights[(*sh).light].radiance.xyz * light_attenuation((*sh).light, (*sh).p) * (*sh).shadow_filter;
+    let share = light_attenuation((*sh).light, (*sh).p) / f32(light_samples((*sh).light));
+    let radiance = lights[(*sh).light].radiance.xyz * share * (*sh).shadow_filter;
     (*sh).diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = dot(r, -(*sh).direction);
@@ -4046,13 +4094,14 @@ struct PendingRay {
 // traces every ray of the tree, path rays and shadow rays alike, through one
 // call of scene_hit: a driver that inlines every call (lavapipe) then holds
 // the intersection code once, not once per query.
-fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
+fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<f32> {
     var stack: array<PendingRay, MAX_TRACE_DEPTH>;
     stack[0] = PendingRay(primary.origin, primary.direction, vec3<f32>(1.0), 1u);
     var sp = 1u;
     var color = vec3<f32>(0.0);
     var sh: Shading;
     var shading = false;
+    var events = 0u;
     loop {
         // Choose the next ray: a shadow ray of the surface being shaded,
         // else the next pending ray
@@ -4060,7 +4109,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         var t_max = T_FAR;
         var shadow = false;
         if shading {
-            var next = NextLight(false, 0u, vec3<f32>(0.0), 0.0);
+            var next = NextLight(false, 0u, 0u, vec3<f32>(0.0), 0.0);
             if !sh.through {
                 next = next_light(sh);
             }
@@ -4073,6 +4122,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
                 (*counts).shadow += 1u;
             } else if next.found {
                 sh.light = next.light;
+                sh.light_sample = next.sample;
                 sh.l = next.l;
                 sh.shadow_filter = vec3<f32>(1.0);
                 ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
@@ -4161,7 +4211,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             } else if transparent_shadows && pass_shadow(&sh, ray, hit, t_max) {
                 continue;
             }
-            sh.light += 1u;
+            sh.light_sample += 1u;
             continue;
         }
         // Rays leaving the scene see the background
@@ -4184,6 +4234,7 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
         if !entering && any(absorption != vec3<f32>(0.0)) {
             sh.weight *= exp(-absorption * hit.t);
         }
+        events += 1u;
         sh = Shading(
             surf.p,
             surf.p_mag,
@@ -4196,6 +4247,8 @@ fn trace_ray(primary: Ray, counts: ptr<function, RayCounts>) -> vec3<f32> {
             sh.weight,
             sh.depth,
             0u,
+            0u,
+            pcg_hash(seed ^ pcg_hash(events)),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
@@ -4217,7 +4270,7 @@ fn sample_sum(x: u32, y: u32, first: u32, count: u32, counts: ptr<function, RayC
         let ray = camera_sample_ray(f32(x) + uv.x, f32(y) + uv.y, lens);
         // A fisheye has no ray beyond its circle: black
         if any(ray.direction != vec3<f32>(0.0)) {
-            sum += trace_ray(ray, counts);
+            sum += trace_ray(ray, shading_seed(x, y, s), counts);
         }
     }
     return sum;
