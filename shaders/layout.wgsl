@@ -70,6 +70,8 @@ struct Scene {
     kind_start: array<vec4<u32>, KIND_TABLE_VEC4S>,
     kind_bounded: array<vec4<u32>, KIND_TABLE_VEC4S>,
     kind_bvh: array<vec4<u32>, KIND_TABLE_VEC4S>,
+    environment: vec4<u32>,
+    environment_map: vec4<f32>,
 }
 
 // The nearest hit of one ray of a batch (see ray_batch.wgsl).

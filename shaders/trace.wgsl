@@ -140,7 +140,11 @@ fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<
         }
         // Rays leaving the scene see the background
         if hit.prim == NO_PRIMITIVE {
-            color += sh.weight * scene.background.xyz;
+            var sky = scene.background.xyz;
+            if scene.environment.y > 0u {
+                sky = environment_radiance(ray.direction);
+            }
+            color += sh.weight * sky;
             continue;
         }
         let surf = surface_at(hit.prim, ray, hit.t, hit.tag);

@@ -25,8 +25,8 @@
 
 use glam::{DMat4, Mat4, Vec2, Vec3, Vec4};
 
-use crate::math::{longitude, spherical_uv};
-use crate::shared::Pattern;
+use crate::math::{arctan2, longitude, spherical_uv};
+use crate::shared::{Pattern, SceneRecord};
 
 /// `checker`: parity of the cell `floor(x) + floor(y) + floor(z)`.
 pub const PATTERN_CHECKER: u32 = 0;
@@ -400,6 +400,35 @@ pub fn pattern_color(data: &[Vec4], texels: &[u32], offset: u32, p: Vec3, uv: Ve
         }
     }
     color
+}
+
+/// The radiance of the environment (see `SceneRecord::environment`) in
+/// direction `d`: the environment turned about +y by its turn, `d`'s
+/// longitude across the image (0.5 towards -z, 0.75 towards +x) and its
+/// latitude up it, between the four nearest texel centres (longitude
+/// repeating, latitude clamped), times the intensity.
+pub fn environment_radiance(data: &[Vec4], scene: &SceneRecord, d: Vec3) -> Vec3 {
+    let env = scene.environment;
+    let map = scene.environment_map;
+    let x = map.y * d.x - map.z * d.z;
+    let z = map.z * d.x + map.y * d.z;
+    let u = 0.5 + arctan2(x, -z) / std::f32::consts::TAU;
+    let v = 0.5 + arctan2(d.y, (x * x + z * z).sqrt()) / std::f32::consts::PI;
+    let (w, h) = (env.y, env.z);
+    let fx = u * w as f32 - 0.5;
+    let fy = (1.0 - v) * h as f32 - 0.5;
+    let (x0, y0) = (fx.floor(), fy.floor());
+    let (tx, ty) = (fx - x0, fy - y0);
+    let (i, j) = (lattice(x0), lattice(y0));
+    let (wi, hi) = (i32::try_from(w).unwrap_or(1), i32::try_from(h).unwrap_or(1));
+    let at = |i: i32, j: i32| {
+        let col = i.rem_euclid(wi);
+        let row = j.clamp(0, hi - 1);
+        data[env.x as usize + (row * wi + col).unsigned_abs() as usize].truncate()
+    };
+    let top = at(i, j) * (1.0 - tx) + at(i.wrapping_add(1), j) * tx;
+    let bottom = at(i, j.wrapping_add(1)) * (1.0 - tx) + at(i.wrapping_add(1), j.wrapping_add(1)) * tx;
+    (top * (1.0 - ty) + bottom * ty) * map.x
 }
 
 #[cfg(test)]

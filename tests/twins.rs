@@ -153,13 +153,14 @@ const FIXED_TWINS: &[Twins] = &[
     Twins {
         rust: "src/texture.rs",
         wgsl: "texture.wgsl",
-        state: &[("data", "the texture_data binding"), ("texels", "the texels binding")],
+        state: &[("data", "the texture_data binding"), ("texels", "the texels binding"), ("scene", "the scene uniform")],
         one_sided: &[
             ("srgb_table", Side::Rust, "the decode table the host writes into texture_data"),
             ("has_pattern", Side::Wgsl, "folds away the branches of pattern kinds a scene does not use"),
             ("encode", Side::Rust, "writes a pattern's record on the host"),
             ("uses_uv", Side::Rust, "reads a pattern's options on the host; WGSL reads the record's bit with pattern_reads_uv"),
             ("lattice", Side::Rust, "a saturating f32 -> i32 cast; WGSL converts with vec3<i32>"),
+            ("environment_texel", Side::Wgsl, "a closure in the Rust twin"),
         ],
     },
     Twins { rust: "src/cpu/shade.rs", wgsl: "shade.wgsl", state: &[SCENE], one_sided: &[] },

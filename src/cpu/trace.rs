@@ -11,6 +11,7 @@ use crate::sampling::{lens_sample, pcg_hash, sample_offset, shading_seed};
 use crate::scene::build::SceneData;
 use crate::scene::MAX_TRACE_DEPTH;
 use crate::shared::{FrameRecord, RayCounts, MATERIAL_FRESNEL, NO_PRIMITIVE, SCENE_TRANSPARENT_SHADOWS};
+use crate::texture::environment_radiance;
 
 /// A ray waiting to be traced, with the weight its colour contributes to the
 /// pixel and its depth (the primary ray is depth 1).
@@ -154,7 +155,12 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, seed: u32,
         }
         // Rays leaving the scene see the background
         if hit.prim == NO_PRIMITIVE {
-            color += sh.weight * data.scene.background.truncate();
+            let sky = if data.scene.environment.y > 0 {
+                environment_radiance(&data.texture_data, &data.scene, ray.direction)
+            } else {
+                data.scene.background.truncate()
+            };
+            color += sh.weight * sky;
             continue;
         }
         let prim = &data.primitives[hit.prim as usize];

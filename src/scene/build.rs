@@ -435,12 +435,25 @@ impl SceneData {
             kind_start: quads(&kind_start),
             kind_bounded: quads(&kind_bounded),
             kind_bvh: quads(&kind_bvh),
+            environment: UVec4::ZERO,
+            environment_map: Vec4::ZERO,
         };
         for leaf in leaves {
             primitives.push(primitive(leaf, &mut shape_data, &mut materials));
         }
 
-        let MaterialTable { records: materials, texture_data, texels, .. } = materials;
+        let MaterialTable { records: materials, mut texture_data, texels, .. } = materials;
+
+        // The environment's texels after the patterns', one vec4 each
+        let mut record = record;
+        if let Some(env) = &scene.environment {
+            record.environment = UVec4::new(index(texture_data.len()), env.width, env.height, 0);
+            texture_data.extend(env.texels.iter().map(|t| t.extend(0.0)));
+            let (sin, cos) = scene.render.environment_rotate.sin_cos();
+            #[expect(clippy::cast_possible_truncation, reason = "a sine and a cosine")]
+            let (sin, cos) = (sin as f32, cos as f32);
+            record.environment_map = Vec4::new(scene.render.environment_intensity, cos, sin, 0.0);
+        }
 
         let lights = scene
             .lights

@@ -72,6 +72,15 @@ pub struct RenderDesc {
     pub ambient_light: Option<Spanned<Color>>,
     /// Shadow rays pass transparent surfaces, filtered by them.
     pub transparent_shadows: Option<Spanned<bool>>,
+    /// An equirectangular image (.hdr, .exr, or any image) seen by rays
+    /// that leave the scene.
+    pub environment: Option<Spanned<String>>,
+    /// Scale of the environment's radiance.
+    pub environment_intensity: Option<Spanned<f64>>,
+    /// Turn of the environment about +y, degrees.
+    pub environment_rotate: Option<Spanned<f64>>,
+    /// Whether the environment's mean radiance is the ambient light.
+    pub environment_ambient: Option<Spanned<bool>>,
 }
 
 /// `[[light]]`.

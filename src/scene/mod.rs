@@ -52,6 +52,23 @@ pub struct Scene {
     pub instances: Vec<MeshInstance>,
     /// The images the materials' image patterns read, each loaded once.
     pub images: Vec<TextureImage>,
+    /// The environment image, if `render.environment` names one.
+    pub environment: Option<EnvironmentImage>,
+}
+
+/// An equirectangular environment: linear radiance, rows from the top
+/// (latitude 90 degrees) down, columns from longitude -180 degrees (see
+/// `texture::environment_radiance`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvironmentImage {
+    /// The file it was read from.
+    pub file: PathBuf,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Linear RGB radiance per texel, row-major.
+    pub texels: Vec<Vec3>,
 }
 
 /// An image read for an image pattern.
@@ -150,6 +167,10 @@ pub struct RenderSettings {
     pub ambient_light: Vec3,
     /// Whether shadow rays pass transparent surfaces, filtered by them.
     pub transparent_shadows: bool,
+    /// Scale of the environment's radiance.
+    pub environment_intensity: f32,
+    /// Turn of the environment about +y, radians.
+    pub environment_rotate: f64,
 }
 
 /// A light source. `radiance` is colour times intensity.
@@ -274,6 +295,7 @@ impl Scene {
         let mut files = vec![self.path.clone()];
         files.extend(self.meshes.iter().filter_map(|m| m.file.clone()));
         files.extend(self.images.iter().map(|i| i.file.clone()));
+        files.extend(self.environment.iter().map(|e| e.file.clone()));
         files
     }
 

@@ -180,6 +180,13 @@ pub struct SceneRecord {
     /// Index in the BVH node buffer of each kind's BVH root (read only when
     /// the kind has bounded primitives).
     pub kind_bvh: [UVec4; KIND_SLOTS / 4],
+    /// The environment image: its first texel in `texture_data` (one vec4
+    /// of linear RGB each), its width and height (0: none, `background`
+    /// instead); `w` unused.
+    pub environment: UVec4,
+    /// The environment's intensity, and the cosine and sine of its turn
+    /// about +y; `w` unused.
+    pub environment_map: Vec4,
 }
 
 /// Counters of traced rays, kept as 64-bit values split into two u32 words
@@ -288,7 +295,7 @@ const _: () = assert!(std::mem::size_of::<LightRecord>() == 80);
 const _: () = assert!(std::mem::size_of::<PrimitiveRecord>() == 208);
 const _: () = assert!(std::mem::size_of::<MaterialRecord>() == 80);
 const _: () = assert!(std::mem::size_of::<FrameRecord>() == 128);
-const _: () = assert!(std::mem::size_of::<SceneRecord>() == 288);
+const _: () = assert!(std::mem::size_of::<SceneRecord>() == 320);
 const _: () = assert!(std::mem::size_of::<RayCounterRecord>() == 24);
 const _: () = assert!(std::mem::size_of::<BatchHitRecord>() == 48);
 
@@ -380,7 +387,9 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 flags,
                 kind_start,
                 kind_bounded,
-                kind_bvh
+                kind_bvh,
+                environment,
+                environment_map
             }
         ),
         layout_of!("BvhNode", BvhNode { bounds_min, offset, bounds_max, count_axis }),

@@ -25,7 +25,7 @@ use csg::{place_leaf, validate_csg, validate_node_keys, NodeParts};
 pub use meshes::MAX_GENERATED_TRIANGLES;
 use meshes::{validate_mesh, validate_patches};
 use objects::validate_object;
-use settings::{validate_camera, validate_light, validate_material, validate_render};
+use settings::{validate_camera, validate_environment, validate_light, validate_material, validate_render};
 
 /// The largest image side accepted, in pixels.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
@@ -101,7 +101,8 @@ impl Ctx<'_> {
 pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, SceneError> {
     let ctx = Ctx { path, source, images: std::cell::RefCell::new(Vec::new()) };
     let camera = validate_camera(&ctx, &file)?;
-    let render = validate_render(&ctx, &file)?;
+    let mut render = validate_render(&ctx, &file)?;
+    let environment = validate_environment(&ctx, &file, &mut render)?;
     let lights = file.light.iter().map(|l| validate_light(&ctx, l)).collect::<Result<Vec<_>, _>>()?;
 
     // Named materials first, in file order of their names; index 0 is the
@@ -138,6 +139,7 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
         meshes: placed.meshes,
         instances: placed.instances,
         images: ctx.images.take(),
+        environment,
     })
 }
 

@@ -10,7 +10,9 @@ use crate::scene::format::{ColorDesc, LightDesc, MaterialDesc, PatternDesc, Scen
 use std::path::PathBuf;
 
 use crate::scene::transform::{check_placement, op_matrix};
-use crate::scene::{Camera, Fade, Light, Material, Projection, RenderSettings, TextureImage, MAX_TRACE_DEPTH};
+use crate::scene::{
+    Camera, EnvironmentImage, Fade, Light, Material, Projection, RenderSettings, TextureImage, MAX_TRACE_DEPTH,
+};
 use crate::shared::Pattern;
 use crate::texture::{
     DEFAULT_OCTAVES, FILTER_NAMES, MAP_NAMES, MAP_UV, MAX_OCTAVES, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NAMES,
@@ -118,6 +120,8 @@ pub(super) fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSetti
         background: Vec3::ZERO,
         ambient_light: Vec3::ONE,
         transparent_shadows: false,
+        environment_intensity: 1.0,
+        environment_rotate: 0.0,
     };
     let Some(r) = &file.render else {
         return Ok(settings);
@@ -143,6 +147,81 @@ pub(super) fn validate_render(ctx: &Ctx, file: &SceneFile) -> Result<RenderSetti
         settings.ambient_light = ctx.color(c, "render.ambient_light")?;
     }
     Ok(settings)
+}
+
+/// The environment image `render.environment` names (relative to the
+/// scene file), decoded to linear radiance (Radiance HDR and OpenEXR as
+/// stored, 8-bit images decoded from sRGB), with its intensity and turn
+/// set in `render`; with `environment_ambient`, the ambient light becomes
+/// its mean radiance over the sphere of directions.
+pub(super) fn validate_environment(
+    ctx: &Ctx,
+    file: &SceneFile,
+    render: &mut RenderSettings,
+) -> Result<Option<EnvironmentImage>, SceneError> {
+    let Some(r) = &file.render else { return Ok(None) };
+    let Some(name) = &r.environment else {
+        for (key, at) in [
+            ("environment_intensity", r.environment_intensity.as_ref().map(Spanned::span)),
+            ("environment_rotate", r.environment_rotate.as_ref().map(Spanned::span)),
+            ("environment_ambient", r.environment_ambient.as_ref().map(Spanned::span)),
+        ] {
+            if let Some(at) = at {
+                return ctx.err(at, format!("render.{key} needs render.environment"));
+            }
+        }
+        return Ok(None);
+    };
+    render.environment_intensity =
+        ctx.number_f32(&r.environment_intensity, "render.environment_intensity", 1.0, 0.0, f64::INFINITY)?;
+    render.environment_rotate =
+        ctx.number(&r.environment_rotate, "render.environment_rotate", 0.0, -360.0, 360.0)?.to_radians();
+    let path = ctx.path.parent().unwrap_or(std::path::Path::new("")).join(name.get_ref());
+    let decoded = match image::ImageReader::open(&path).and_then(|r| r.with_guessed_format()) {
+        Ok(reader) => reader.decode(),
+        Err(e) => return ctx.err(name.span(), format!("cannot read environment `{}`: {e}", path.display())),
+    };
+    let img = match decoded {
+        Ok(img) => img,
+        Err(e) => return ctx.err(name.span(), format!("cannot decode environment `{}`: {e}", path.display())),
+    };
+    // 8-bit images store sRGB; float formats linear radiance
+    let srgb = matches!(
+        img.color(),
+        image::ColorType::L8 | image::ColorType::La8 | image::ColorType::Rgb8 | image::ColorType::Rgba8
+    );
+    let rgb = img.to_rgb32f();
+    let (width, height) = rgb.dimensions();
+    let decode = |c: f32| {
+        if !srgb {
+            return c;
+        }
+        let c = f64::from(c);
+        let l = if c <= 0.040_45 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) };
+        #[expect(clippy::cast_possible_truncation, reason = "a value in [0, 1]")]
+        let l = l as f32;
+        l
+    };
+    let texels: Vec<Vec3> = rgb.pixels().map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2]))).collect();
+    if let Some(bad) = texels.iter().position(|t| !t.is_finite() || t.min_element() < 0.0) {
+        return ctx
+            .err(name.span(), format!("environment `{}`: texel {bad} is not finite and non-negative", path.display()));
+    }
+    if r.environment_ambient.as_ref().is_some_and(|a| *a.get_ref()) {
+        // The mean over the sphere: each row weighted by the cosine of its latitude
+        let mut sum = glam::DVec3::ZERO;
+        let mut weight = 0.0;
+        for y in 0..height {
+            let latitude = std::f64::consts::PI * (0.5 - (f64::from(y) + 0.5) / f64::from(height));
+            let w = latitude.cos();
+            for x in 0..width {
+                sum += w * texels[(y * width + x) as usize].as_dvec3();
+                weight += w;
+            }
+        }
+        render.ambient_light = (sum / weight).as_vec3() * render.environment_intensity;
+    }
+    Ok(Some(EnvironmentImage { file: path, width, height, texels }))
 }
 
 /// The most shadow-ray strata an area light may have along each edge.

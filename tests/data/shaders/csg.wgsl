@@ -156,6 +156,8 @@ struct Scene {
     kind_start: array<vec4<u32>, KIND_TABLE_VEC4S>,
     kind_bounded: array<vec4<u32>, KIND_TABLE_VEC4S>,
     kind_bvh: array<vec4<u32>, KIND_TABLE_VEC4S>,
+    environment: vec4<u32>,
+    environment_map: vec4<f32>,
 }
 
 // The nearest hit of one ray of a batch (see ray_batch.wgsl).
@@ -3880,6 +3882,38 @@ fn pattern_color(offset: u32, p: vec3<f32>, uv: vec2<f32>) -> vec3<f32> {
     return color;
 }
 
+fn environment_radiance(d: vec3<f32>) -> vec3<f32> {
+    let env = scene.environment;
+    let map = scene.environment_map;
+    let x = map.y * d.x - map.z * d.z;
+    let z = map.z * d.x + map.y * d.z;
+    let u = 0.5 + arctan2(x, -z) / (2.0 * PI);
+    let v = 0.5 + arctan2(d.y, sqrt(x * x + z * z)) / PI;
+    let w = i32(env.y);
+    let h = i32(env.z);
+    let fx = u * f32(env.y) - 0.5;
+    let fy = (1.0 - v) * f32(env.z) - 0.5;
+    let x0 = floor(fx);
+    let y0 = floor(fy);
+    let tx = fx - x0;
+    let ty = fy - y0;
+    let i = i32(x0);
+    let j = i32(y0);
+    let c00 = environment_texel(i, j, w, h);
+    let c10 = environment_texel(i + 1, j, w, h);
+    let c01 = environment_texel(i, j + 1, w, h);
+    let c11 = environment_texel(i + 1, j + 1, w, h);
+    let top = c00 * (1.0 - tx) + c10 * tx;
+    let bottom = c01 * (1.0 - tx) + c11 * tx;
+    return (top * (1.0 - ty) + bottom * ty) * map.x;
+}
+
+fn environment_texel(i: i32, j: i32, w: i32, h: i32) -> vec3<f32> {
+    let col = ((i % w) + w) % w;
+    let row = clamp(j, 0, h - 1);
+    return texture_data[scene.environment.x + u32(row * w + col)].xyz;
+}
+
 // ---- shaders/shade.wgsl ----
 // Phong shading with shadow rays. Twin: src/cpu/shade.rs.
 
@@ -4216,7 +4250,11 @@ fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<
         }
         // Rays leaving the scene see the background
         if hit.prim == NO_PRIMITIVE {
-            color += sh.weight * scene.background.xyz;
+            var sky = scene.background.xyz;
+            if scene.environment.y > 0u {
+                sky = environment_radiance(ray.direction);
+            }
+            color += sh.weight * sky;
             continue;
         }
         let surf = surface_at(hit.prim, ray, hit.t, hit.tag);
