@@ -71,14 +71,14 @@ fn the_environment_can_light_the_ambient_term_with_its_mean() {
         let w = (std::f64::consts::PI * (0.5 - (f64::from(y) + 0.5) / 8.0)).cos();
         for x in 0..16 {
             let t = stored(&dir, x, y);
-            for c in 0..3 {
-                sum[c] += w * f64::from(t[c]);
+            for (s, c) in sum.iter_mut().zip(t) {
+                *s += w * f64::from(c);
             }
             weight += w;
         }
     }
-    for c in 0..3 {
-        let mean = sum[c] / weight;
+    for (c, s) in sum.iter().enumerate() {
+        let mean = s / weight;
         assert!((f64::from(scene.render.ambient_light[c]) - mean).abs() < 1e-5, "channel {c}");
     }
     // Errors name the key
