@@ -4,18 +4,6 @@ mod common;
 
 use glam::{Vec2, Vec3};
 use glint::cpu::camera::camera_sample_ray;
-use glint::image::Image;
-
-/// Renders `source` at `width x height` with `spp` on both paths.
-fn render_both(source: &str, width: u32, height: u32, spp: u32) -> Vec<(&'static str, Image)> {
-    let scene = common::parse(source);
-    let (data, frame) = common::build(&scene, width, height, spp);
-    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
-    if let Some(gpu) = common::gpu() {
-        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
-    }
-    images
-}
 
 /// A unit sphere at the origin, white by ambient light only, on black.
 fn sphere_scene(camera: &str) -> String {
@@ -33,7 +21,7 @@ fn an_orthographic_camera_sees_a_sphere_as_a_circle_of_its_radius() {
     let half_height = 5.0 * 20f64.to_radians().tan();
     let (w, h) = (80u32, 60u32);
     let half_width = half_height * f64::from(w) / f64::from(h);
-    for (path, image) in render_both(&source, w, h, 1) {
+    for (path, image) in common::render_paths(&source, w, h, 1).1 {
         let (mut inside, mut outside) = (0, 0);
         for y in 0..h {
             for x in 0..w {
@@ -96,7 +84,7 @@ fn the_fisheye_maps_angle_to_radius_and_shows_nothing_beyond_its_circle() {
     // In a render those pixels are black, inside a white sky is seen
     let source =
         "[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, -1]\nprojection = \"fisheye\"\n\n[render]\nbackground = 1\n";
-    for (path, image) in render_both(source, 40, 20, 1) {
+    for (path, image) in common::render_paths(source, 40, 20, 1).1 {
         assert_eq!(image.pixels[(10 * 40 + 2) as usize][0], 0.0, "{path}: beyond the circle");
         assert_eq!(image.pixels[(10 * 40 + 20) as usize][0], 1.0, "{path}: inside");
     }
@@ -113,7 +101,7 @@ fn a_thin_lens_focuses_a_point_at_the_focal_distance_to_one_pixel() {
     };
     for (focal, sharp) in [(5.0, true), (2.5, false)] {
         let source = sphere_scene(&camera(focal)).replace("{RADIUS}", "0.01");
-        for (path, image) in render_both(&source, 63, 63, 64) {
+        for (path, image) in common::render_paths(&source, 63, 63, 64).1 {
             let lit: Vec<(u32, u32)> =
                 (0..63 * 63).filter(|&i| image.pixels[i as usize][0] > 0.0).map(|i| (i % 63, i / 63)).collect();
             if sharp {

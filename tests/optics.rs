@@ -68,12 +68,7 @@ material = { ambient = 0, diffuse = 0, specular = 0, reflection = 0, transparenc
 
 #[test]
 fn a_fresnel_slab_with_absorption_matches_its_closed_form_on_both_paths() {
-    let scene = common::parse(SLAB);
-    let (data, frame) = common::build(&scene, 48, 32, 1);
-    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
-    if let Some(gpu) = common::gpu() {
-        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
-    }
+    let (frame, images) = common::render_paths(SLAB, 48, 32, 1);
     let absorption = DVec3::new(0.2, 0.9, 2.0);
     let (mut lo, mut hi) = (f64::MAX, f64::MIN);
     for (path, image) in &images {
@@ -157,12 +152,7 @@ material = {{ color = 1, ambient = 0, diffuse = 1 }}
 /// Renders `source` (a floor at y = 0 under a camera looking down) on both
 /// paths and checks each pixel against `expected` at its floor point.
 fn check_floor(source: &str, expected: &dyn Fn(DVec3) -> f64) -> (usize, usize) {
-    let scene = common::parse(source);
-    let (data, frame) = common::build(&scene, 64, 64, 1);
-    let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
-    if let Some(gpu) = common::gpu() {
-        images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
-    }
+    let (frame, images) = common::render_paths(source, 64, 64, 1);
     let (mut dark, mut lit) = (0, 0);
     for (path, image) in &images {
         for y in 0..frame.height {
@@ -296,12 +286,7 @@ fn shadows_through_glass_are_filtered_by_its_transparency_colour_and_absorption(
             "TRANSPARENT",
             if transparent { "transparent_shadows = true" } else { "transparent_shadows = false" },
         );
-        let scene = common::parse(&source);
-        let (data, frame) = common::build(&scene, 64, 48, 1);
-        let mut images = vec![("CPU", common::render_cpu(&data, &frame))];
-        if let Some(gpu) = common::gpu() {
-            images.push(("GPU", common::render_gpu(gpu, &data, &frame)));
-        }
+        let (frame, images) = common::render_paths(&source, 64, 48, 1);
         // Through both faces: (kt c)^2, and the absorption over the 0.5 inside
         let through = (DVec3::new(1.0, 0.5, 0.25) * 0.5).powf(2.0) * (-DVec3::new(0.0, 0.4, 1.0) * 0.5).exp();
         for (path, image) in &images {
@@ -379,10 +364,8 @@ fn an_area_lights_penumbra_spans_the_width_its_geometry_gives() {
     let board = "[[object]]\ntype = \"box\"\nmin = [-50, 1.99, -50]\nmax = [0, 2, 50]\nmaterial = { color = 0, ambient = 0, diffuse = 0 }";
     let open = PENUMBRA.replace("OCCLUDER", "");
     let shaded = PENUMBRA.replace("OCCLUDER", board);
-    for (path, (lit, dim)) in
-        ["CPU", "GPU"].into_iter().zip(render_both(&open, 96, 64).into_iter().zip(render_both(&shaded, 96, 64)))
-    {
-        let frame = common::build(&common::parse(&open), 96, 64, 1).1;
+    let (frame, lit_images) = common::render_paths(&open, 96, 64, 1);
+    for ((path, lit), (_, dim)) in lit_images.into_iter().zip(common::render_paths(&shaded, 96, 64, 1).1) {
         let (mut dark, mut full, mut partial) = (0, 0, 0);
         for y in 0..frame.height {
             for x in 0..frame.width {
@@ -416,16 +399,4 @@ fn an_area_lights_penumbra_spans_the_width_its_geometry_gives() {
         }
         assert!(dark > 100 && full > 100 && partial > 100, "{path}: {dark} dark, {partial} partial, {full} lit");
     }
-}
-
-/// Renders `source` at `width x height`, 1 spp, on the CPU and (when there
-/// is one) the GPU, in that order.
-fn render_both(source: &str, width: u32, height: u32) -> Vec<glint::image::Image> {
-    let scene = common::parse(source);
-    let (data, frame) = common::build(&scene, width, height, 1);
-    let mut images = vec![common::render_cpu(&data, &frame)];
-    if let Some(gpu) = common::gpu() {
-        images.push(common::render_gpu(gpu, &data, &frame));
-    }
-    images
 }

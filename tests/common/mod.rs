@@ -160,3 +160,16 @@ pub fn distinct_colours(image: &Image) -> usize {
     }
     set.len()
 }
+
+/// Renders the scene `source` at `width x height` with `spp` on the CPU
+/// and, when there is one, the GPU: the frame and the images, named by
+/// their path.
+pub fn render_paths(source: &str, width: u32, height: u32, spp: u32) -> (FrameRecord, Vec<(&'static str, Image)>) {
+    let scene = parse(source);
+    let (data, frame) = build(&scene, width, height, spp);
+    let mut images = vec![("CPU", render_cpu(&data, &frame))];
+    if let Some(gpu) = gpu() {
+        images.push(("GPU", render_gpu(gpu, &data, &frame)));
+    }
+    (frame, images)
+}
