@@ -41,14 +41,14 @@ fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
     let n_object = s.n;
     // Take the point to world space, with the magnitude of its terms
     let w = primitives[prim].world_from_object;
-    let p = (w * vec4<f32>(p_object, 1.0)).xyz;
+    let p = transform_point(w, p_object);
     let p_mag = abs(w[0].xyz) * abs(p_object.x)
         + abs(w[1].xyz) * abs(p_object.y)
         + abs(w[2].xyz) * abs(p_object.z)
         + abs(w[3].xyz);
     // Take the normal to world space by the inverse transpose
-    var n = normalize(primitives[prim].normal_from_object * n_object);
-    var ns = normalize(primitives[prim].normal_from_object * shading_normal(prim, p_object, tag_part(tag), n_object));
+    var n = normalize(transform_normal(primitives[prim].normal_from_object, n_object));
+    var ns = normalize(transform_normal(primitives[prim].normal_from_object, shading_normal(prim, p_object, tag_part(tag), n_object)));
     // A surface cut by a CSG difference is seen from inside its solid
     if (tag & HIT_FLIP) != 0u {
         n = -n;

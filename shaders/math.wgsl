@@ -42,6 +42,22 @@ fn quadratic_roots(a: f32, half_b: f32, c: f32, disc: f32) -> QuadraticRoots {
     return QuadraticRoots(true, r1, r0);
 }
 
+// A matrix times a point or a direction as the sum of its columns scaled
+// by the coordinates, left to right, as separate products and sums (the
+// CPU's order): a driver may fuse the products of `m * v` into
+// multiply-adds, which rounds differently.
+fn transform_point(m: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
+    return m[0].xyz * p.x + m[1].xyz * p.y + m[2].xyz * p.z + m[3].xyz;
+}
+
+fn transform_vector(m: mat4x4<f32>, v: vec3<f32>) -> vec3<f32> {
+    return m[0].xyz * v.x + m[1].xyz * v.y + m[2].xyz * v.z;
+}
+
+fn transform_normal(m: mat3x3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return m[0] * n.x + m[1] * n.y + m[2] * n.z;
+}
+
 fn max_component(v: vec3<f32>) -> f32 {
     return max(max(v.x, v.y), v.z);
 }

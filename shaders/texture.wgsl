@@ -175,7 +175,7 @@ fn pattern_leaf(offset: u32, p: vec3<f32>, uv: vec2<f32>) -> PatternLeaf {
     let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
     let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
     let point = select(p, vec3<f32>(uv, 0.0), (word.w & 15u) == MAP_UV);
-    let q = (m * vec4<f32>(point, 1.0)).xyz;
+    let q = transform_point(m, point);
     let a = texture_data[offset + 4u];
     if has_pattern(PATTERN_IMAGE) && word.x == PATTERN_IMAGE {
         let image_at = image_uv(word.w & 15u, q);

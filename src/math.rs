@@ -4,7 +4,7 @@
 //! same name with the same operations in the same order, so that the CPU
 //! reference path and the GPU path round alike.
 
-use glam::{Vec2, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 
 /// The "infinite" ray extent. WGSL may assume finite math, so no shader
 /// relies on `inf`; this large finite value stands in for it on both paths.
@@ -72,6 +72,25 @@ pub fn quadratic_roots(a: f32, half_b: f32, c: f32, disc: f32) -> Option<(f32, f
     } else {
         Some((r1, r0))
     }
+}
+
+/// `m` times the point `p` as the sum of its columns scaled by the
+/// coordinates, left to right, as separate products and sums: the order
+/// glam's `m * p` takes, written out so the WGSL twin is too (a driver may
+/// fuse a matrix product's terms into multiply-adds, which round
+/// differently).
+pub fn transform_point(m: &Mat4, p: Vec3) -> Vec3 {
+    m.x_axis.truncate() * p.x + m.y_axis.truncate() * p.y + m.z_axis.truncate() * p.z + m.w_axis.truncate()
+}
+
+/// `m` times the direction `v` (see [`transform_point`]).
+pub fn transform_vector(m: &Mat4, v: Vec3) -> Vec3 {
+    m.x_axis.truncate() * v.x + m.y_axis.truncate() * v.y + m.z_axis.truncate() * v.z
+}
+
+/// The 3 x 3 matrix `m` times `n` (see [`transform_point`]).
+pub fn transform_normal(m: &Mat3, n: Vec3) -> Vec3 {
+    m.x_axis * n.x + m.y_axis * n.y + m.z_axis * n.z
 }
 
 /// The largest component of `v`.

@@ -25,7 +25,7 @@
 
 use glam::{DMat4, Mat4, Vec2, Vec3, Vec4};
 
-use crate::math::{arctan2, longitude, spherical_uv};
+use crate::math::{arctan2, longitude, spherical_uv, transform_point};
 use crate::shared::{Pattern, SceneRecord};
 
 /// `checker`: parity of the cell `floor(x) + floor(y) + floor(z)`.
@@ -348,7 +348,7 @@ pub fn pattern_leaf(data: &[Vec4], texels: &[u32], offset: u32, p: Vec3, uv: Vec
     let m = Mat4::from_cols(r[0], r[1], r[2], r[3]);
     let options = r[6].w.to_bits();
     let point = if options & 15 == MAP_UV { uv.extend(0.0) } else { p };
-    let q = (m * point.extend(1.0)).truncate();
+    let q = transform_point(&m, point);
     let kind = r[6].x.to_bits();
     if kind == PATTERN_IMAGE {
         let (u, v) = image_uv(options & 15, q);

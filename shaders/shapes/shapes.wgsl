@@ -151,8 +151,8 @@ struct ObjectRay {
 
 fn object_ray(prim: u32, ray: Ray) -> ObjectRay {
     let m = primitives[prim].object_from_world;
-    let o = (m * vec4<f32>(ray.origin, 1.0)).xyz;
-    let d = (m * vec4<f32>(ray.direction, 0.0)).xyz;
+    let o = transform_point(m, ray.origin);
+    let d = transform_vector(m, ray.direction);
     return ObjectRay(o, d);
 }
 

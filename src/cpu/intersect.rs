@@ -13,7 +13,7 @@ use glam::{Mat3, Vec2, Vec3};
 
 use crate::bvh::traverse::{ray_box_query, traverse};
 use crate::csg::intersect_csg;
-use crate::math::{Ray, T_FAR};
+use crate::math::{transform_normal, transform_point, Ray, T_FAR};
 use crate::scene::build::SceneData;
 use crate::shapes::mesh::{mesh_shading_normal, mesh_surface, mesh_triangle_hit, mesh_uv};
 use crate::shapes::{
@@ -152,7 +152,7 @@ pub fn surface_at(data: &SceneData, prim: &PrimitiveRecord, ray: &Ray, t: f32, t
     let (p_object, n_object) = (s.p, s.n);
     // Take the point to world space, with the magnitude of its terms
     let w = prim.world_from_object;
-    let p = (w * p_object.extend(1.0)).truncate();
+    let p = transform_point(&w, p_object);
     let p_mag = w.x_axis.truncate().abs() * p_object.x.abs()
         + w.y_axis.truncate().abs() * p_object.y.abs()
         + w.z_axis.truncate().abs() * p_object.z.abs()
@@ -160,13 +160,13 @@ pub fn surface_at(data: &SceneData, prim: &PrimitiveRecord, ray: &Ray, t: f32, t
     // Take the normal to world space by the inverse transpose
     let nm = prim.normal_from_object;
     let normal_from_object = Mat3::from_cols(nm[0].truncate(), nm[1].truncate(), nm[2].truncate());
-    let mut n = (normal_from_object * n_object).normalize();
+    let mut n = transform_normal(&normal_from_object, n_object).normalize();
     let n_shading = if prim.kind == SHAPE_MESH {
         mesh_shading_normal(vertices, triangles, p_object, tag_part(tag), prim.data_offset, prim.flags, n_object)
     } else {
         shading_normal(prim, &data.shape_data, p_object, n_object)
     };
-    let mut ns = (normal_from_object * n_shading).normalize();
+    let mut ns = transform_normal(&normal_from_object, n_shading).normalize();
     // A surface cut by a CSG difference is seen from inside its solid
     if tag & HIT_FLIP != 0 {
         n = -n;

@@ -43,7 +43,7 @@ pub mod triangle;
 
 use glam::{Vec2, Vec3, Vec4};
 
-use crate::math::{Aabb, Ray, T_FAR};
+use crate::math::{transform_point, transform_vector, Aabb, Ray, T_FAR};
 use crate::shared::{PrimitiveRecord, KIND_SLOTS};
 pub use args::ShapeArgs;
 pub use registry::{axis_placement, revolution_bounds, shape_named, unit_cube, Registered, ShapeDef};
@@ -394,10 +394,8 @@ pub fn data_of<'a>(prim: &PrimitiveRecord, data: &'a [Vec4]) -> &'a [Vec4] {
 /// Moves a world-space ray into the primitive's object space: the origin as
 /// a point, the direction as a vector, not renormalised.
 pub fn object_ray(prim: &PrimitiveRecord, ray: &Ray) -> (Vec3, Vec3) {
-    let m = prim.object_from_world;
-    let o = (m * ray.origin.extend(1.0)).truncate();
-    let d = (m * ray.direction.extend(0.0)).truncate();
-    (o, d)
+    let m = &prim.object_from_world;
+    (transform_point(m, ray.origin), transform_vector(m, ray.direction))
 }
 
 /// Every crossing of the world-space `ray` with one primitive, `t > 0`, in

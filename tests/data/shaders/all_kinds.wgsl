@@ -241,6 +241,22 @@ fn quadratic_roots(a: f32, half_b: f32, c: f32, disc: f32) -> QuadraticRoots {
     return QuadraticRoots(true, r1, r0);
 }
 
+// A matrix times a point or a direction as the sum of its columns scaled
+// by the coordinates, left to right, as separate products and sums (the
+// CPU's order): a driver may fuse the products of `m * v` into
+// multiply-adds, which rounds differently.
+fn transform_point(m: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
+    return m[0].xyz * p.x + m[1].xyz * p.y + m[2].xyz * p.z + m[3].xyz;
+}
+
+fn transform_vector(m: mat4x4<f32>, v: vec3<f32>) -> vec3<f32> {
+    return m[0].xyz * v.x + m[1].xyz * v.y + m[2].xyz * v.z;
+}
+
+fn transform_normal(m: mat3x3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return m[0] * n.x + m[1] * n.y + m[2] * n.z;
+}
+
 fn max_component(v: vec3<f32>) -> f32 {
     return max(max(v.x, v.y), v.z);
 }
@@ -605,8 +621,8 @@ struct ObjectRay {
 
 fn object_ray(prim: u32, ray: Ray) -> ObjectRay {
     let m = primitives[prim].object_from_world;
-    let o = (m * vec4<f32>(ray.origin, 1.0)).xyz;
-    let d = (m * vec4<f32>(ray.direction, 0.0)).xyz;
+    let o = transform_point(m, ray.origin);
+    let d = transform_vector(m, ray.direction);
     return ObjectRay(o, d);
 }
 
@@ -3487,14 +3503,14 @@ fn surface_at(prim: u32, ray: Ray, t: f32, tag: u32) -> Surface {
     let n_object = s.n;
     // Take the point to world space, with the magnitude of its terms
     let w = primitives[prim].world_from_object;
-    let p = (w * vec4<f32>(p_object, 1.0)).xyz;
+    let p = transform_point(w, p_object);
     let p_mag = abs(w[0].xyz) * abs(p_object.x)
         + abs(w[1].xyz) * abs(p_object.y)
         + abs(w[2].xyz) * abs(p_object.z)
         + abs(w[3].xyz);
     // Take the normal to world space by the inverse transpose
-    var n = normalize(primitives[prim].normal_from_object * n_object);
-    var ns = normalize(primitives[prim].normal_from_object * shading_normal(prim, p_object, tag_part(tag), n_object));
+    var n = normalize(transform_normal(primitives[prim].normal_from_object, n_object));
+    var ns = normalize(transform_normal(primitives[prim].normal_from_object, shading_normal(prim, p_object, tag_part(tag), n_object)));
     // A surface cut by a CSG difference is seen from inside its solid
     if (tag & HIT_FLIP) != 0u {
         n = -n;
@@ -3836,7 +3852,7 @@ fn pattern_leaf(offset: u32, p: vec3<f32>, uv: vec2<f32>) -> PatternLeaf {
     let m = mat4x4<f32>(texture_data[offset], texture_data[offset + 1u], texture_data[offset + 2u], texture_data[offset + 3u]);
     let word = bitcast<vec4<u32>>(texture_data[offset + 6u]);
     let point = select(p, vec3<f32>(uv, 0.0), (word.w & 15u) == MAP_UV);
-    let q = (m * vec4<f32>(point, 1.0)).xyz;
+    let q = transform_point(m, point);
     let a = texture_data[offset + 4u];
     if has_pattern(PATTERN_IMAGE) && word.x == PATTERN_IMAGE {
         let image_at = image_uv(word.w & 15u, q);
