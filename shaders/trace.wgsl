@@ -33,7 +33,7 @@ fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<
         var t_max = T_FAR;
         var shadow = false;
         if shading {
-            var next = NextLight(false, 0u, 0u, vec3<f32>(0.0), 0.0);
+            var next = NextLight(false, 0u, 0u, vec3<f32>(0.0), 0.0, 0.0);
             if !sh.through {
                 next = next_light(sh);
             }
@@ -47,6 +47,7 @@ fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<
             } else if next.found {
                 sh.light = next.light;
                 sh.light_sample = next.sample;
+                sh.light_share = next.share;
                 sh.l = next.l;
                 sh.shadow_filter = vec3<f32>(1.0);
                 ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
@@ -176,6 +177,7 @@ fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<
             sh.depth,
             0u,
             0u,
+            0.0,
             pcg_hash(seed ^ pcg_hash(events)),
             vec3<f32>(0.0),
             vec3<f32>(0.0),

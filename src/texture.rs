@@ -99,14 +99,17 @@ pub const FILTER_NAMES: [&str; 2] = ["bilinear", "nearest"];
 /// stored at the start of `texture_data` when a scene has images, as 64
 /// vec4s: both paths decode texels through the same table.
 pub fn srgb_table() -> [Vec4; 64] {
-    let decode = |c: usize| {
-        let x = c as f64 / 255.0;
-        let linear = if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
-        #[expect(clippy::cast_possible_truncation, reason = "the table is f32, as the texels are read")]
-        let linear = linear as f32;
-        linear
-    };
+    let decode = |c: usize| srgb_decode(u8::try_from(c).unwrap_or(u8::MAX));
     std::array::from_fn(|i| Vec4::new(decode(4 * i), decode(4 * i + 1), decode(4 * i + 2), decode(4 * i + 3)))
+}
+
+/// The linear value of the sRGB-encoded byte `c` (IEC 61966-2-1, in f64).
+pub fn srgb_decode(c: u8) -> f32 {
+    let x = f64::from(c) / 255.0;
+    let linear = if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
+    #[expect(clippy::cast_possible_truncation, reason = "textures are read in f32")]
+    let linear = linear as f32;
+    linear
 }
 
 /// `MaterialRecord::pattern` of a material without a pattern.

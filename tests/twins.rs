@@ -156,6 +156,7 @@ const FIXED_TWINS: &[Twins] = &[
         state: &[("data", "the texture_data binding"), ("texels", "the texels binding"), ("scene", "the scene uniform")],
         one_sided: &[
             ("srgb_table", Side::Rust, "the decode table the host writes into texture_data"),
+            ("srgb_decode", Side::Rust, "an entry of that table, and the host's decode of 8-bit environments"),
             ("has_pattern", Side::Wgsl, "folds away the branches of pattern kinds a scene does not use"),
             ("encode", Side::Rust, "writes a pattern's record on the host"),
             ("uses_uv", Side::Rust, "reads a pattern's options on the host; WGSL reads the record's bit with pattern_reads_uv"),

@@ -138,6 +138,9 @@ pub struct Shading {
     pub light: u32,
     /// Which of that light's shadow rays (an area light has several).
     pub light_sample: u32,
+    /// The share of that light's radiance its shadow ray carries (from
+    /// `next_light`).
+    pub light_share: f32,
     /// The hash of this shading event, which jitters area lights' samples.
     pub seed: u32,
     /// Unit direction to that light (from `next_light`).
@@ -161,8 +164,10 @@ pub struct Shading {
 /// The next shadow ray from sample `sh.light_sample` of light `sh.light`
 /// on (each light's samples in turn) whose direction the shading normal
 /// faces and whose light reaches the point (not a spot light aimed
-/// elsewhere): the light, the sample, the unit direction and the distance.
-pub fn next_light(data: &SceneData, sh: &Shading) -> Option<(u32, u32, Vec3, f32)> {
+/// elsewhere): the light, the sample, the unit direction, the distance and
+/// the share of the light's radiance the ray carries (its attenuation over
+/// its sample count).
+pub fn next_light(data: &SceneData, sh: &Shading) -> Option<(u32, u32, Vec3, f32, f32)> {
     let (mut i, mut k) = (sh.light, sh.light_sample);
     while i < data.scene.num_lights {
         let light = &data.lights[i as usize];
@@ -172,8 +177,11 @@ pub fn next_light(data: &SceneData, sh: &Shading) -> Option<(u32, u32, Vec3, f32
             continue;
         }
         let (l, dist) = light_direction(light, sh.p, k, sh.seed);
-        if sh.ns.dot(l) > 0.0 && light_attenuation(light, sh.p) > 0.0 {
-            return Some((i, k, l, dist));
+        if sh.ns.dot(l) > 0.0 {
+            let attenuation = light_attenuation(light, sh.p);
+            if attenuation > 0.0 {
+                return Some((i, k, l, dist, attenuation / light_samples(light) as f32));
+            }
         }
         k += 1;
     }
@@ -188,8 +196,7 @@ pub fn shade_light(data: &SceneData, sh: &mut Shading) {
     let l = sh.l;
     let ns = sh.ns;
     let n_dot_l = ns.dot(l);
-    let share = light_attenuation(light, sh.p) / light_samples(light) as f32;
-    let radiance = light.radiance.truncate() * share * sh.shadow_filter;
+    let radiance = light.radiance.truncate() * sh.light_share * sh.shadow_filter;
     sh.diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = r.dot(-sh.direction);

@@ -58,9 +58,10 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, seed: u32,
                 t_max = sh.shadow_t;
                 shadow = true;
                 counts.shadow += 1;
-            } else if let Some((light, k, l, dist)) = next_light(data, &sh) {
+            } else if let Some((light, k, l, dist, share)) = next_light(data, &sh) {
                 sh.light = light;
                 sh.light_sample = k;
+                sh.light_share = share;
                 sh.l = l;
                 sh.shadow_filter = Vec3::ONE;
                 ray = Ray::new(offset_ray_origin(sh.p, sh.p_mag, sh.n, l), l);
@@ -193,6 +194,7 @@ pub fn trace_ray(data: &SceneData, frame: &FrameRecord, primary: Ray, seed: u32,
             depth: sh.depth,
             light: 0,
             light_sample: 0,
+            light_share: 0.0,
             seed: pcg_hash(seed ^ pcg_hash(events)),
             l: Vec3::ZERO,
             diffuse_sum: Vec3::ZERO,

@@ -15,8 +15,8 @@ use crate::scene::{
 };
 use crate::shared::Pattern;
 use crate::texture::{
-    DEFAULT_OCTAVES, FILTER_NAMES, MAP_NAMES, MAP_UV, MAX_OCTAVES, PATTERN_IMAGE, PATTERN_MARBLE, PATTERN_NAMES,
-    PATTERN_NOISE, PATTERN_WOOD, WRAP_NAMES,
+    srgb_decode, DEFAULT_OCTAVES, FILTER_NAMES, MAP_NAMES, MAP_UV, MAX_OCTAVES, PATTERN_IMAGE, PATTERN_MARBLE,
+    PATTERN_NAMES, PATTERN_NOISE, PATTERN_WOOD, WRAP_NAMES,
 };
 
 pub(super) fn validate_camera(ctx: &Ctx, file: &SceneFile) -> Result<Camera, SceneError> {
@@ -190,19 +190,12 @@ pub(super) fn validate_environment(
         img.color(),
         image::ColorType::L8 | image::ColorType::La8 | image::ColorType::Rgb8 | image::ColorType::Rgba8
     );
-    let rgb = img.to_rgb32f();
-    let (width, height) = rgb.dimensions();
-    let decode = |c: f32| {
-        if !srgb {
-            return c;
-        }
-        let c = f64::from(c);
-        let l = if c <= 0.040_45 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) };
-        #[expect(clippy::cast_possible_truncation, reason = "a value in [0, 1]")]
-        let l = l as f32;
-        l
+    let (width, height) = (img.width(), img.height());
+    let texels: Vec<Vec3> = if srgb {
+        img.to_rgb8().pixels().map(|p| Vec3::new(srgb_decode(p[0]), srgb_decode(p[1]), srgb_decode(p[2]))).collect()
+    } else {
+        img.to_rgb32f().pixels().map(|p| Vec3::from(p.0)).collect()
     };
-    let texels: Vec<Vec3> = rgb.pixels().map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2]))).collect();
     if let Some(bad) = texels.iter().position(|t| !t.is_finite() || t.min_element() < 0.0) {
         return ctx
             .err(name.span(), format!("environment `{}`: texel {bad} is not finite and non-negative", path.display()));

@@ -4038,6 +4038,7 @@ struct Shading {
     depth: u32,
     light: u32,
     light_sample: u32,
+    light_share: f32,
     seed: u32,
     l: vec3<f32>,
     diffuse_sum: vec3<f32>,
@@ -4056,6 +4057,7 @@ struct NextLight {
     sample: u32,
     l: vec3<f32>,
     dist: f32,
+    share: f32,
 }
 
 fn next_light(sh: Shading) -> NextLight {
@@ -4068,12 +4070,15 @@ fn next_light(sh: Shading) -> NextLight {
             continue;
         }
         let ls = light_direction(i, sh.p, k, sh.seed);
-        if dot(sh.ns, ls.l) > 0.0 && light_attenuation(i, sh.p) > 0.0 {
-            return NextLight(true, i, k, ls.l, ls.dist);
+        if dot(sh.ns, ls.l) > 0.0 {
+            let attenuation = light_attenuation(i, sh.p);
+            if attenuation > 0.0 {
+                return NextLight(true, i, k, ls.l, ls.dist, attenuation / f32(light_samples(i)));
+            }
         }
         k += 1u;
     }
-    return NextLight(false, scene.num_lights, 0u, vec3<f32>(0.0), 0.0);
+    return NextLight(false, scene.num_lights, 0u, vec3<f32>(0.0), 0.0, 0.0);
 }
 
 // Adds the diffuse and specular terms of light sh.light, in direction sh.l,
@@ -4083,8 +4088,7 @@ fn shade_light(sh: ptr<function, Shading>) {
     let l = (*sh).l;
     let ns = (*sh).ns;
     let n_dot_l = dot(ns, l);
-    let share = light_attenuation((*sh).light, (*sh).p) / f32(light_samples((*sh).light));
-    let radiance = lights[(*sh).light].radiance.xyz * share * (*sh).shadow_filter;
+    let radiance = lights[(*sh).light].radiance.xyz * (*sh).light_share * (*sh).shadow_filter;
     (*sh).diffuse_sum += radiance * n_dot_l;
     let r = 2.0 * n_dot_l * ns - l;
     let r_dot_v = dot(r, -(*sh).direction);
@@ -4159,7 +4163,7 @@ fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<
         var t_max = T_FAR;
         var shadow = false;
         if shading {
-            var next = NextLight(false, 0u, 0u, vec3<f32>(0.0), 0.0);
+            var next = NextLight(false, 0u, 0u, vec3<f32>(0.0), 0.0, 0.0);
             if !sh.through {
                 next = next_light(sh);
             }
@@ -4173,6 +4177,7 @@ fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<
             } else if next.found {
                 sh.light = next.light;
                 sh.light_sample = next.sample;
+                sh.light_share = next.share;
                 sh.l = next.l;
                 sh.shadow_filter = vec3<f32>(1.0);
                 ray = Ray(offset_ray_origin(sh.p, sh.p_mag, sh.n, next.l), next.l);
@@ -4302,6 +4307,7 @@ fn trace_ray(primary: Ray, seed: u32, counts: ptr<function, RayCounts>) -> vec3<
             sh.depth,
             0u,
             0u,
+            0.0,
             pcg_hash(seed ^ pcg_hash(events)),
             vec3<f32>(0.0),
             vec3<f32>(0.0),
