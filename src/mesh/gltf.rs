@@ -252,6 +252,7 @@ impl Importer<'_> {
                         name: "default".to_string(),
                         material: Material::default(),
                         texture: None,
+                        vertex_colors: false,
                     });
                     let default = index_u32(self.mesh.materials.len() - 1, "materials")?;
                     self.default_material = Some(default);
@@ -378,7 +379,7 @@ fn convert_material(path: &Path, m: &::gltf::Material, root: &::gltf::json::Root
             None
         }
     });
-    MeshMaterial { name: m.name().unwrap_or("").to_string(), material, texture }
+    MeshMaterial { name: m.name().unwrap_or("").to_string(), material, texture, vertex_colors: false }
 }
 
 /// A material's base-colour texture: its image (a URI to read, or the bytes

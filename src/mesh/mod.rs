@@ -83,6 +83,7 @@ pub mod gltf;
 pub mod obj;
 pub mod patch;
 pub mod ply;
+pub mod polygon;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -102,6 +103,10 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// Empty, or one texture coordinate per position.
     pub uvs: Vec<Vec2>,
+    /// Empty, or one linear RGB colour per position (OBJ's `v x y z r g b`,
+    /// PLY's `red green blue`, glTF's `COLOR_0`), shown by the materials
+    /// whose [`MeshMaterial::vertex_colors`] is set.
+    pub colors: Vec<Vec3>,
     /// Indices into `positions`; counter-clockwise is the front, as in the file.
     pub triangles: Vec<[u32; 3]>,
     /// Empty, or one index into `materials` per triangle.
@@ -122,6 +127,12 @@ pub struct MeshMaterial {
     /// The base-colour texture, if any: `map_Kd`, or glTF's
     /// `baseColorTexture`.
     pub texture: Option<MeshTexture>,
+    /// Whether the surface's colour is the mesh's vertex colour (blended
+    /// across each triangle) times `material.color`: glTF's `COLOR_0`
+    /// always is; OBJ and PLY vertex colours are where no material gives a
+    /// colour. Ignored when the mesh has no [`Mesh::colors`] or the
+    /// material has a texture.
+    pub vertex_colors: bool,
 }
 
 /// How texture coordinates beyond `[0, 1]` read a mesh texture.
@@ -281,8 +292,8 @@ impl Mesh {
     /// repair through `warn` as one line:
     /// - every position is finite, every index in range and every
     ///   triangle's material index names a material (errors);
-    /// - normals and uvs are dropped (with a warning) unless there is one
-    ///   finite, usable value per position; normals are renormalised;
+    /// - normals, uvs and colours are dropped (with a warning) unless there
+    ///   is one finite, usable value per position; normals are renormalised;
     /// - degenerate triangles are dropped and counted;
     /// - a mesh left without triangles is an error.
     pub fn validate_with(&mut self, warn: &mut dyn FnMut(String)) -> Result<(), String> {
@@ -343,6 +354,17 @@ impl Mesh {
             if let Some(problem) = problem {
                 warn(format!("{problem}: dropping all texture coordinates"));
                 self.uvs.clear();
+            }
+        }
+        if !self.colors.is_empty() {
+            let problem = if self.colors.len() != vertex_count {
+                Some(format!("{} vertex colours for {vertex_count} vertices", self.colors.len()))
+            } else {
+                self.colors.iter().position(|c| !c.is_finite()).map(|i| format!("vertex colour {i} is not finite"))
+            };
+            if let Some(problem) = problem {
+                warn(format!("{problem}: dropping all vertex colours"));
+                self.colors.clear();
             }
         }
 

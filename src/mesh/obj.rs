@@ -109,6 +109,7 @@ fn assemble(models: Vec<tobj::Model>, mut materials: Vec<MeshMaterial>) -> Resul
                         name: "default".to_string(),
                         material: Material::default(),
                         texture: None,
+                        vertex_colors: false,
                     });
                     let default = index_u32(materials.len() - 1, "materials")?;
                     default_material = Some(default);
@@ -150,7 +151,7 @@ fn convert_material(m: &tobj::Material) -> MeshMaterial {
         material.reflection = ks.unwrap_or(0.0);
     }
     let texture = m.diffuse_texture.as_deref().map(MeshTexture::file);
-    MeshMaterial { name: m.name.clone(), material, texture }
+    MeshMaterial { name: m.name.clone(), material, texture, vertex_colors: false }
 }
 
 /// Reads an MTL file's text, widening one-value colour lines to three

@@ -1,0 +1,222 @@
+//! Polygons to triangles, for the importers whose faces may have more than
+//! three corners (OBJ, PLY).
+//!
+//! A fan from the first corner is right only for convex polygons: on a
+//! concave one (an L, a star, a letter outline) some fan triangles fold
+//! over the outside. [`Triangulator`] clips ears instead, on the polygon's
+//! best-fit plane: the plane whose normal is Newell's (the sum of the
+//! edges' cross terms, exact for a planar polygon and the least-squares
+//! choice for a non-planar one), so a slightly bent quad from a modeller
+//! still triangulates as its outline looks from that normal. The triangles
+//! keep the polygon's winding: their normals point the way Newell's does.
+//!
+//! Triangles and convex quads (nearly every face of a real file) take a
+//! short path; a polygon whose outline crosses itself, for which no ear
+//! exists, has its remainder fanned (as other importers do).
+
+use glam::{DVec2, DVec3, Vec3};
+
+/// Triangulates polygons, keeping its scratch space between calls so that
+/// a file of a million quads allocates nothing per face.
+#[derive(Debug, Default)]
+pub struct Triangulator {
+    /// The corners still to clip, as indices into the polygon.
+    remaining: Vec<usize>,
+    /// The corners projected onto the best-fit plane.
+    projected: Vec<DVec2>,
+}
+
+impl Triangulator {
+    /// A triangulator with empty scratch space.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Appends to `out` the `polygon.len() - 2` triangles of the polygon
+    /// whose corners are `polygon` (indices into `positions`, in order);
+    /// nothing for fewer than three corners. Indices must be in range.
+    pub fn triangulate(&mut self, positions: &[Vec3], polygon: &[u32], out: &mut Vec<[u32; 3]>) {
+        let n = polygon.len();
+        if n < 3 {
+            return;
+        }
+        if n == 3 {
+            out.push([polygon[0], polygon[1], polygon[2]]);
+            return;
+        }
+        let p = |i: usize| positions[polygon[i] as usize].as_dvec3();
+
+        // Newell's normal, around the centroid for precision far from the origin
+        let centre = (0..n).map(p).sum::<DVec3>() / n as f64;
+        let mut normal = DVec3::ZERO;
+        for i in 0..n {
+            let (a, b) = (p(i) - centre, p((i + 1) % n) - centre);
+            normal += a.cross(b);
+        }
+        if !(normal.length_squared() > 0.0) || !normal.is_finite() {
+            // Collinear or broken corners: any triangles are degenerate and
+            // dropped by validation; a fan keeps the count right
+            fan(polygon, out);
+            return;
+        }
+        let normal = normal.normalize();
+        let u = normal.any_orthonormal_vector();
+        let v = normal.cross(u);
+        self.projected.clear();
+        self.projected.extend((0..n).map(|i| {
+            let q = p(i) - centre;
+            DVec2::new(q.dot(u), q.dot(v))
+        }));
+        let pr = &self.projected;
+        // In the plane (u, v) with u x v = normal, the outline runs counter-clockwise
+        let turn = |a: usize, b: usize, c: usize| (pr[b] - pr[a]).perp_dot(pr[c] - pr[b]);
+
+        // A convex quad: split along the shorter diagonal's valid side
+        if n == 4 {
+            let convex = (0..4).all(|i| turn(i, (i + 1) % 4, (i + 2) % 4) > 0.0);
+            if convex {
+                // Either diagonal works; the shorter one gives better triangles
+                let d02 = (pr[2] - pr[0]).length_squared();
+                let d13 = (pr[3] - pr[1]).length_squared();
+                if d02 <= d13 {
+                    out.extend([[polygon[0], polygon[1], polygon[2]], [polygon[0], polygon[2], polygon[3]]]);
+                } else {
+                    out.extend([[polygon[1], polygon[2], polygon[3]], [polygon[1], polygon[3], polygon[0]]]);
+                }
+                return;
+            }
+        }
+
+        // Clip ears: a convex corner whose triangle holds no other corner
+        self.remaining.clear();
+        self.remaining.extend(0..n);
+        let remaining = &mut self.remaining;
+        let mut at = 0;
+        let mut since_clip = 0;
+        while remaining.len() > 3 {
+            let m = remaining.len();
+            let (a, b, c) = (remaining[(at + m - 1) % m], remaining[at % m], remaining[(at + 1) % m]);
+            let is_ear = turn(a, b, c) > 0.0
+                && remaining.iter().all(|&k| k == a || k == b || k == c || !inside(pr[k], pr[a], pr[b], pr[c]));
+            if is_ear {
+                out.push([polygon[a], polygon[b], polygon[c]]);
+                remaining.remove(at % m);
+                since_clip = 0;
+                at %= m - 1;
+            } else {
+                since_clip += 1;
+                at = (at + 1) % m;
+                if since_clip >= m {
+                    // No ear left (the outline crosses itself): fan the rest
+                    let rest: Vec<u32> = remaining.iter().map(|&k| polygon[k]).collect();
+                    fan(&rest, out);
+                    return;
+                }
+            }
+        }
+        out.push([polygon[remaining[0]], polygon[remaining[1]], polygon[remaining[2]]]);
+    }
+}
+
+/// A fan from the first corner.
+fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
+    for i in 2..polygon.len() {
+        out.push([polygon[0], polygon[i - 1], polygon[i]]);
+    }
+}
+
+/// Whether `p` lies in the counter-clockwise triangle `a b c` or on its
+/// boundary (a corner on an ear's edge blocks it: clipping that ear would
+/// leave a polygon touching itself).
+fn inside(p: DVec2, a: DVec2, b: DVec2, c: DVec2) -> bool {
+    (b - a).perp_dot(p - a) >= 0.0 && (c - b).perp_dot(p - b) >= 0.0 && (a - c).perp_dot(p - c) >= 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The triangles of a polygon given by its corners.
+    fn triangles(corners: &[Vec3]) -> Vec<[u32; 3]> {
+        let polygon: Vec<u32> = (0..corners.len() as u32).collect();
+        let mut out = Vec::new();
+        Triangulator::new().triangulate(corners, &polygon, &mut out);
+        out
+    }
+
+    /// The summed area of the triangles, each signed along `normal`.
+    fn signed_area(corners: &[Vec3], tris: &[[u32; 3]], normal: Vec3) -> f32 {
+        tris.iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| corners[i as usize]);
+                0.5 * (b - a).cross(c - a).dot(normal)
+            })
+            .sum()
+    }
+
+    #[test]
+    fn concave_l_is_not_folded() {
+        // An L of area 3, counter-clockwise seen from +z, its reflex corner at (1, 1)
+        let l: Vec<Vec3> = [(0., 0.), (2., 0.), (2., 1.), (1., 1.), (1., 2.), (0., 2.)]
+            .iter()
+            .map(|&(x, y)| Vec3::new(x, y, 0.0))
+            .collect();
+        // Start the polygon at each corner: a fan from (2, 1) or (1, 2) would fold
+        for start in 0..l.len() {
+            let rotated: Vec<Vec3> = (0..l.len()).map(|i| l[(start + i) % l.len()]).collect();
+            let tris = triangles(&rotated);
+            assert_eq!(tris.len(), 4);
+            // Every triangle faces +z, and together they cover the area once
+            for t in &tris {
+                assert!(signed_area(&rotated, &[*t], Vec3::Z) > 0.0, "start {start}: {t:?} folds over");
+            }
+            assert!((signed_area(&rotated, &tris, Vec3::Z) - 3.0).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn star_and_winding() {
+        // A five-pointed star, clockwise seen from +z (so counter-clockwise from -z)
+        let star: Vec<Vec3> = (0..10)
+            .map(|i| {
+                let r = if i % 2 == 0 { 1.0 } else { 0.4 };
+                let a = -(i as f32) * std::f32::consts::TAU / 10.0;
+                Vec3::new(r * a.cos(), r * a.sin(), 0.0)
+            })
+            .collect();
+        let tris = triangles(&star);
+        assert_eq!(tris.len(), 8);
+        for t in &tris {
+            assert!(signed_area(&star, &[*t], -Vec3::Z) > 0.0, "{t:?} folds over or flips the winding");
+        }
+    }
+
+    #[test]
+    fn non_planar_quad_and_far_from_origin() {
+        // A quad bent out of its plane, far from the origin, tilted
+        let base = Vec3::new(1.0e5, -2.0e5, 3.0e4);
+        let q = [Vec3::new(0., 0., 0.), Vec3::new(1., 0., 0.1), Vec3::new(1., 1., 0.), Vec3::new(0., 1., 0.1)]
+            .map(|c| base + c);
+        let tris = triangles(&q);
+        assert_eq!(tris.len(), 2);
+        for t in &tris {
+            assert!(signed_area(&q, &[*t], Vec3::Z) > 0.0);
+        }
+        // A concave (dart) quad splits through its reflex corner
+        let dart = [Vec3::new(0., 0., 0.), Vec3::new(2., 1., 0.), Vec3::new(0., 2., 0.), Vec3::new(0.5, 1., 0.)];
+        let tris = triangles(&dart);
+        assert!(tris.iter().all(|t| t.contains(&3)), "{tris:?}");
+        assert!(tris.iter().all(|t| signed_area(&dart, &[*t], Vec3::Z) > 0.0));
+    }
+
+    #[test]
+    fn degenerate_and_self_crossing_keep_the_count() {
+        let line = [Vec3::ZERO, Vec3::X, Vec3::X * 2.0, Vec3::X * 3.0];
+        assert_eq!(triangles(&line).len(), 2);
+        // A bow tie crosses itself: no ear test can be trusted, but n - 2 triangles come out
+        let bow = [Vec3::new(0., 0., 0.), Vec3::new(1., 1., 0.), Vec3::new(1., 0., 0.), Vec3::new(0., 1., 0.)];
+        assert_eq!(triangles(&bow).len(), 2);
+        let zigzag: Vec<Vec3> = (0..9).map(|i| Vec3::new(i as f32, if i % 2 == 0 { 0.0 } else { 1.0 }, 0.0)).collect();
+        assert_eq!(triangles(&zigzag).len(), 7);
+    }
+}
