@@ -20,8 +20,11 @@ use glam::{DVec2, DVec3, Vec3};
 /// a file of a million quads allocates nothing per face.
 #[derive(Debug, Default)]
 pub struct Triangulator {
-    /// The corners still to clip, as indices into the polygon.
-    remaining: Vec<usize>,
+    /// Each corner's next and previous corner among those not yet clipped.
+    next: Vec<usize>,
+    prev: Vec<usize>,
+    /// The reflex corners not yet clipped.
+    reflex: Vec<usize>,
     /// The corners projected onto the best-fit plane.
     projected: Vec<DVec2>,
 }
@@ -87,34 +90,51 @@ impl Triangulator {
             }
         }
 
-        // Clip ears: a convex corner whose triangle holds no other corner
-        self.remaining.clear();
-        self.remaining.extend(0..n);
-        let remaining = &mut self.remaining;
-        let mut at = 0;
+        // Clip ears: a convex corner whose triangle holds no reflex corner
+        // (only a reflex corner can lie inside an ear of a simple polygon).
+        // The corners left form a ring of next/previous links, and the
+        // reflex ones a list, so that a polygon of many corners costs
+        // O(n r) rather than O(n^2) moves
+        self.next.clear();
+        self.next.extend((0..n).map(|i| (i + 1) % n));
+        self.prev.clear();
+        self.prev.extend((0..n).map(|i| (i + n - 1) % n));
+        self.reflex.clear();
+        self.reflex.extend((0..n).filter(|&i| turn((i + n - 1) % n, i, (i + 1) % n) <= 0.0));
+        let (next, prev, reflex) = (&mut self.next, &mut self.prev, &mut self.reflex);
+        let mut left = n;
+        let mut b = 0;
         let mut since_clip = 0;
-        while remaining.len() > 3 {
-            let m = remaining.len();
-            let (a, b, c) = (remaining[(at + m - 1) % m], remaining[at % m], remaining[(at + 1) % m]);
+        while left > 3 {
+            let (a, c) = (prev[b], next[b]);
             let is_ear = turn(a, b, c) > 0.0
-                && remaining.iter().all(|&k| k == a || k == b || k == c || !inside(pr[k], pr[a], pr[b], pr[c]));
+                && reflex.iter().all(|&k| k == a || k == c || !inside(pr[k], pr[a], pr[b], pr[c]));
             if is_ear {
                 out.push([polygon[a], polygon[b], polygon[c]]);
-                remaining.remove(at % m);
+                next[a] = c;
+                prev[c] = a;
+                left -= 1;
                 since_clip = 0;
-                at %= m - 1;
+                // A neighbour may have turned convex (never the other way)
+                reflex.retain(|&k| k != b && !((k == a || k == c) && turn(prev[k], k, next[k]) > 0.0));
+                b = c;
             } else {
                 since_clip += 1;
-                at = (at + 1) % m;
-                if since_clip >= m {
+                b = next[b];
+                if since_clip > left {
                     // No ear left (the outline crosses itself): fan the rest
-                    let rest: Vec<u32> = remaining.iter().map(|&k| polygon[k]).collect();
+                    let mut rest = Vec::with_capacity(left);
+                    let mut k = b;
+                    for _ in 0..left {
+                        rest.push(polygon[k]);
+                        k = next[k];
+                    }
                     fan(&rest, out);
                     return;
                 }
             }
         }
-        out.push([polygon[remaining[0]], polygon[remaining[1]], polygon[remaining[2]]]);
+        out.push([polygon[prev[b]], polygon[b], polygon[next[b]]]);
     }
 }
 
@@ -218,5 +238,31 @@ mod tests {
         assert_eq!(triangles(&bow).len(), 2);
         let zigzag: Vec<Vec3> = (0..9).map(|i| Vec3::new(i as f32, if i % 2 == 0 { 0.0 } else { 1.0 }, 0.0)).collect();
         assert_eq!(triangles(&zigzag).len(), 7);
+    }
+
+    #[test]
+    fn a_comb_of_many_corners_covers_its_area_once() {
+        // A comb: a base with 2000 teeth, 8000 corners, half of them reflex
+        let teeth = 2000;
+        let mut comb = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(2.0 * teeth as f32, 0.0, 0.0)];
+        for k in (0..teeth).rev() {
+            let x = 2.0 * k as f32;
+            comb.extend([Vec3::new(x + 2.0, 1.0, 0.0), Vec3::new(x + 1.5, 3.0, 0.0), Vec3::new(x + 1.0, 1.0, 0.0)]);
+            comb.push(Vec3::new(x + 0.5, 1.0, 0.0));
+        }
+        comb.pop();
+        comb.push(Vec3::new(0.0, 1.0, 0.0));
+        let tris = triangles(&comb);
+        assert_eq!(tris.len(), comb.len() - 2);
+        assert!(tris.iter().all(|t| signed_area(&comb, &[*t], Vec3::Z) > 0.0));
+        // The base (2 teeth wide per tooth, 1 high) plus a triangle of area 1 per tooth, less the gaps
+        let area = signed_area(&comb, &tris, Vec3::Z);
+        let outline: f32 = (0..comb.len())
+            .map(|i| {
+                let (a, b) = (comb[i], comb[(i + 1) % comb.len()]);
+                0.5 * (a.x * b.y - b.x * a.y)
+            })
+            .sum();
+        assert!((area - outline).abs() < 1e-2 * outline, "{area} against {outline}");
     }
 }
