@@ -25,7 +25,8 @@ struct Material {
     pattern: u32,
     absorption: vec4<f32>,
     flags: u32,
-    _pad: array<u32, 3>,
+    vertex_colors: u32,
+    _pad: array<u32, 2>,
 }
 
 struct Light {

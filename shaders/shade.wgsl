@@ -77,6 +77,11 @@ fn light_attenuation(light: u32, p: vec3<f32>) -> f32 {
 // colour.
 fn surface_color(material: u32, prim: u32, tag: u32, p_object: vec3<f32>) -> vec3<f32> {
     let mat = materials[material];
+    if (PATTERNS_VERTEX_COLORS & PATTERN_KINDS) != 0u && (mat.flags & MATERIAL_VERTEX_COLORS) != 0u && primitives[prim].kind == SHAPE_MESH {
+        let part = tag_part(tag);
+        let c = mesh_color(p_object, part, primitives[prim].data_offset, mat.vertex_colors);
+        return mat.color.xyz * c;
+    }
     if PATTERN_KINDS == 0u || mat.pattern == NO_PATTERN {
         return mat.color.xyz;
     }

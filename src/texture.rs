@@ -46,9 +46,9 @@ pub const PATTERN_WOOD: u32 = 5;
 /// [`image_uv`]); written `color = { image = "file.png", ... }`.
 pub const PATTERN_IMAGE: u32 = 6;
 
-/// A bit for every pattern tag, and [`PATTERNS_UV`] (see
+/// A bit for every pattern tag, [`PATTERNS_UV`] and [`PATTERNS_VERTEX_COLORS`] (see
 /// `gpu::shader::ProgramKinds::patterns`).
-pub const ALL_PATTERNS: u32 = ((1 << (PATTERN_IMAGE + 1)) - 1) | PATTERNS_UV;
+pub const ALL_PATTERNS: u32 = ((1 << (PATTERN_IMAGE + 1)) - 1) | PATTERNS_UV | PATTERNS_VERTEX_COLORS;
 
 /// The pattern names of the scene format, by tag (the image has its own key).
 pub const PATTERN_NAMES: [&str; 6] = ["checker", "stripes", "gradient", "noise", "marble", "wood"];
@@ -78,6 +78,11 @@ pub const OPTION_READS_UV: u32 = 1 << 13;
 /// some material's pattern reads surface coordinates (`map = "uv"`), so
 /// the program holds the shapes' `shape_uv`.
 pub const PATTERNS_UV: u32 = 1 << 31;
+
+/// A bit of `gpu::shader::ProgramKinds::patterns` beside the pattern tags:
+/// some material shows a mesh's vertex colours (`MATERIAL_VERTEX_COLORS`),
+/// so the program reads them.
+pub const PATTERNS_VERTEX_COLORS: u32 = 1 << 30;
 
 /// Image coordinates beyond `[0, 1]` repeat the image.
 pub const WRAP_REPEAT: u32 = 0;

@@ -108,7 +108,11 @@ const FIXED_TWINS: &[Twins] = &[
     Twins {
         rust: "src/shapes/mesh.rs",
         wgsl: "shapes/mesh.wgsl",
-        state: &[("vertices", "the mesh_vertices binding"), ("triangles", "the mesh_triangles binding")],
+        state: &[
+            ("vertices", "the mesh_vertices binding"),
+            ("triangles", "the mesh_triangles binding"),
+            ("colors", "the texture_data binding, where the vertex colours are"),
+        ],
         one_sided: &[],
     },
     Twins {
@@ -157,6 +161,7 @@ const FIXED_TWINS: &[Twins] = &[
         one_sided: &[
             ("srgb_table", Side::Rust, "the decode table the host writes into texture_data"),
             ("srgb_decode", Side::Rust, "an entry of that table, and the host's decode of 8-bit environments"),
+            ("srgb_to_linear", Side::Rust, "the host's decode of sRGB numbers (vertex colours, srgb_decode)"),
             ("has_pattern", Side::Wgsl, "folds away the branches of pattern kinds a scene does not use"),
             ("encode", Side::Rust, "writes a pattern's record on the host"),
             ("uses_uv", Side::Rust, "reads a pattern's options on the host; WGSL reads the record's bit with pattern_reads_uv"),

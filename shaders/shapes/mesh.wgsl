@@ -26,6 +26,16 @@ fn mesh_uv(p: vec3<f32>, part: u32, tri_base: u32) -> vec2<f32> {
     return w.x * uv_a + w.y * uv_b + w.z * uv_c;
 }
 
+fn mesh_color(p: vec3<f32>, part: u32, tri_base: u32, vertex_colors: u32) -> vec3<f32> {
+    let t = mesh_triangles[tri_base + part];
+    let v = mesh_positions(tri_base + part);
+    let w = triangle_weights(p, v[0], v[1], v[2], cross(v[1] - v[0], v[2] - v[0]));
+    let color_a = texture_data[vertex_colors + t.x].xyz;
+    let color_b = texture_data[vertex_colors + t.y].xyz;
+    let color_c = texture_data[vertex_colors + t.z].xyz;
+    return w.x * color_a + w.y * color_b + w.z * color_c;
+}
+
 fn mesh_shading_normal(p: vec3<f32>, part: u32, tri_base: u32, flags: u32, n_g: vec3<f32>) -> vec3<f32> {
     if (flags & FLAG_SMOOTH) == 0u {
         return n_g;

@@ -8,8 +8,10 @@ use super::intersect::{hit_material, surface_at, surface_uv};
 use crate::math::{max_component, offset_ray_origin, Ray, T_FAR};
 use crate::sampling::{hash_to_unit, pcg_hash};
 use crate::scene::build::SceneData;
+use crate::shapes::mesh::mesh_color;
+use crate::shapes::{tag_part, SHAPE_MESH};
 use crate::shared::{
-    Hit, LightRecord, PrimitiveRecord, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT,
+    Hit, LightRecord, PrimitiveRecord, MATERIAL_VERTEX_COLORS, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT,
 };
 use crate::texture::{pattern_color, pattern_reads_uv, NO_PATTERN};
 
@@ -92,11 +94,18 @@ pub fn light_attenuation(light: &LightRecord, p: Vec3) -> f32 {
 }
 
 /// The colour of material `material` at the object-space surface point
-/// `p_object` of a hit on `prim` with tag `tag`: its pattern's there (at
-/// the surface coordinates, for a pattern that reads them), or its
-/// constant colour.
+/// `p_object` of a hit on `prim` with tag `tag`: on a mesh whose material
+/// shows vertex colours, theirs blended times the material's colour; else
+/// its pattern's there (at the surface coordinates, for a pattern that
+/// reads them), or its constant colour.
 pub fn surface_color(data: &SceneData, material: u32, prim: &PrimitiveRecord, tag: u32, p_object: Vec3) -> Vec3 {
     let mat = &data.materials[material as usize];
+    if mat.flags & MATERIAL_VERTEX_COLORS != 0 && prim.kind == SHAPE_MESH {
+        let part = tag_part(tag);
+        let colors = &data.texture_data;
+        let c = mesh_color(&data.mesh_vertices, &data.mesh_triangles, colors, p_object, part, prim.data_offset, mat.vertex_colors);
+        return mat.color.truncate() * c;
+    }
     if mat.pattern == NO_PATTERN {
         return mat.color.truncate();
     }

@@ -15,11 +15,11 @@ use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
-    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT, MATERIAL_FRESNEL, PROJECTION_EQUIRECTANGULAR,
+    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT, MATERIAL_FRESNEL, MATERIAL_VERTEX_COLORS, PROJECTION_EQUIRECTANGULAR,
     PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE, SCENE_TRANSPARENT_SHADOWS,
 };
 use crate::texture::{
-    encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERN_IMAGE,
+    encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERNS_VERTEX_COLORS, PATTERN_IMAGE,
 };
 
 /// Kinds with fewer bounded primitives than this get no BVH (CSG trees
@@ -115,7 +115,8 @@ impl<'s> MaterialTable<'s> {
                 pattern,
                 absorption: m.absorption.extend(0.0),
                 flags: if m.fresnel { MATERIAL_FRESNEL } else { 0 },
-                _pad: [0; 3],
+                vertex_colors: 0,
+                _pad: [0; 2],
             });
         }
         table
@@ -371,6 +372,18 @@ impl SceneData {
                 mesh_vertices.push(p.extend(uv.x));
                 mesh_vertices.push(n.extend(uv.y));
             }
+            // Its vertex colours, for its materials that show them
+            if !mesh.colors.is_empty() {
+                let vertex_colors = index(materials.texture_data.len()).wrapping_sub(vertex_base);
+                materials.texture_data.extend(mesh.colors.iter().map(|c| c.extend(0.0)));
+                let first = m.material_base as usize;
+                for k in first..first + mesh.materials.len() {
+                    if scene.materials[k].vertex_colors {
+                        materials.records[k].flags |= MATERIAL_VERTEX_COLORS;
+                        materials.records[k].vertex_colors = vertex_colors;
+                    }
+                }
+            }
             for &t in &bvh.order {
                 let [a, b, c] = mesh.triangles[t as usize].map(|i| vertex_base + i);
                 let material = mesh.triangle_materials.get(t as usize).map_or(0, |&k| m.material_base + k);
@@ -556,7 +569,8 @@ impl SceneData {
 
     /// The pattern kinds the materials use, a bit per `texture::PATTERN_*`
     /// tag, with `PATTERNS_UV` where one reads surface coordinates (read
-    /// from their records).
+    /// from their records) and `PATTERNS_VERTEX_COLORS` where a material
+    /// shows a mesh's vertex colours.
     pub fn pattern_kinds(&self) -> u32 {
         let kind = |offset: u32| 1u32 << self.texture_data[offset as usize + 6].x.to_bits();
         let used = self.materials.iter().filter(|m| m.pattern != NO_PATTERN);
@@ -573,7 +587,8 @@ impl SceneData {
             }
             bits
         });
-        bits.fold(0, |a, b| a | b)
+        let vertex_colors = self.materials.iter().any(|m| m.flags & MATERIAL_VERTEX_COLORS != 0);
+        bits.fold(if vertex_colors { PATTERNS_VERTEX_COLORS } else { 0 }, |a, b| a | b)
     }
 
     /// The kinds whose top-level primitives have a BVH (the others are

@@ -46,6 +46,26 @@ pub fn mesh_uv(vertices: &[Vec4], triangles: &[UVec4], p: Vec3, part: u32, tri_b
     w.x * uv(t.x) + w.y * uv(t.y) + w.z * uv(t.z)
 }
 
+/// The vertex colour at `p` on triangle `tri_base + part`: its vertices'
+/// colours, which start at `colors[vertex_colors]` for vertex 0 of the
+/// mesh buffers (see `MaterialRecord::vertex_colors`), blended by the
+/// barycentric weights.
+pub fn mesh_color(
+    vertices: &[Vec4],
+    triangles: &[UVec4],
+    colors: &[Vec4],
+    p: Vec3,
+    part: u32,
+    tri_base: u32,
+    vertex_colors: u32,
+) -> Vec3 {
+    let t = triangles[(tri_base + part) as usize];
+    let [a, b, c] = mesh_positions(vertices, triangles, tri_base + part);
+    let w = triangle_weights(p, a, b, c, (b - a).cross(c - a));
+    let color = |i: u32| colors[vertex_colors.wrapping_add(i) as usize].truncate();
+    w.x * color(t.x) + w.y * color(t.y) + w.z * color(t.z)
+}
+
 /// The shading normal at `p` on triangle `tri_base + part`: with
 /// `FLAG_SMOOTH`, the blend of its vertex normals on the side of `n_g`.
 pub fn mesh_shading_normal(

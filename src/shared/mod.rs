@@ -92,11 +92,21 @@ pub struct Material {
     pub fresnel: bool,
     /// Beer-Lambert absorption per unit length inside the solid.
     pub absorption: Vec3,
+    /// Whether a mesh triangle's colour is its vertices' colours (blended
+    /// by the barycentric weights) times `color`: set for materials a
+    /// mesh file gives whose colour is the file's vertex colours.
+    pub vertex_colors: bool,
 }
 
 /// `MaterialRecord::flags` bit: the material splits its transmission by
 /// the Fresnel equations (see `cpu::trace`).
 pub const MATERIAL_FRESNEL: u32 = 1;
+
+/// `MaterialRecord::flags` bit: on a mesh, the surface's colour is the
+/// triangle's vertex colours blended, times the material's colour; they are
+/// in `texture_data` from `MaterialRecord::vertex_colors` on (see
+/// `shapes::mesh::mesh_color`).
+pub const MATERIAL_VERTEX_COLORS: u32 = 2;
 
 /// A procedural colour pattern (see `texture`): its kind, its two colours,
 /// the map from the model space of the surface it colours (the shape's own
@@ -140,6 +150,7 @@ impl Default for Material {
             textures: [None; 2],
             fresnel: false,
             absorption: Vec3::ZERO,
+            vertex_colors: false,
         }
     }
 }

@@ -70,10 +70,15 @@ pub struct MaterialRecord {
     /// Absorption coefficient per unit length inside the solid, per
     /// channel (Beer-Lambert); `w` unused.
     pub absorption: Vec4,
-    /// `MATERIAL_FRESNEL`, or 0.
+    /// `MATERIAL_FRESNEL` and `MATERIAL_VERTEX_COLORS` bits.
     pub flags: u32,
+    /// With `MATERIAL_VERTEX_COLORS`: the index in `texture_data` of the
+    /// colour of vertex 0 of the mesh buffers, so that vertex `i`'s is at
+    /// `vertex_colors + i` (wrapping: the mesh's colours start there only
+    /// from its own first vertex on).
+    pub vertex_colors: u32,
     /// Padding.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 /// One light.
@@ -350,6 +355,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 pattern,
                 absorption,
                 flags,
+                vertex_colors,
                 _pad
             }
         ),

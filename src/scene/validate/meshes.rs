@@ -223,6 +223,8 @@ fn place_mesh(
                 if let (Some(texture), Some(file)) = (&m.texture, &file) {
                     material.pattern = texture_pattern(ctx, file, texture, material.color);
                 }
+                // A texture shows instead of the vertex colours
+                material.vertex_colors = m.vertex_colors && !mesh.colors.is_empty() && material.pattern.is_none();
                 mats.list.push(material);
             }
             let i = ctx.index(placed.meshes.len(), obj.span(), "meshes")?;

@@ -376,6 +376,7 @@ pub(super) fn validate_material(ctx: &Ctx, m: &MaterialDesc) -> Result<Material,
         reflection: ctx.number_f32(&m.reflection, "reflection", d.reflection as f64, 0.0, 1.0)?,
         transparency: ctx.number_f32(&m.transparency, "transparency", d.transparency as f64, 0.0, 1.0)?,
         ior: ctx.number_f32(&m.ior, "ior", d.ior as f64, 0.01, 100.0)?,
+        vertex_colors: false,
     })
 }
 

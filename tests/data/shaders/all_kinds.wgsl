@@ -47,6 +47,7 @@ const SHADING_STREAM: u32 = 2246822507u;
 const LIGHT_RECT: u32 = 3u;
 const LIGHT_SPHERE: u32 = 4u;
 const MATERIAL_FRESNEL: u32 = 1u;
+const MATERIAL_VERTEX_COLORS: u32 = 2u;
 const LIGHT_DIRECTIONAL: u32 = 1u;
 const MAX_TRACE_DEPTH: u32 = 16u;
 const BVH_MAX_LEAF_SIZE: u32 = 4u;
@@ -68,6 +69,7 @@ const MAP_SPHERICAL: u32 = 1u;
 const MAP_CYLINDRICAL: u32 = 2u;
 const MAP_UV: u32 = 3u;
 const PATTERNS_UV: u32 = 2147483648u;
+const PATTERNS_VERTEX_COLORS: u32 = 1073741824u;
 const OPTION_TEXTURES: u32 = 4096u;
 const OPTION_READS_UV: u32 = 8192u;
 const WRAP_CLAMP: u32 = 1u;
@@ -111,7 +113,8 @@ struct Material {
     pattern: u32,
     absorption: vec4<f32>,
     flags: u32,
-    _pad: array<u32, 3>,
+    vertex_colors: u32,
+    _pad: array<u32, 2>,
 }
 
 struct Light {
@@ -3403,6 +3406,16 @@ fn mesh_uv(p: vec3<f32>, part: u32, tri_base: u32) -> vec2<f32> {
     return w.x * uv_a + w.y * uv_b + w.z * uv_c;
 }
 
+fn mesh_color(p: vec3<f32>, part: u32, tri_base: u32, vertex_colors: u32) -> vec3<f32> {
+    let t = mesh_triangles[tri_base + part];
+    let v = mesh_positions(tri_base + part);
+    let w = triangle_weights(p, v[0], v[1], v[2], cross(v[1] - v[0], v[2] - v[0]));
+    let color_a = texture_data[vertex_colors + t.x].xyz;
+    let color_b = texture_data[vertex_colors + t.y].xyz;
+    let color_c = texture_data[vertex_colors + t.z].xyz;
+    return w.x * color_a + w.y * color_b + w.z * color_c;
+}
+
 fn mesh_shading_normal(p: vec3<f32>, part: u32, tri_base: u32, flags: u32, n_g: vec3<f32>) -> vec3<f32> {
     if (flags & FLAG_SMOOTH) == 0u {
         return n_g;
@@ -4010,6 +4023,11 @@ fn light_attenuation(light: u32, p: vec3<f32>) -> f32 {
 // colour.
 fn surface_color(material: u32, prim: u32, tag: u32, p_object: vec3<f32>) -> vec3<f32> {
     let mat = materials[material];
+    if (PATTERNS_VERTEX_COLORS & PATTERN_KINDS) != 0u && (mat.flags & MATERIAL_VERTEX_COLORS) != 0u && primitives[prim].kind == SHAPE_MESH {
+        let part = tag_part(tag);
+        let c = mesh_color(p_object, part, primitives[prim].data_offset, mat.vertex_colors);
+        return mat.color.xyz * c;
+    }
     if PATTERN_KINDS == 0u || mat.pattern == NO_PATTERN {
         return mat.color.xyz;
     }
@@ -4756,4 +4774,4 @@ fn shape_uv(prim: u32, p: vec3<f32>, part: u32) -> vec2<f32> {
     return vec2<f32>(0.0);
 }
 
-const PATTERN_KINDS: u32 = 0x8000007fu;
+const PATTERN_KINDS: u32 = 0xc000007fu;
