@@ -14,6 +14,7 @@ use glint::gpu::context::{self, GpuContext};
 use glint::gpu::renderer::GpuRenderer;
 use glint::image::{save_rgba8_png, Image, ToneMap, OUTPUT_EXTENSIONS};
 use glint::scene::build::{self, frame_record, RenderOptions, SceneData};
+use glint::scene::model::{model_scene, ModelOptions, SceneSource};
 use glint::scene::validate::MAX_IMAGE_SIDE;
 use glint::scene::{Scene, MAX_TRACE_DEPTH};
 use glint::shared::FrameRecord;
@@ -96,11 +97,45 @@ pub struct SizeArgs {
     pub max_depth: Option<u32>,
 }
 
+/// How a scene is built around model files (`scene::model`).
+#[derive(Debug, Args, Clone, Copy)]
+pub struct ModelArgs {
+    /// Model files: leave out the floor under the model.
+    #[arg(long = "no-floor")]
+    pub no_floor: bool,
+    /// Model files: use the glTF file's camera N (0-based; default: its
+    /// first, if it has any).
+    #[arg(long, value_name = "N")]
+    pub camera: Option<usize>,
+    /// Model files: show the glTF file's scene N (0-based; default: its
+    /// default scene).
+    #[arg(long = "scene", value_name = "N")]
+    pub gltf_scene: Option<usize>,
+}
+
+impl ModelArgs {
+    /// The scene source of `paths`: a scene file, or model files with these options.
+    pub fn source(&self, paths: &[PathBuf]) -> Result<SceneSource, Error> {
+        let source = SceneSource::new(
+            paths,
+            ModelOptions { floor: !self.no_floor, camera: self.camera, gltf_scene: self.gltf_scene },
+        )?;
+        if matches!(source, SceneSource::File(_))
+            && (self.no_floor || self.camera.is_some() || self.gltf_scene.is_some())
+        {
+            return Err(Error::usage("--no-floor, --camera and --scene are for model files, not scene files"));
+        }
+        Ok(source)
+    }
+}
+
 /// `glint render`.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// The scene file (TOML).
-    pub scene: PathBuf,
+    /// The scene file (TOML), or one or more model files (.obj, .gltf,
+    /// .glb, .ply) to frame, light and render.
+    #[arg(required = true, num_args = 1.., value_name = "SCENE")]
+    pub scene: Vec<PathBuf>,
     /// Output image: .png (8-bit sRGB), .exr (OpenEXR, linear 32-bit
     /// float) or .hdr (Radiance, linear); default: the scene's file stem
     /// with .png, in the current folder.
@@ -125,6 +160,13 @@ pub struct RenderArgs {
     /// Print the time split, ray counts and Mrays/s.
     #[arg(long)]
     pub stats: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub model: ModelArgs,
+    /// Model files: print the scene built around them (scene-file text to
+    /// start editing from) and exit.
+    #[arg(long = "print-scene")]
+    pub print_scene: bool,
 }
 
 /// `--tonemap`: see `image::ToneMap`.
@@ -139,8 +181,12 @@ pub enum ToneMapArg {
 /// `glint compare`.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
-    /// The scene file (TOML).
-    pub scene: PathBuf,
+    /// The scene file (TOML), or model files.
+    #[arg(required = true, num_args = 1.., value_name = "SCENE")]
+    pub scene: Vec<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub model: ModelArgs,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub size: SizeArgs,
@@ -155,8 +201,13 @@ pub struct CompareArgs {
 /// `glint view`.
 #[derive(Debug, Args)]
 pub struct ViewArgs {
-    /// The scene file (TOML).
-    pub scene: PathBuf,
+    /// The scene file (TOML), or one or more model files (.obj, .gltf,
+    /// .glb, .ply) to frame and light.
+    #[arg(required = true, num_args = 1.., value_name = "SCENE")]
+    pub scene: Vec<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub model: ModelArgs,
     /// Window inner width in pixels (default: the scene's camera.width).
     #[arg(long)]
     pub width: Option<u32>,
@@ -470,8 +521,16 @@ fn render_cpu(data: &SceneData, frame: &FrameRecord, bar: &indicatif::ProgressBa
 }
 
 fn render(args: &RenderArgs) -> Result<i32, Error> {
+    let source = args.model.source(&args.scene)?;
+    if args.print_scene {
+        let SceneSource::Models { files, options } = &source else {
+            return Err(Error::usage("--print-scene is for model files: a scene file is its own text"));
+        };
+        print!("{}", model_scene(files, options)?.toml);
+        return Ok(0);
+    }
     let options = render_options(&args.size)?;
-    let output = args.output.clone().unwrap_or_else(|| default_output(&args.scene));
+    let output = args.output.clone().unwrap_or_else(|| default_output(source.path()));
     check_output_path(&output, &OUTPUT_EXTENSIONS)?;
     if !args.exposure.is_finite() || args.exposure.abs() > 64.0 {
         return Err(Error::usage(format!("--exposure must be between -64 and 64 stops, not {}", args.exposure)));
@@ -482,7 +541,7 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
     };
 
     let t = Instant::now();
-    let scene = Scene::load(&args.scene)?;
+    let scene = source.load()?;
     let (data, frame) = build::build(&scene, &options);
     let load_secs = t.elapsed().as_secs_f64();
 
@@ -573,7 +632,7 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
     if let Some(d) = &args.diff {
         check_png_path(d)?;
     }
-    let scene = Scene::load(&args.scene)?;
+    let scene = args.model.source(&args.scene)?.load()?;
     let ctx = context::acquire()?;
     let Comparison { diff, gpu_srgb, cpu_srgb, gpu_ms, cpu_ms } = compare_scene(&ctx, &scene, &options)?;
     if let Some(path) = &args.diff {
@@ -626,7 +685,7 @@ fn view(args: ViewArgs) -> Result<i32, Error> {
         check_png_path(p)?;
     }
     viewer::run(ViewOptions {
-        scene: args.scene,
+        source: args.model.source(&args.scene)?,
         width: args.width,
         height: args.height,
         spp_limit: args.spp_limit,

@@ -11,7 +11,8 @@ use crate::scene::build::SceneData;
 use crate::shapes::mesh::mesh_color;
 use crate::shapes::{tag_part, SHAPE_MESH};
 use crate::shared::{
-    Hit, LightRecord, PrimitiveRecord, MATERIAL_VERTEX_COLORS, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT,
+    Hit, LightRecord, PrimitiveRecord, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT,
+    MATERIAL_VERTEX_COLORS,
 };
 use crate::texture::{pattern_color, pattern_reads_uv, NO_PATTERN};
 
@@ -103,7 +104,15 @@ pub fn surface_color(data: &SceneData, material: u32, prim: &PrimitiveRecord, ta
     if mat.flags & MATERIAL_VERTEX_COLORS != 0 && prim.kind == SHAPE_MESH {
         let part = tag_part(tag);
         let colors = &data.texture_data;
-        let c = mesh_color(&data.mesh_vertices, &data.mesh_triangles, colors, p_object, part, prim.data_offset, mat.vertex_colors);
+        let c = mesh_color(
+            &data.mesh_vertices,
+            &data.mesh_triangles,
+            colors,
+            p_object,
+            part,
+            prim.data_offset,
+            mat.vertex_colors,
+        );
         return mat.color.truncate() * c;
     }
     if mat.pattern == NO_PATTERN {

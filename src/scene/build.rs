@@ -15,11 +15,13 @@ use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
-    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT, MATERIAL_FRESNEL, MATERIAL_VERTEX_COLORS, PROJECTION_EQUIRECTANGULAR,
-    PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE, SCENE_TRANSPARENT_SHADOWS,
+    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT, MATERIAL_FRESNEL, MATERIAL_VERTEX_COLORS,
+    PROJECTION_EQUIRECTANGULAR, PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE,
+    SCENE_TRANSPARENT_SHADOWS,
 };
 use crate::texture::{
-    encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERNS_VERTEX_COLORS, PATTERN_IMAGE,
+    encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERNS_VERTEX_COLORS,
+    PATTERN_IMAGE,
 };
 
 /// Kinds with fewer bounded primitives than this get no BVH (CSG trees
@@ -167,6 +169,20 @@ impl<'s> MaterialTable<'s> {
         self.records.push(record);
         index(self.records.len() - 1)
     }
+}
+
+/// The world bounds of everything bounded in `scene`: its bounded
+/// primitives, CSG trees and mesh instances (empty when nothing is
+/// bounded): what a camera frames.
+pub fn scene_bounds(scene: &Scene) -> Aabb {
+    let objects =
+        scene.objects.iter().filter_map(|o| object_bounds(&o.shape).map(|b| world_bounds(&b, &o.world_from_object)));
+    let trees = scene.csg.iter().filter_map(|t| csg_bounds(&t.root));
+    let instances = scene.instances.iter().map(|i| {
+        let (lo, hi) = scene.meshes[i.mesh as usize].mesh.bounds();
+        world_bounds(&Aabb::new(lo, hi), &i.world_from_object)
+    });
+    objects.chain(trees).chain(instances).fold(Aabb::EMPTY, |a, b| a.union(&b))
 }
 
 /// The world bounds of a CSG tree, or `None` when it is unbounded: a union

@@ -10,6 +10,7 @@
 
 pub mod build;
 pub mod format;
+pub mod model;
 pub mod transform;
 pub mod validate;
 
@@ -308,10 +309,17 @@ impl Scene {
 
     /// Parses and validates `source`, reporting errors against `path`.
     pub fn parse(path: &Path, source: &str) -> Result<Scene, SceneError> {
+        Scene::parse_with_meshes(path, source, Vec::new())
+    }
+
+    /// [`Scene::parse`], with the mesh files of `meshes` already loaded:
+    /// a mesh object naming one of them takes it rather than reading the
+    /// file again (see [`model`]).
+    pub fn parse_with_meshes(path: &Path, source: &str, meshes: Vec<(PathBuf, Mesh)>) -> Result<Scene, SceneError> {
         let file: format::SceneFile = toml::from_str(source).map_err(|e| {
             let message = e.message().trim().replace('\n', " ");
             SceneError::at(path, source, e.span().map(|s| s.start), message).caused_by(e)
         })?;
-        validate::validate(path, source, file)
+        validate::validate_with_meshes(path, source, file, meshes)
     }
 }

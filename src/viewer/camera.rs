@@ -21,6 +21,7 @@
 
 use glam::DVec3;
 
+use crate::scene::model::frame_camera;
 use crate::scene::Camera;
 
 /// Radians of orbit per pixel of mouse drag.
@@ -151,6 +152,16 @@ impl Controller {
             self.camera = home;
         }
         self.home = home;
+    }
+
+    /// Frames the sphere of centre `centre` and radius `radius` from the
+    /// current view direction, in an image of `aspect` (width / height), as
+    /// a model scene's camera is framed (`scene::model::frame_camera`); at rest.
+    pub fn frame(&mut self, centre: DVec3, radius: f64, aspect: f64) {
+        let toward = self.camera.position - self.camera.look_at;
+        let (position, look_at) = frame_camera(centre, radius, toward, self.camera.fov_deg, aspect);
+        self.camera = Camera { position, look_at, ..self.camera };
+        self.velocity = DVec3::ZERO;
     }
 
     fn min_distance(&self) -> f64 {

@@ -31,6 +31,8 @@ pub(super) enum Command {
     Quit,
     /// Save the image under a new name (P).
     Save,
+    /// Frame the scene's bounded objects from the current direction (F).
+    Frame,
 }
 
 /// Which mouse buttons are held.
@@ -169,6 +171,10 @@ impl Input {
                 self.camera_moved();
             }
             KeyCode::KeyP => return Some(Command::Save),
+            KeyCode::KeyF if !self.fixed_camera => {
+                self.camera_moved();
+                return Some(Command::Frame);
+            }
             _ => {}
         }
         None

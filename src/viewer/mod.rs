@@ -60,7 +60,8 @@ use winit::window::WindowId;
 
 use crate::error::Error;
 use crate::gpu::context;
-use crate::scene::build::set_camera;
+use crate::scene::build::{scene_bounds, set_camera};
+use crate::scene::model::{bounding_sphere, SceneSource};
 use crate::scene::Scene;
 
 use input::{Command, Input};
@@ -83,6 +84,7 @@ glint view keys:
   wheel               zoom (never past the target)
   W/S A/D Q/E         fly forward/back, left/right, down/up
   R                   reset to the scene's camera
+  F                   frame the scene's objects from the current direction
   P                   save the image as <scene>-view.png (never overwrites)
   H                   print this list
   Esc                 quit";
@@ -90,8 +92,8 @@ glint view keys:
 /// What `glint view` was asked to do.
 #[derive(Debug, Clone)]
 pub struct ViewOptions {
-    /// The scene file.
-    pub scene: PathBuf,
+    /// The scene file, or the model files to build a scene around.
+    pub source: SceneSource,
     /// Window inner width in pixels (default: the scene's image width).
     pub width: Option<u32>,
     /// Window inner height in pixels (default: the scene's image height).
@@ -129,16 +131,55 @@ pub fn run(options: ViewOptions) -> Result<i32, Error> {
     let started = Instant::now();
     // Stamp the files before reading them: an edit made while loading is
     // then seen by the first poll
-    let mut watcher = Watcher::new(vec![options.scene.clone()]);
-    let scene = Scene::load(&options.scene)?;
+    let first = match &options.source {
+        SceneSource::File(path) => vec![path.clone()],
+        SceneSource::Models { files, .. } => files.clone(),
+    };
+    let mut watcher = Watcher::new(first);
+    let scene = options.source.load()?;
     // Watch the meshes it references too
     if scene.meshes.iter().any(|m| m.file.is_some()) {
-        watcher = Watcher::new(scene.files());
+        watcher = Watcher::new(watched_files(&options.source, &scene));
     }
     let event_loop = EventLoop::new().map_err(no_display)?;
     let mut app = App { options, scene: Some((scene, watcher)), viewer: None, outcome: Ok(0), started };
     event_loop.run_app(&mut app).map_err(|e| Error::gpu_caused(format!("the window's event loop failed: {e}"), e))?;
     app.outcome
+}
+
+/// The source's name for messages and the title: the scene file's name,
+/// or the model files' names.
+fn source_name(source: &SceneSource) -> String {
+    let name =
+        |p: &PathBuf| p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned());
+    match source {
+        SceneSource::File(path) => name(path),
+        SceneSource::Models { files, .. } => files.iter().map(name).collect::<Vec<_>>().join(", "),
+    }
+}
+
+/// The files whose change reloads the scene: the scene file and what it
+/// reads, or the model files and what they read (a model scene's own path
+/// names no file).
+fn watched_files(source: &SceneSource, scene: &Scene) -> Vec<PathBuf> {
+    let files = scene.files();
+    match source {
+        SceneSource::File(_) => files,
+        SceneSource::Models { .. } => files.into_iter().skip(1).collect(),
+    }
+}
+
+/// `n` with a comma every three digits (`1,234,567`).
+fn thousands(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
 }
 
 /// The first free name among `<stem>-view.png`, `<stem>-view-1.png`, ...
@@ -225,7 +266,7 @@ struct Viewer {
     progress: Progress,
     input: Input,
     scene: Scene,
-    scene_path: PathBuf,
+    source: SceneSource,
     watcher: Watcher,
     reloads: u32,
     error: Option<String>,
@@ -262,7 +303,7 @@ impl Viewer {
         let (gpu, size) = Resources::new(event_loop, (width, height), &scene, order.spp)?;
         println!(
             "view: loaded {} ({}x{}) on {}",
-            options.scene.display(),
+            source_name(&options.source),
             size.0,
             size.1,
             context::describe(&gpu.context.gpu.info)
@@ -272,7 +313,7 @@ impl Viewer {
             gpu,
             progress: Progress::new(size, order),
             input: Input::new(scene.camera, options.frames.is_some() || options.simulate_motion.is_some()),
-            scene_path: options.scene.clone(),
+            source: options.source.clone(),
             watcher,
             scene,
             reloads: 0,
@@ -309,9 +350,9 @@ impl Viewer {
     /// Reloads the scene after a change on disk; on an error keeps
     /// everything as it was and shows the error.
     fn reload(&mut self) {
-        let scene = match Scene::load(&self.scene_path) {
+        let scene = match self.source.load() {
             Ok(s) => s,
-            Err(e) => return self.show_error(Error::from(e)),
+            Err(e) => return self.show_error(e),
         };
         let (size, spp) = (self.progress.size, self.progress.order.spp);
         if let Err(e) = self.gpu.reload(&scene, size, spp, &self.input.controller.camera) {
@@ -320,7 +361,7 @@ impl Viewer {
         self.restart();
         self.input.controller.set_home(scene.camera);
         // The meshes may have changed with the scene: watch the new list
-        let files = scene.files();
+        let files = watched_files(&self.source, &scene);
         if !files.iter().eq(self.watcher.paths()) {
             self.watcher = Watcher::new(files);
         }
@@ -328,7 +369,7 @@ impl Viewer {
         self.input.camera_dirty = true;
         self.error = None;
         self.reloads += 1;
-        println!("view: reloaded {}", self.scene_path.display());
+        println!("view: reloaded {}", source_name(&self.source));
         self.update_title();
     }
 
@@ -359,11 +400,16 @@ impl Viewer {
             event => match self.input.handle(event, self.progress.size.1) {
                 Some(Command::Quit) => return Ok(Flow::Exit(0)),
                 Some(Command::Save) => {
-                    let path = screenshot_path(&self.scene_path, Path::new("."));
+                    let path = screenshot_path(self.source.path(), Path::new("."));
                     match self.save(&path) {
                         Ok(()) => println!("view: saved {}", path.display()),
                         Err(e) => eprintln!("error: {e}"),
                     }
+                }
+                Some(Command::Frame) => {
+                    let (centre, radius) = bounding_sphere(&scene_bounds(&self.scene));
+                    let (w, h) = self.progress.size;
+                    self.input.controller.frame(centre, radius, f64::from(w) / f64::from(h.max(1)));
                 }
                 None => {}
             },
@@ -437,11 +483,15 @@ impl Viewer {
             self.rays_at = now;
         }
         self.last_title = now;
-        let name = self.scene_path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = source_name(&self.source);
+        let triangles: usize =
+            self.scene.instances.iter().map(|i| self.scene.meshes[i.mesh as usize].mesh.triangles.len()).sum();
+        let adapter = &self.gpu.context.gpu.info.name;
         let title = match &self.error {
             Some(e) => format!("glint view - {name} - ERROR: {e}"),
             None => format!(
-                "glint view - {name} - {:.1} ms - {}/{} spp - {:.2} Mrays/s",
+                "glint view - {name} - {} triangles - {adapter} - {:.1} ms - {}/{} spp - {:.2} Mrays/s",
+                thousands(triangles),
                 self.frame_secs * 1e3,
                 self.progress.passes,
                 self.progress.order.len(),

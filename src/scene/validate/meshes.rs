@@ -57,8 +57,7 @@ pub(super) fn validate_mesh(
                 }
             }
             let path = ctx.path.parent().unwrap_or(Path::new("")).join(f.get_ref());
-            let key = std::fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
-            (key.display().to_string(), MeshSource::File(path, f.span()))
+            (mesh_file_key(&path), MeshSource::File(path, f.span()))
         }
         (None, Some(g)) => {
             let triangles = match &o.triangles {
@@ -102,13 +101,21 @@ pub(super) fn validate_mesh(
         (None, None) => return ctx.err(obj.span(), format!("{label}: a mesh needs `file` (or `generate`)")),
     };
 
+    let preloaded = ctx.preloaded.borrow_mut().remove(&key);
     place_mesh(ctx, label, obj, inherited, mats, placed, key, || match source {
+        MeshSource::File(path, _) if preloaded.is_some() => Ok((preloaded.unwrap_or_default(), Some(path))),
         MeshSource::File(path, span) => match crate::mesh::load(&path) {
             Ok(m) => Ok((m, Some(path))),
             Err(e) => ctx.err(span, format!("{label}: {e}")).map_err(|err| err.caused_by(e)),
         },
         MeshSource::Generated(kind, n, bump) => Ok((generated_mesh(kind, n, bump), None)),
     })
+}
+
+/// The source key of the mesh file at `path` (as the scene resolves it):
+/// its canonical path, so that two spellings of one file share a mesh.
+pub(super) fn mesh_file_key(path: &Path) -> String {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()).display().to_string()
 }
 
 /// The keys of a bicubic patch object beyond the common ones.

@@ -6,7 +6,7 @@
 //! CSG tree (`csg`) or a mesh (`meshes`).
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3, Vec3};
 use toml::Spanned;
@@ -15,6 +15,7 @@ use super::format::{Color, ObjectDesc, SceneFile};
 use super::{CsgObject, Material, MeshInstance, Object, Scene, SceneMesh, TextureImage};
 use crate::csg::{CsgOp, CSG_MAX_INTERVALS, CSG_MAX_STACK};
 use crate::error::SceneError;
+use crate::mesh::Mesh;
 
 mod csg;
 mod meshes;
@@ -23,7 +24,7 @@ mod settings;
 
 use csg::{place_leaf, validate_csg, validate_node_keys, NodeParts};
 pub use meshes::MAX_GENERATED_TRIANGLES;
-use meshes::{validate_mesh, validate_patches};
+use meshes::{mesh_file_key, validate_mesh, validate_patches};
 use objects::validate_object;
 use settings::{validate_camera, validate_environment, validate_light, validate_material, validate_render};
 
@@ -36,6 +37,9 @@ struct Ctx<'a> {
     source: &'a str,
     /// The images the image patterns read so far, each once.
     images: std::cell::RefCell<Vec<TextureImage>>,
+    /// Meshes already loaded, by the mesh object's source key (the
+    /// canonical path of its file): used instead of reading the file again.
+    preloaded: std::cell::RefCell<HashMap<String, Mesh>>,
 }
 
 impl Ctx<'_> {
@@ -99,7 +103,25 @@ impl Ctx<'_> {
 
 /// Validates a parsed scene file.
 pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, SceneError> {
-    let ctx = Ctx { path, source, images: std::cell::RefCell::new(Vec::new()) };
+    validate_with_meshes(path, source, file, Vec::new())
+}
+
+/// Validates a parsed scene file whose mesh objects may name the files of
+/// `meshes`, already loaded (and checked): those are used as they are
+/// rather than read again.
+pub fn validate_with_meshes(
+    path: &Path,
+    source: &str,
+    file: SceneFile,
+    meshes: Vec<(PathBuf, Mesh)>,
+) -> Result<Scene, SceneError> {
+    let preloaded = meshes.into_iter().map(|(file, mesh)| (mesh_file_key(&file), mesh)).collect();
+    let ctx = Ctx {
+        path,
+        source,
+        images: std::cell::RefCell::new(Vec::new()),
+        preloaded: std::cell::RefCell::new(preloaded),
+    };
     let camera = validate_camera(&ctx, &file)?;
     let mut render = validate_render(&ctx, &file)?;
     let environment = validate_environment(&ctx, &file, &mut render)?;
