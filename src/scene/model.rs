@@ -19,7 +19,8 @@
 //! - **Lights.** A key, a fill and a rim light placed around the view at 4
 //!   r from `c` (the key 45° to the camera's left and 45° up, warm; the
 //!   fill 60° to the right and 15° up, cool and weaker; the rim behind the
-//!   model and 50° up), with an ambient light of 0.15. A glTF file's
+//!   model and 50° up), with the default ambient light (1, which a
+//!   material scales by its `ambient`). A glTF file's
 //!   `KHR_lights_punctual` lights replace the rig when it has any.
 //! - **Floor.** A plane just under the model (`r / 500` below its lowest
 //!   point), light grey with a 12% reflection; `--no-floor` leaves it out.
@@ -244,7 +245,7 @@ fn model_scene_text(files: &[PathBuf], bounds: &Aabb, options: &ModelOptions) ->
         num(FRAME_FOV)
     );
 
-    s += "[render]\nmax_depth = 6\nbackground = [0.62, 0.66, 0.72]\nambient_light = 0.15\n\n";
+    s += "[render]\nmax_depth = 6\nbackground = [0.62, 0.66, 0.72]\nambient_light = 1.0\n\n";
 
     // The light rig, around the view: key, fill and rim
     let forward = (look_at - eye).normalize();
