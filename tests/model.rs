@@ -33,11 +33,7 @@ const BACKGROUND: [f32; 3] = [0.62, 0.66, 0.72];
 /// Which pixels of `image` show something other than the background.
 fn model_pixels(image: &Image) -> Vec<bool> {
     let background = BACKGROUND.map(|c| (255.0 * glint::image::linear_to_srgb(c)).round() as i32);
-    image
-        .to_srgb8()
-        .chunks_exact(4)
-        .map(|p| (0..3).any(|k| (i32::from(p[k]) - background[k]).abs() > 2))
-        .collect()
+    image.to_srgb8().chunks_exact(4).map(|p| (0..3).any(|k| (i32::from(p[k]) - background[k]).abs() > 2)).collect()
 }
 
 /// Renders the models `files` without a floor on the CPU and (when there

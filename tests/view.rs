@@ -179,6 +179,30 @@ fn screenshot_after_n_frames_equals_render_with_n_spp() {
     assert!(compare::compare_srgb8(&png(&shot).2, &one.2).max_abs_diff > 8.0 / 255.0);
 }
 
+#[test]
+fn a_model_file_opens_framed_as_render_frames_it() {
+    // The window builds the same scene around a model that render does
+    let Some(display) = display() else { return };
+    let dir = Scratch::new("view-model");
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes/textured_quad.glb");
+    let shot = dir.join("view.png");
+    let o = glint()
+        .env("DISPLAY", &display.name)
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["view", "--width", "96", "--height", "54", "--frames", "2", "--screenshot"])
+        .arg(&shot)
+        .arg(&model)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "view failed ({:?}): {err}", o.status);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("view: loaded textured_quad.glb"), "{out}");
+    let reference = render(&model, &dir.join("render.png"), 96, 54, 2);
+    assert_same("a model's 2 frames vs 2 spp", &png(&shot), &reference);
+    assert!(distinct(&reference.2) > 50, "the textured model shows");
+}
+
 /// Replaces `path`'s contents atomically (write beside it, rename over),
 /// so the viewer never reads half a file.
 fn replace(path: &Path, contents: &str) {
