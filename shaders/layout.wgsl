@@ -58,6 +58,11 @@ struct Frame {
     accumulate: u32,
     projection: u32,
     lens: vec4<f32>,
+    loop_check: u32,
+    // Three words: a uniform's arrays need a 16-byte stride
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // What is fixed for a scene: lighting settings and the kind tables.

@@ -13,6 +13,7 @@ use glint::error::Error;
 use glint::gpu::context::{self, GpuContext};
 use glint::gpu::renderer::GpuRenderer;
 use glint::image::{save_rgba8_png, Image, ToneMap, OUTPUT_EXTENSIONS};
+use glint::render::render_gpu_checked;
 use glint::scene::build::{self, frame_record, RenderOptions, SceneData};
 use glint::scene::model::{model_scene, ModelOptions, SceneSource};
 use glint::scene::validate::MAX_IMAGE_SIDE;
@@ -486,8 +487,9 @@ fn gpu_context(required: bool) -> Result<Option<GpuContext>, Error> {
     }
 }
 
-/// Renders on the GPU, returning the image, the counts, the pipeline
-/// creation seconds and the tracing seconds.
+/// Renders on the GPU (pixels the driver cut short traced again on the CPU
+/// path, with a warning), returning the image, the counts, the pipeline
+/// creation seconds and the tracing seconds (the re-tracing included).
 fn render_gpu(
     ctx: &GpuContext,
     data: &SceneData,
@@ -504,11 +506,16 @@ fn render_gpu(
     spinner.finish_and_clear();
     let renderer = renderer?;
     let pipeline_secs = t.elapsed().as_secs_f64();
-    let out = renderer.render(&ctx.device, &ctx.queue, data, frame, &|done, total| {
+    let out = render_gpu_checked(&renderer, &ctx.device, &ctx.queue, data, frame, &|done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     })?;
-    Ok((out.image, out.counts, pipeline_secs, out.trace_secs))
+    if let Some(warning) = out.warning() {
+        bar.suspend(|| eprintln!("warning: {warning}"));
+    }
+    let mut counts = out.gpu.counts;
+    counts.add(&out.retrace_counts);
+    Ok((out.gpu.image, counts, pipeline_secs, out.gpu.trace_secs + out.retrace_secs))
 }
 
 fn render_cpu(data: &SceneData, frame: &FrameRecord, bar: &indicatif::ProgressBar) -> (Image, RayCounts, f64) {
@@ -598,13 +605,18 @@ pub struct Comparison {
     pub gpu_ms: f64,
     /// CPU tracing time in milliseconds.
     pub cpu_ms: f64,
+    /// Pixels the GPU driver cut short, traced again on the CPU path (see
+    /// `render::render_gpu_checked`).
+    pub retraced: usize,
 }
 
 /// Renders `scene` on both paths and measures the difference.
 pub fn compare_scene(ctx: &GpuContext, scene: &Scene, options: &RenderOptions) -> Result<Comparison, Error> {
     let (data, frame) = build::build(scene, options);
     let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, &data)?;
-    let gpu = renderer.render(&ctx.device, &ctx.queue, &data, &frame, &|_, _| {})?;
+    let checked = render_gpu_checked(&renderer, &ctx.device, &ctx.queue, &data, &frame, &|_, _| {})?;
+    let retraced = checked.retraced();
+    let gpu = checked.gpu;
     let t = Instant::now();
     let (cpu_image, _) = cpu::render(&data, &frame, &|_, _| {});
     let cpu_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -615,6 +627,7 @@ pub fn compare_scene(ctx: &GpuContext, scene: &Scene, options: &RenderOptions) -
         cpu_srgb,
         gpu_ms: gpu.trace_secs * 1e3,
         cpu_ms,
+        retraced,
     })
 }
 
@@ -634,7 +647,7 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
     }
     let scene = args.model.source(&args.scene)?.load()?;
     let ctx = context::acquire()?;
-    let Comparison { diff, gpu_srgb, cpu_srgb, gpu_ms, cpu_ms } = compare_scene(&ctx, &scene, &options)?;
+    let Comparison { diff, gpu_srgb, cpu_srgb, gpu_ms, cpu_ms, retraced } = compare_scene(&ctx, &scene, &options)?;
     if let Some(path) = &args.diff {
         let frame = frame_record(&scene, &options);
         save_rgba8_png(path, frame.width, frame.height, &compare::diff_image(&gpu_srgb, &cpu_srgb, 16))?;
@@ -642,7 +655,7 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
     let pass = diff.within_tolerance();
     if args.json {
         println!(
-            "{{\"mean_abs_diff\": {}, \"max_abs_diff\": {}, \"frac_over_4\": {}, \"psnr_db\": {}, \"gpu_ms\": {}, \"cpu_ms\": {}, \"pass\": {}}}",
+            "{{\"mean_abs_diff\": {}, \"max_abs_diff\": {}, \"frac_over_4\": {}, \"psnr_db\": {}, \"gpu_ms\": {}, \"cpu_ms\": {}, \"retraced_pixels\": {retraced}, \"pass\": {}}}",
             json_number(diff.mean_abs_diff),
             json_number(diff.max_abs_diff),
             json_number(diff.frac_over_4),
@@ -659,6 +672,9 @@ fn compare_paths(args: &CompareArgs) -> Result<i32, Error> {
         println!("PSNR:           {:.2} dB", diff.psnr_db);
         println!("GPU tracing:    {gpu_ms:.1} ms");
         println!("CPU tracing:    {cpu_ms:.1} ms");
+        if retraced > 0 {
+            println!("re-traced:      {retraced} pixels the GPU driver cut short (traced on the CPU path)");
+        }
         println!(
             "{}",
             if pass {

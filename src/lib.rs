@@ -19,6 +19,7 @@ pub mod gpu;
 pub mod image;
 pub mod math;
 pub mod mesh;
+pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod shapes;

@@ -53,6 +53,7 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     // The top: the viewer, the benchmark, the binary and the crate root
     ("viewer",   &[ANY], &[]),
     ("bench",    &[ANY], &[]),
+    ("render",   &[ANY], &[]),
     ("cli",      &[ANY], &[]),
     ("lib",      &[ANY], &[]),
 ];

@@ -41,6 +41,7 @@ pub struct GpuRenderer {
 }
 
 /// What a GPU render produced.
+#[derive(Debug, Clone)]
 pub struct GpuRender {
     /// The image, linear radiance.
     pub image: Image,
@@ -48,6 +49,11 @@ pub struct GpuRender {
     pub counts: RayCounts,
     /// Seconds from the first submission to the last readback.
     pub trace_secs: f64,
+    /// The pixels (indices into `image.pixels`, in order) whose trace the
+    /// driver cut short in at least one pass (lavapipe's loop limit: see
+    /// `shaders/trace.wgsl`, `render_tile`): their values are wrong, to be
+    /// traced again on the CPU path (see `render::render_gpu_checked`).
+    pub cut: Vec<u32>,
 }
 
 /// Blocks until `buffer` is mapped for reading.
@@ -352,6 +358,7 @@ impl GpuRenderer {
         let total = tiles_x * tiles_y * passes;
         let inv_spp = 1.0 / spp as f32;
         let mut pixels = vec![[0f32; 4]; (width * height) as usize];
+        let mut cut = Vec::new();
         let start = Instant::now();
         for ty in 0..tiles_y {
             for tx in 0..tiles_x {
@@ -381,8 +388,13 @@ impl GpuRenderer {
                         let src = (row * frame.tile_width) as usize;
                         let dst = ((frame.tile_y + row) * width + frame.tile_x) as usize;
                         for k in 0..frame.tile_width as usize {
-                            let [r, g, b, _] = tile_data[src + k];
+                            let [r, g, b, passes_cut] = tile_data[src + k];
                             pixels[dst + k] = [r * inv_spp, g * inv_spp, b * inv_spp, 1.0];
+                            if passes_cut != 0.0 {
+                                // An index of an image of at most 16384^2 pixels
+                                #[expect(clippy::cast_possible_truncation, reason = "below 2^28")]
+                                cut.push((dst + k) as u32);
+                            }
                         }
                     }
                 }
@@ -393,7 +405,9 @@ impl GpuRenderer {
         // Read the ray counters back
         let counts = self.read_counts(device, queue, &buffers)?;
         let trace_secs = start.elapsed().as_secs_f64();
-        Ok(GpuRender { image: Image { width, height, pixels }, counts, trace_secs })
+        // Tiles finish in their own order: the cut pixels in image order
+        cut.sort_unstable();
+        Ok(GpuRender { image: Image { width, height, pixels }, counts, trace_secs, cut })
     }
 }
 

@@ -15,9 +15,9 @@ use crate::csg::{program, CsgOp, CSG_LEAF};
 use crate::shapes::{FLAG_MESH_MATERIALS, FLAG_SMOOTH, SHAPE_CSG, SHAPE_MESH};
 use crate::shared::{
     kind_range, FrameRecord, LightRecord, MaterialRecord, Pattern, PrimitiveRecord, SceneRecord, KIND_SLOTS,
-    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT, MATERIAL_FRESNEL, MATERIAL_VERTEX_COLORS,
-    PROJECTION_EQUIRECTANGULAR, PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC, PROJECTION_PINHOLE,
-    SCENE_TRANSPARENT_SHADOWS,
+    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_RECT, LIGHT_SPHERE, LIGHT_SPOT, LOOP_CHECK_ITERATIONS, MATERIAL_FRESNEL,
+    MATERIAL_VERTEX_COLORS, PROJECTION_EQUIRECTANGULAR, PROJECTION_FISHEYE, PROJECTION_ORTHOGRAPHIC,
+    PROJECTION_PINHOLE, SCENE_TRANSPARENT_SHADOWS,
 };
 use crate::texture::{
     encode, srgb_table, uses_uv, NO_PATTERN, OPTION_READS_UV, OPTION_TEXTURES, PATTERNS_UV, PATTERNS_VERTEX_COLORS,
@@ -285,6 +285,10 @@ pub fn frame_record(scene: &Scene, options: &RenderOptions) -> FrameRecord {
         accumulate: 0,
         projection: PROJECTION_PINHOLE,
         lens: Vec4::ZERO,
+        loop_check: LOOP_CHECK_ITERATIONS,
+        _pad0: 0,
+        _pad1: 0,
+        _pad2: 0,
     };
     set_camera(&mut frame, &scene.camera);
     frame

@@ -154,7 +154,23 @@ pub struct FrameRecord {
     /// The lens's radius (0: a pinhole), the focal distance, and a fisheye's
     /// half-angle in radians; `w` unused.
     pub lens: Vec4,
+    /// [`LOOP_CHECK_ITERATIONS`]: how many iterations the loop the GPU runs
+    /// after each pixel's trace must take, unless the driver cut the
+    /// invocation's loops short (see `shaders/trace.wgsl`, `render_tile`).
+    /// A uniform, so that no compiler can count the loop's iterations
+    /// ahead and remove it.
+    pub loop_check: u32,
+    /// Padding (three fields: a uniform's arrays need a 16-byte stride).
+    pub _pad0: u32,
+    /// Padding.
+    pub _pad1: u32,
+    /// Padding.
+    pub _pad2: u32,
 }
+
+/// [`FrameRecord::loop_check`]: a check loop that runs its course takes two
+/// iterations; one that lavapipe's loop limit ends takes one.
+pub const LOOP_CHECK_ITERATIONS: u32 = 2;
 
 /// What is fixed for a scene (a uniform buffer): its lighting settings and
 /// where each shape kind's primitives and BVH are.
@@ -299,7 +315,7 @@ const _: () = assert!(std::mem::size_of::<LightRecord>() == 80);
 
 const _: () = assert!(std::mem::size_of::<PrimitiveRecord>() == 208);
 const _: () = assert!(std::mem::size_of::<MaterialRecord>() == 80);
-const _: () = assert!(std::mem::size_of::<FrameRecord>() == 128);
+const _: () = assert!(std::mem::size_of::<FrameRecord>() == 144);
 const _: () = assert!(std::mem::size_of::<SceneRecord>() == 320);
 const _: () = assert!(std::mem::size_of::<RayCounterRecord>() == 24);
 const _: () = assert!(std::mem::size_of::<BatchHitRecord>() == 48);
@@ -379,7 +395,11 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 pass_samples,
                 accumulate,
                 projection,
-                lens
+                lens,
+                loop_check,
+                _pad0,
+                _pad1,
+                _pad2
             }
         ),
         layout_of!(

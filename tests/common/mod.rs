@@ -69,9 +69,15 @@ pub fn ray_batch_for(gpu: &Gpu, data: &SceneData) -> Arc<RayBatch> {
     r
 }
 
-/// Renders `data` on the GPU with [`renderer_for`].
+/// Renders `data` on the GPU with [`renderer_for`], and checks that the
+/// driver cut no pixel's trace short (a test scene that reaches lavapipe's
+/// loop limit would otherwise compare a half-traced image; see
+/// `tests/truncation.rs` for the scenes that do).
 pub fn render_gpu(gpu: &Gpu, data: &SceneData, frame: &FrameRecord) -> Image {
-    renderer_for(gpu, data).render(&gpu.ctx.device, &gpu.ctx.queue, data, frame, &|_, _| {}).expect("GPU render").image
+    let render =
+        renderer_for(gpu, data).render(&gpu.ctx.device, &gpu.ctx.queue, data, frame, &|_, _| {}).expect("GPU render");
+    assert!(render.cut.is_empty(), "the driver cut {} pixels' traces short", render.cut.len());
+    render.image
 }
 
 /// Renders `data` on the CPU.

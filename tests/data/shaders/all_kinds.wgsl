@@ -146,6 +146,11 @@ struct Frame {
     accumulate: u32,
     projection: u32,
     lens: vec4<f32>,
+    loop_check: u32,
+    // Three words: a uniform's arrays need a 16-byte stride
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // What is fixed for a scene: lighting settings and the kind tables.
@@ -4367,12 +4372,28 @@ fn render_tile(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_inv
     if gid.x < frame.tile_width && gid.y < frame.tile_height {
         let index = gid.y * frame.tile_width + gid.x;
         let sum = sample_sum(frame.tile_x + gid.x, frame.tile_y + gid.y, frame.sample_base, frame.pass_samples, &counts);
-        // Add to the sum of the earlier passes, in the order the CPU adds
-        var total = sum;
-        if frame.accumulate != 0u {
-            total = tile_pixels[index].xyz + sum;
+
+        // Check that the trace ran its course: lavapipe ends every loop of an
+        // invocation once they have run 65535 iterations together, silently,
+        // and from then on a loop stops after its first iteration. This one
+        // takes frame.loop_check (2) iterations unless that happened; the
+        // count is a uniform, so no compiler can fold the loop away
+        var check = 0u;
+        loop {
+            check += 1u;
+            if check >= frame.loop_check {
+                break;
+            }
         }
-        tile_pixels[index] = vec4<f32>(total, 1.0);
+        let cut = select(0.0, 1.0, check != frame.loop_check);
+
+        // Add to the sum of the earlier passes, in the order the CPU adds; w
+        // counts the passes whose trace was cut short
+        var total = vec4<f32>(sum, cut);
+        if frame.accumulate != 0u {
+            total = vec4<f32>(tile_pixels[index].xyz + sum, tile_pixels[index].w + cut);
+        }
+        tile_pixels[index] = total;
     }
 
     // Sum the ray counts in the workgroup, then add them to the 64-bit
