@@ -8,9 +8,14 @@
 //! [`Mesh::validate`], so every format is held to the same rules.
 //!
 //! # Formats
-//! - **OBJ** ([`obj`]) through `tobj` with triangulation and a single index
-//!   per vertex; polygons are fan-triangulated. Face indices may be negative
-//!   (relative) but must refer to vertices defined on earlier lines.
+//! - **OBJ** ([`obj`]) and its MTL files, read by glint's own parser: one
+//!   vertex per distinct position/uv/normal triple, polygons triangulated
+//!   by ear clipping on their best-fit plane (concave ones do not fold).
+//!   Face indices may be negative (relative) but must refer to vertices
+//!   defined on earlier lines. Vertex colours (`v x y z r g b`) are sRGB;
+//!   lines, points and free-form geometry are skipped with a warning; bytes
+//!   that are not UTF-8 and `\` continuations are accepted (the module
+//!   docs list the syntax).
 //! - **glTF 2.0** ([`gltf`]), `.gltf` with external or embedded (`data:`)
 //!   buffers and binary `.glb`. The default scene's node hierarchy (or the
 //!   roots of every scene when there is no default, or every mesh placed at
@@ -41,13 +46,14 @@
 //!
 //! | OBJ / MTL            | glint                                              |
 //! |----------------------|----------------------------------------------------|
-//! | `Kd`                 | `color`                                            |
-//! | `Ks`                 | `specular` = largest channel of `Ks`               |
+//! | `Kd` (1 or 3 values) | `color`                                            |
+//! | `Ks` (1 or 3 values) | `specular` = largest channel of `Ks`               |
 //! | `Ns`                 | `shininess`                                        |
 //! | `d` (or `Tr`)        | `transparency` = 1 - `d` (or `Tr`)                 |
 //! | `Ni`                 | `ior`                                              |
 //! | `illum` 3, 5, 7      | `reflection` = largest channel of `Ks`             |
-//! | `map_Kd`             | `texture` (the reference as written), tinted by `Kd` |
+//! | `map_Kd`             | `texture` (the file name after any options, `\` made `/`), tinted by `Kd` |
+//! | no `Kd`, in a file with vertex colours | `vertex_colors`, with a white `color` (so is the default material) |
 //!
 //! A missing or unreadable MTL file is a one-line warning and every face
 //! gets the default material, as other renderers do.
