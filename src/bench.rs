@@ -26,7 +26,7 @@ use crate::shared::RayCounts;
 pub struct BenchRow {
     /// Triangles in the mesh.
     pub triangles: usize,
-    /// Seconds to read the OBJ file (tobj and validation).
+    /// Seconds to read the OBJ file (parsing and validation).
     pub load_secs: f64,
     /// Seconds to build the mesh's BVH.
     pub bvh_secs: f64,
