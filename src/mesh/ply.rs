@@ -2,31 +2,50 @@
 //!
 //! The header is read line by line into a list of elements, each with its
 //! count and its properties (scalars, or lists with a count type and an
-//! item type). The body is then read element by element, in header order,
-//! through one `ValueReader` per format: whitespace-separated tokens for
-//! `ascii 1.0` (which keep their line numbers for errors) and fixed-size
-//! values for `binary_little_endian 1.0` / `binary_big_endian 1.0`. Every
-//! property the mesh does not use, and every element other than `vertex`
-//! and `face`, is read by its declared type and discarded, which is what
-//! lets the reader stay in step with the file.
+//! item type). Lines outside the standard that tools write into headers
+//! (`Created by Meshlab`, a banner) are skipped with one warning for the
+//! file; `comment` and `obj_info` lines are skipped silently. The body is
+//! then read element by element, in header order, through one
+//! `ValueReader` per format: whitespace-separated tokens for `ascii 1.0`
+//! (which keep their line numbers for errors) and fixed-size values for
+//! `binary_little_endian 1.0` / `binary_big_endian 1.0`. Every property the
+//! mesh does not use, and every element other than `vertex` and `face`, is
+//! read by its declared type and discarded, which is what lets the reader
+//! stay in step with the file.
 //!
-//! Recognised vertex properties: `x y z` (required), `nx ny nz`, and the
+//! Every scalar type has both spellings: `char`/`int8`, `uchar`/`uint8`,
+//! `short`/`int16`, `ushort`/`uint16`, `int`/`int32`, `uint`/`uint32`,
+//! `float`/`float32`, `double`/`float64`. A list's count must have an
+//! integer type, and so must the face list's indices (an error on the
+//! header line otherwise).
+//!
+//! Recognised vertex properties: `x y z` (required), `nx ny nz`, the
 //! texture-coordinate pairs `u v`, `s t`, `texture_u texture_v`,
-//! `texture_s texture_t`. Faces come from the list property
-//! `vertex_indices` (or `vertex_index`) and are fan-triangulated; faces
-//! with fewer than three vertices count as degenerate.
+//! `texture_s texture_t`, and the colours `red green blue` or
+//! `diffuse_red diffuse_green diffuse_blue` (`alpha` is not read). A
+//! colour channel of an integer type is divided by the type's largest
+//! value (255 for `uchar`, 65535 for `ushort`), a float one is taken as it
+//! is in `[0, 1]`; either is sRGB, stored linear in [`Mesh::colors`], and a
+//! file with colours gets one material, `vertex colours` (white, showing
+//! the vertex colours), for every triangle. Faces come from the list
+//! property `vertex_indices` (or `vertex_index`) and are triangulated by
+//! [`Triangulator`] (ear clipping, so concave polygons do not fold over);
+//! faces with fewer than three vertices count as degenerate.
 
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
 
-use super::{Mesh, MeshError};
+use super::polygon::Triangulator;
+use super::{index_u32, warn, Mesh, MeshError, MeshMaterial};
+use crate::shared::Material;
+use crate::texture::srgb_to_linear;
 
 /// Loads the PLY file at `path` (without the shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
     let bytes =
         std::fs::read(path).map_err(|e| MeshError::new(path, format!("cannot read PLY file: {e}")).caused_by(e))?;
-    parse(&bytes).map_err(|message| MeshError::new(path, message))
+    parse(&bytes, &mut |message| warn(path, &message)).map_err(|message| MeshError::new(path, message))
 }
 
 /// The scalar types a property may have.
@@ -72,6 +91,20 @@ impl Scalar {
     fn is_integer(self) -> bool {
         !matches!(self, Scalar::F32 | Scalar::F64)
     }
+
+    /// The value that stands for full intensity in a colour channel: the
+    /// type's largest value for integers (255 for `uchar`), 1 for floats.
+    fn full_intensity(self) -> f64 {
+        match self {
+            Scalar::I8 => i8::MAX.into(),
+            Scalar::U8 => u8::MAX.into(),
+            Scalar::I16 => i16::MAX.into(),
+            Scalar::U16 => u16::MAX.into(),
+            Scalar::I32 => i32::MAX.into(),
+            Scalar::U32 => u32::MAX.into(),
+            Scalar::F32 | Scalar::F64 => 1.0,
+        }
+    }
 }
 
 /// One property of an element.
@@ -115,12 +148,16 @@ struct Header {
 }
 
 /// Parses the header: `ply`, `format`, `comment`/`obj_info`, `element`,
-/// `property`, `end_header`.
-fn parse_header(bytes: &[u8]) -> Result<Header, String> {
+/// `property`, `end_header`. Other lines (`Created by Meshlab`, a tool's
+/// banner) are skipped, with one warning for all of them.
+fn parse_header(bytes: &[u8], warn: &mut dyn FnMut(String)) -> Result<Header, String> {
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
     let mut pos = 0;
     let mut line_number = 0;
+    // The first line outside the standard, and how many there are
+    let mut skipped: Option<(usize, String)> = None;
+    let mut skipped_count = 0;
     loop {
         // Read one header line
         let Some(length) = bytes[pos..].iter().position(|&b| b == b'\n') else {
@@ -179,8 +216,22 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
                     Scalar::from_name(name).ok_or_else(|| format!("line {line_number}: unknown property type '{name}'"))
                 };
                 let property = match words.as_slice() {
-                    ["list", count, item, name] => {
-                        Property::List { name: name.to_string(), count: scalar(count)?, item: scalar(item)? }
+                    ["list", count_name, item_name, name] => {
+                        let (count, item) = (scalar(count_name)?, scalar(item_name)?);
+                        if !count.is_integer() {
+                            return Err(format!(
+                                "line {line_number}: list property '{name}' has the count type '{count_name}', \
+                                 but a list's count must be an integer type (uchar, ushort, uint, ...)"
+                            ));
+                        }
+                        let is_face_indices = *name == "vertex_indices" || *name == "vertex_index";
+                        if is_face_indices && !item.is_integer() && elements.last().is_some_and(|e| e.name == "face") {
+                            return Err(format!(
+                                "line {line_number}: the face list '{name}' has the index type '{item_name}', \
+                                 but vertex indices must be an integer type (uchar, ushort, uint, ...)"
+                            ));
+                        }
+                        Property::List { name: name.to_string(), count, item }
                     }
                     [ty, name] if *ty != "list" => Property::Scalar { name: name.to_string(), ty: scalar(ty)? },
                     _ => {
@@ -196,8 +247,23 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
                 element.properties.push(property);
             }
             "end_header" => break,
-            other => return Err(format!("line {line_number}: unknown header keyword '{other}'")),
+            _ => {
+                skipped_count += 1;
+                // A line of binary junk could be long: quote its start
+                let mut quoted: String = line.chars().take(60).collect();
+                if quoted.len() < line.len() {
+                    quoted.push_str("...");
+                }
+                skipped.get_or_insert((line_number, quoted));
+            }
         }
+    }
+    if let Some((line_number, line)) = skipped {
+        let more = match skipped_count {
+            1 => String::new(),
+            n => format!(" (and {} more such lines)", n - 1),
+        };
+        warn(format!("line {line_number}: header line '{line}' is not part of the PLY standard; skipped{more}"));
     }
     let format = format.ok_or("the header has no 'format' line")?;
     Ok(Header { format, elements, body_start: pos })
@@ -321,9 +387,10 @@ impl ValueReader for BinaryReader<'_> {
     }
 }
 
-/// Parses a whole PLY file.
-pub fn parse(bytes: &[u8]) -> Result<Mesh, String> {
-    let header = parse_header(bytes)?;
+/// Parses a whole PLY file, reporting what it skips through `warn` (one
+/// line each).
+pub fn parse(bytes: &[u8], warn: &mut dyn FnMut(String)) -> Result<Mesh, String> {
+    let header = parse_header(bytes, warn)?;
     let body = &bytes[header.body_start..];
     match header.format {
         Format::Ascii => {
@@ -345,13 +412,19 @@ struct VertexLayout {
     position: [usize; 3],
     normal: Option<[usize; 3]>,
     uv: Option<[usize; 2]>,
+    /// Each colour channel's property and the value of full intensity.
+    color: Option<[(usize, f64); 3]>,
 }
 
 impl VertexLayout {
     fn new(element: &Element) -> Result<VertexLayout, String> {
-        let find = |name: &str| {
-            element.properties.iter().position(|p| matches!(p, Property::Scalar { name: n, .. } if n == name))
+        let find_typed = |name: &str| {
+            element.properties.iter().enumerate().find_map(|(i, p)| match p {
+                Property::Scalar { name: n, ty } if n == name => Some((i, *ty)),
+                _ => None,
+            })
         };
+        let find = |name: &str| find_typed(name).map(|(i, _)| i);
         let (Some(x), Some(y), Some(z)) = (find("x"), find("y"), find("z")) else {
             return Err("element 'vertex' lacks one of the scalar properties x, y, z".to_string());
         };
@@ -362,7 +435,12 @@ impl VertexLayout {
         let uv = [("u", "v"), ("s", "t"), ("texture_u", "texture_v"), ("texture_s", "texture_t")]
             .iter()
             .find_map(|&(u, v)| Some([find(u)?, find(v)?]));
-        Ok(VertexLayout { position: [x, y, z], normal, uv })
+        // Colours as sRGB, each channel of its own type; `alpha` is not read
+        let channel = |name: &str| find_typed(name).map(|(i, ty)| (i, ty.full_intensity()));
+        let color = [("red", "green", "blue"), ("diffuse_red", "diffuse_green", "diffuse_blue")]
+            .iter()
+            .find_map(|&(r, g, b)| Some([channel(r)?, channel(g)?, channel(b)?]));
+        Ok(VertexLayout { position: [x, y, z], normal, uv, color })
     }
 }
 
@@ -381,6 +459,13 @@ fn parse_body(elements: &[Element], reader: &mut impl ValueReader, body_len: usi
     let mut mesh = Mesh::default();
     let mut values = Vec::new();
     let mut polygon = Vec::new();
+    let mut triangulator = Triangulator::new();
+    // Faces are triangulated as they are read when the vertices come first
+    // (as in nearly every file); otherwise their corners wait here, one
+    // polygon after another, each led by its corner count
+    let vertices_first =
+        elements.iter().position(|e| e.name == "vertex") < elements.iter().position(|e| e.name == "face");
+    let mut waiting: Vec<u32> = Vec::new();
     for element in elements {
         // An element without properties takes no bytes: skipping it by count
         // would spin for as long as a lying header says
@@ -427,16 +512,17 @@ fn parse_body(elements: &[Element], reader: &mut impl ValueReader, body_len: usi
                     if let Some([u, t]) = layout.uv {
                         mesh.uvs.push(Vec2::new(v(u), v(t)));
                     }
+                    if let Some(channels) = layout.color {
+                        let [r, g, b] = channels.map(|(i, full)| srgb_to_linear(values[i] / full));
+                        mesh.colors.push(Vec3::new(r, g, b));
+                    }
                 }
             }
             "face" => {
-                let Some(Property::List { count: count_ty, item: index_ty, .. }) =
-                    element.properties.iter().find(|p| p.name() == "vertex_indices" || p.name() == "vertex_index")
-                else {
+                if !element.properties.iter().any(
+                    |p| matches!(p, Property::List { name, .. } if name == "vertex_indices" || name == "vertex_index"),
+                ) {
                     return Err("element 'face' has no list property 'vertex_indices' (or 'vertex_index')".to_string());
-                };
-                if !count_ty.is_integer() || !index_ty.is_integer() {
-                    return Err("unsupported: the face index list must have integer count and index types".to_string());
                 }
                 mesh.triangles.reserve(reserve);
                 for item in 0..element.count {
@@ -462,12 +548,15 @@ fn parse_body(elements: &[Element], reader: &mut impl ValueReader, body_len: usi
                                     polygon.push(index);
                                 }
 
-                                // Fan-triangulate it
+                                // Triangulate it (by ear clipping: a fan folds over concave polygons)
                                 if polygon.len() < 3 {
                                     mesh.dropped_degenerate += 1;
-                                }
-                                for i in 2..polygon.len() {
-                                    mesh.triangles.push([polygon[0], polygon[i - 1], polygon[i]]);
+                                } else if vertices_first {
+                                    triangulator.triangulate(&mesh.positions, &polygon, &mut mesh.triangles);
+                                } else {
+                                    // At most 2^32 - 1 corners: the count type is at most 32 bits
+                                    waiting.push(index_u32(polygon.len(), "corners in a face")?);
+                                    waiting.extend_from_slice(&polygon);
                                 }
                             }
                             Property::Scalar { ty, name } => {
@@ -496,6 +585,25 @@ fn parse_body(elements: &[Element], reader: &mut impl ValueReader, body_len: usi
                 }
             }
         }
+    }
+
+    // Triangulate the faces that came before their vertices
+    let mut rest = waiting.as_slice();
+    while let Some((&n, tail)) = rest.split_first() {
+        let (polygon, tail) = tail.split_at(n as usize);
+        triangulator.triangulate(&mesh.positions, polygon, &mut mesh.triangles);
+        rest = tail;
+    }
+
+    // Vertex colours show through one material
+    if !mesh.colors.is_empty() {
+        mesh.materials.push(MeshMaterial {
+            name: "vertex colours".to_string(),
+            material: Material { color: Vec3::ONE, ..Material::default() },
+            texture: None,
+            vertex_colors: true,
+        });
+        mesh.triangle_materials = vec![0; mesh.triangles.len()];
     }
     Ok(mesh)
 }
