@@ -107,8 +107,8 @@ impl Triangulator {
         let mut since_clip = 0;
         while left > 3 {
             let (a, c) = (prev[b], next[b]);
-            let is_ear = turn(a, b, c) > 0.0
-                && reflex.iter().all(|&k| k == a || k == c || !inside(pr[k], pr[a], pr[b], pr[c]));
+            let is_ear =
+                turn(a, b, c) > 0.0 && reflex.iter().all(|&k| k == a || k == c || !inside(pr[k], pr[a], pr[b], pr[c]));
             if is_ear {
                 out.push([polygon[a], polygon[b], polygon[c]]);
                 next[a] = c;
