@@ -12,24 +12,38 @@
 //!   per vertex; polygons are fan-triangulated. Face indices may be negative
 //!   (relative) but must refer to vertices defined on earlier lines.
 //! - **glTF 2.0** ([`gltf`]), `.gltf` with external or embedded (`data:`)
-//!   buffers and binary `.glb`. The default scene's node hierarchy (or the
-//!   roots of every scene when there is no default, or every mesh placed at
-//!   the origin when there are no scenes) is flattened: each node's
-//!   transform is composed (in f64) into the positions, its inverse
-//!   transpose into the normals, and the winding is reversed under
+//!   buffers and binary `.glb`. One scene's node hierarchy is flattened:
+//!   [`LoadOptions::gltf_scene`] picks it by index, and by default it is
+//!   the default scene (or the roots of every scene when there is no
+//!   default, or every mesh placed at the origin when there are no scenes).
+//!   Each node's transform is composed (in f64) into the positions, its
+//!   inverse transpose into the normals, and the winding is reversed under
 //!   mirroring transforms so that counter-clockwise stays the front.
 //!   Primitives in triangle, strip and fan mode are imported; points and
-//!   lines are skipped with a warning. Sparse accessors, morph targets'
-//!   weights and skins are not applied (sparse accessors are an error).
-//!   The base-colour texture is kept as its reference, its embedded bytes
-//!   (a `data:` URI or a buffer view) and its coordinate map (the v flip,
-//!   `KHR_texture_transform`); the scene loader decodes it.
+//!   lines are skipped with a warning. Attributes may be quantized
+//!   (`KHR_mesh_quantization`: 8- and 16-bit integers, normalized or not);
+//!   `COLOR_0` (linear) becomes [`Mesh::colors`], white for primitives
+//!   without it. Morph targets and skins are not applied (the base shape
+//!   and bind pose show, with one warning each); sparse accessors are an
+//!   error. Mesh compression (`KHR_draco_mesh_compression`,
+//!   `EXT_meshopt_compression`) and glTF 1.0 are refused with a line saying
+//!   how to convert the file. The base-colour texture is kept as its
+//!   reference, its embedded bytes (a `data:` URI or a buffer view) and its
+//!   coordinate map (the v flip, `KHR_texture_transform`); the scene loader
+//!   decodes it. [`gltf::load_extras`] reads the scene's cameras and
+//!   `KHR_lights_punctual` lights, for framing a model.
 //! - **PLY** ([`ply`]), `format ascii 1.0`, `binary_little_endian 1.0` and
 //!   `binary_big_endian 1.0`: `element vertex` with `x y z` (any scalar
-//!   type, any order), optional `nx ny nz` and `u v` / `s t` /
-//!   `texture_u texture_v`; `element face` with a list property
-//!   `vertex_indices` (or `vertex_index`), polygons fan-triangulated. Every
-//!   other property and element is skipped by its declared type.
+//!   type, any order), optional `nx ny nz`, `u v` / `s t` /
+//!   `texture_u texture_v`, and sRGB colours `red green blue` or
+//!   `diffuse_red diffuse_green diffuse_blue` (integers divided by their
+//!   type's largest value, floats in `[0, 1]`; stored linear, shown through
+//!   one `vertex colours` material); `element face` with a list property
+//!   `vertex_indices` (or `vertex_index`) of any integer count and index
+//!   type, polygons triangulated by ear clipping
+//!   ([`polygon::Triangulator`]). Every other property and element is
+//!   skipped by its declared type; header lines outside the standard
+//!   (`Created by Meshlab`) are skipped with one warning.
 //!
 //! Texture coordinates are kept as stored: glTF's v axis runs down the
 //! image, OBJ's and PLY's up; a [`MeshTexture`]'s `uv_transform` flips
@@ -62,6 +76,8 @@
 //! | m                                      | `diffuse` = 0.9 (1 - m)                 |
 //! | `KHR_materials_transmission`           | `transparency` = `transmissionFactor`   |
 //! | `KHR_materials_ior`                    | `ior` (glTF's default 1.5 without it)   |
+//! | `COLOR_0` on any primitive             | `vertex_colors` on every material: `color` times the vertex colour |
+//! | `emissiveFactor`, `KHR_materials_emissive_strength` | not rendered (one warning)  |
 //!
 //! The shininess is the Blinn-Phong exponent whose lobe matches a GGX lobe
 //! of roughness alpha = r^2 (2 / alpha^2 - 2): a common equivalence, not an
@@ -251,13 +267,28 @@ pub(crate) fn warn(path: &Path, message: &str) {
     eprintln!("warning: {}: {message}", path.display());
 }
 
+/// Choices for [`load_with`] that only some formats read; the default is
+/// what [`load`] does.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// The glTF scene to import, by its index in the file; `None` for the
+    /// default scene (see [`gltf::load_scene`]). Other formats ignore it.
+    pub gltf_scene: Option<usize>,
+}
+
 /// Loads the mesh file at `path`, choosing the importer by extension, and
 /// runs the shared checks of [`Mesh::validate`].
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
+    load_with(path, &LoadOptions::default())
+}
+
+/// [`load`] with `options`: loads the mesh file at `path`, choosing the
+/// importer by extension, and runs the shared checks of [`Mesh::validate`].
+pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Mesh, MeshError> {
     let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let mut mesh = match extension.as_deref() {
         Some("obj") => obj::load(path)?,
-        Some("gltf") | Some("glb") => gltf::load(path)?,
+        Some("gltf") | Some("glb") => gltf::load_scene(path, options.gltf_scene)?,
         Some("ply") => ply::load(path)?,
         _ => {
             return Err(MeshError::new(
