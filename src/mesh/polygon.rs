@@ -56,7 +56,7 @@ impl Triangulator {
             let (a, b) = (p(i) - centre, p((i + 1) % n) - centre);
             normal += a.cross(b);
         }
-        if !(normal.length_squared() > 0.0) || !normal.is_finite() {
+        if normal.length_squared() <= 0.0 || !normal.is_finite() {
             // Collinear or broken corners: any triangles are degenerate and
             // dropped by validation; a fan keeps the count right
             fan(polygon, out);
@@ -158,7 +158,7 @@ mod tests {
 
     /// The triangles of a polygon given by its corners.
     fn triangles(corners: &[Vec3]) -> Vec<[u32; 3]> {
-        let polygon: Vec<u32> = (0..corners.len() as u32).collect();
+        let polygon: Vec<u32> = (0..u32::try_from(corners.len()).unwrap()).collect();
         let mut out = Vec::new();
         Triangulator::new().triangulate(corners, &polygon, &mut out);
         out
