@@ -236,6 +236,7 @@ fn gltf_mesh_quantization() {
         node(0.0, 0.2, 0.0),
     ];
     assert_close_all(&m.positions, &expected);
+    assert_eq!(warnings("gltf/quantization.gltf"), Vec::<String>::new());
 
     // Normalized bytes and shorts; -128 is -1
     assert_eq!(m.normals.len(), 12);
@@ -299,6 +300,21 @@ fn gltf_color_0() {
     let plain = load("hierarchy.gltf");
     assert!(plain.colors.is_empty());
     assert!(plain.materials.iter().all(|x| !x.vertex_colors));
+}
+
+#[test]
+fn gltf_unknown_required_extension_is_named() {
+    let dir = Scratch::new("import-required");
+    let path = dir.join("volume.gltf");
+    let text = std::fs::read_to_string(data("gltf/color_0.gltf")).unwrap();
+    let text = text.replacen('{', r#"{"extensionsRequired": ["KHR_materials_volume"],"#, 1);
+    std::fs::write(&path, text).unwrap();
+    let error = mesh::load(&path).unwrap_err().to_string();
+    assert!(!error.contains('\n'));
+    assert_contains(
+        &error,
+        &["volume.gltf", "unsupported required extension 'KHR_materials_volume'", "KHR_mesh_quantization"],
+    );
 }
 
 #[test]
