@@ -32,6 +32,7 @@ const BACKGROUND: [f32; 3] = [0.62, 0.66, 0.72];
 
 /// Which pixels of `image` show something other than the background.
 fn model_pixels(image: &Image) -> Vec<bool> {
+    #[expect(clippy::cast_possible_truncation, reason = "a value in [0, 255]")]
     let background = BACKGROUND.map(|c| (255.0 * glint::image::linear_to_srgb(c)).round() as i32);
     image.to_srgb8().chunks_exact(4).map(|p| (0..3).any(|k| (i32::from(p[k]) - background[k]).abs() > 2)).collect()
 }
@@ -166,4 +167,98 @@ fn bad_models_and_flags_are_one_line_errors() {
     // A scene source of model files names them all
     let source = SceneSource::new(&[data("cube.obj"), data("pentagon.obj")], ModelOptions::default()).unwrap();
     assert_eq!(source.path(), data("cube.obj"));
+}
+
+#[test]
+fn a_gltf_file_brings_its_cameras_and_lights() {
+    let file = data("gltf/cameras_and_lights.gltf");
+    let scene = model_scene(std::slice::from_ref(&file), &ModelOptions::default()).unwrap().scene;
+    // The first camera (node `front` under the rig at z = 10, turned to look down -x): its place, view and aspect
+    let c = scene.camera;
+    assert!((c.position - glam::DVec3::new(0.0, 0.0, 10.0)).length() < 1e-9, "{:?}", c.position);
+    let forward = (c.look_at - c.position).normalize();
+    assert!((forward - glam::DVec3::NEG_X).length() < 1e-6, "{forward:?}");
+    assert!((c.fov_deg - 0.75f64.to_degrees()).abs() < 1e-3, "{}", c.fov_deg);
+    assert_eq!((c.width, c.height), (1080, 720));
+    assert_eq!(c.projection, glint::scene::Projection::Pinhole);
+    // The second is orthographic, its aspect xmag / ymag
+    let options = ModelOptions { camera: Some(1), ..ModelOptions::default() };
+    let ortho = model_scene(std::slice::from_ref(&file), &options).unwrap().scene.camera;
+    assert_eq!(ortho.projection, glint::scene::Projection::Orthographic);
+    assert_eq!((ortho.width, ortho.height), (960, 720));
+    // The lights replace the rig: a point, a spot and a directional light, the strongest at 0.9
+    use glint::scene::Light;
+    let kinds: Vec<&str> = scene
+        .lights
+        .iter()
+        .map(|l| match l {
+            Light::Point { .. } => "point",
+            Light::Spot { .. } => "spot",
+            Light::Directional { .. } => "directional",
+            _ => "other",
+        })
+        .collect();
+    assert_eq!(kinds, ["point", "spot", "directional"]);
+    let Light::Directional { direction, radiance } = scene.lights[2] else { unreachable!() };
+    assert!((direction - glam::DVec3::new(0.0, -(0.75f64.sqrt()), -0.5)).length() < 1e-6, "{direction:?}");
+    assert!((radiance.max_element() - 0.9).abs() < 1e-5, "{radiance:?}");
+    // A camera the file does not have is a usage error naming the count
+    let options = ModelOptions { camera: Some(2), ..ModelOptions::default() };
+    let e = model_scene(std::slice::from_ref(&file), &options).unwrap_err().to_string();
+    assert!(e.contains("--camera 2") && e.contains("has 2 cameras"), "{e}");
+    // An OBJ has no cameras to pick
+    let options = ModelOptions { camera: Some(0), ..ModelOptions::default() };
+    assert!(model_scene(&[data("cube.obj")], &options).unwrap_err().to_string().contains("glTF"));
+}
+
+#[test]
+fn scene_picks_a_gltf_scene_on_the_command_line_and_in_scene_files() {
+    // scenes.gltf's scene n holds node n, moved 10 n along x
+    let file = data("gltf/scenes.gltf");
+    let centre_x = |scene: &glint::scene::Scene| glint::scene::build::scene_bounds(scene).min.x;
+    let options = ModelOptions { gltf_scene: Some(1), floor: false, ..ModelOptions::default() };
+    let built = model_scene(std::slice::from_ref(&file), &options).unwrap();
+    assert!(built.toml.contains("scene = 1"), "{}", built.toml);
+    assert!((centre_x(&built.scene) - 10.0).abs() < 1.0);
+    // The key in a scene file, and its errors
+    let dir = Scratch::new("model-scene-key");
+    let scene_file =
+        |key: &str| format!("[camera]\n[[object]]\ntype = \"mesh\"\nfile = {:?}\n{key}\n", file.display().to_string());
+    let path = dir.join("s.toml");
+    std::fs::write(&path, scene_file("scene = 2")).unwrap();
+    let scene = glint::scene::Scene::load(&path).unwrap();
+    assert!((centre_x(&scene) - 20.0).abs() < 1.0);
+    // A scene the file lacks is an error at the file, a bad value at the key
+    for (key, line, needle) in
+        [("scene = 3", 4, "no scene 3"), ("scene = -1", 5, "0 or more"), ("scene = \"x\"", 5, "an integer")]
+    {
+        std::fs::write(&path, scene_file(key)).unwrap();
+        let e = glint::scene::Scene::load(&path).unwrap_err().to_string();
+        assert!(e.contains(needle) && e.starts_with(&format!("{}:{line}:", path.display())), "{key}: {e}");
+    }
+    std::fs::write(&path, "[camera]\n[[object]]\ntype = \"mesh\"\nfile = \"x.obj\"\nscene = 1\n").unwrap();
+    let e = glint::scene::Scene::load(&path).unwrap_err().to_string();
+    assert!(e.contains("picks a scene of a glTF file"), "{e}");
+}
+
+#[test]
+fn vertex_colours_show_on_both_paths() {
+    // A PLY triangle whose corners are red, green and blue (16-bit channels), and a glTF one with COLOR_0
+    let srgb = |file: &str| check_framed(&[data(file)], 64, 36)[0].1.to_srgb8();
+    // Pixels where channel k leads the others by 40/255
+    let leading = |pixels: &[u8], k: usize| {
+        pixels
+            .chunks_exact(4)
+            .filter(|p| {
+                let others = (0..3).filter(|&j| j != k).map(|j| i32::from(p[j])).max().unwrap_or(0);
+                i32::from(p[k]) > others + 40
+            })
+            .count()
+    };
+    let ply = srgb("ply/ushort_diffuse_colours.ply");
+    assert!((0..3).all(|k| leading(&ply, k) > 0), "not every vertex colour shows");
+    let gltf = srgb("gltf/color_0.gltf");
+    let counts: Vec<usize> = (0..3).map(|k| leading(&gltf, k)).collect();
+    // Tinted by the base colour (1, 0.5, 0.25): the red corners lead, the green one less often
+    assert!(counts[0] > 5 && counts[1] > 0, "the glTF colours do not show: {counts:?}");
 }

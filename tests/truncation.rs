@@ -52,7 +52,7 @@ fn pixels_past_the_loop_limit_are_marked_and_traced_again() {
 
     // Never wrong in silence: every pixel the GPU got wrong is marked
     let raw = renderer.render(device, queue, &data, &frame, &|_, _| {}).unwrap();
-    let wrong: Vec<u32> = (0..cpu.pixels.len() as u32)
+    let wrong: Vec<u32> = (0..u32::try_from(cpu.pixels.len()).unwrap())
         .filter(|&i| {
             let (g, c) = (raw.image.pixels[i as usize], cpu.pixels[i as usize]);
             (0..3).any(|k| (g[k] - c[k]).abs() > 4.0 / 255.0)

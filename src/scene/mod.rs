@@ -312,10 +312,15 @@ impl Scene {
         Scene::parse_with_meshes(path, source, Vec::new())
     }
 
-    /// [`Scene::parse`], with the mesh files of `meshes` already loaded:
-    /// a mesh object naming one of them takes it rather than reading the
-    /// file again (see [`model`]).
-    pub fn parse_with_meshes(path: &Path, source: &str, meshes: Vec<(PathBuf, Mesh)>) -> Result<Scene, SceneError> {
+    /// [`Scene::parse`], with the mesh files of `meshes` already loaded
+    /// (each with the glTF scene it was loaded for, if one was picked): a
+    /// mesh object naming one of them takes it rather than reading the file
+    /// again (see [`model`]).
+    pub fn parse_with_meshes(
+        path: &Path,
+        source: &str,
+        meshes: Vec<(PathBuf, Option<usize>, Mesh)>,
+    ) -> Result<Scene, SceneError> {
         let file: format::SceneFile = toml::from_str(source).map_err(|e| {
             let message = e.message().trim().replace('\n', " ");
             SceneError::at(path, source, e.span().map(|s| s.start), message).caused_by(e)

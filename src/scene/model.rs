@@ -35,7 +35,9 @@ use glam::{DVec3, Vec3};
 use super::Scene;
 use crate::error::{Error, SceneError};
 use crate::math::Aabb;
+use crate::mesh::gltf::{self, GltfCamera, GltfLight, GltfLightKind, GltfProjection};
 use crate::mesh::{self, Mesh};
+use crate::scene::validate::MAX_IMAGE_SIDE;
 
 /// The extensions of the model files glint opens as scenes (any case).
 pub const MODEL_EXTENSIONS: [&str; 4] = ["obj", "gltf", "glb", "ply"];
@@ -164,19 +166,57 @@ pub fn bounding_sphere(bounds: &Aabb) -> (DVec3, f64) {
     ((lo + hi) / 2.0, if radius > 0.0 { radius } else { 1.0 })
 }
 
+/// Whether `path` names a glTF file (`.gltf` or `.glb`, any case).
+fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
+
+/// A mesh error as the one-line error of a model scene: the importer's.
+fn mesh_error(e: mesh::MeshError) -> Error {
+    Error::Scene(SceneError::at(&e.path, "", None, e.message.clone()).caused_by(e))
+}
+
 /// Builds the scene around the model files `files` (see the module docs).
-/// A file that cannot be read is the importer's one-line error.
+/// A file that cannot be read is the importer's one-line error; a glTF
+/// camera or scene that is not there, a usage error.
 pub fn model_scene(files: &[PathBuf], options: &ModelOptions) -> Result<ModelScene, Error> {
+    let first_gltf = files.iter().find(|f| is_gltf(f));
+    if first_gltf.is_none() && (options.camera.is_some() || options.gltf_scene.is_some()) {
+        return Err(Error::usage(
+            "--camera and --scene pick a glTF file's camera and scene: give a .gltf or .glb file",
+        ));
+    }
     // Read every model once, for its bounds (and then for the scene)
-    let mut meshes: Vec<(PathBuf, Mesh)> = Vec::with_capacity(files.len());
+    let mut meshes = Vec::with_capacity(files.len());
     let mut bounds = Aabb::EMPTY;
     for file in files {
-        let mesh = mesh::load(file).map_err(|e| SceneError::at(&e.path, "", None, e.message.clone()).caused_by(e))?;
+        let scene = if is_gltf(file) { options.gltf_scene } else { None };
+        let mesh = mesh::load_with(file, &mesh::LoadOptions { gltf_scene: scene }).map_err(mesh_error)?;
         let (lo, hi) = mesh.bounds();
         bounds = bounds.union(&Aabb::new(lo, hi));
-        meshes.push((file.clone(), mesh));
+        meshes.push((file.clone(), scene, mesh));
     }
-    let toml = model_scene_text(files, &bounds, options);
+    // The first glTF file's cameras and lights
+    let extras = match first_gltf {
+        Some(file) => Some(gltf::load_extras(file, options.gltf_scene).map_err(mesh_error)?),
+        None => None,
+    };
+    let camera = match (&extras, options.camera) {
+        (Some(x), Some(n)) if n >= x.cameras.len() => {
+            let file = first_gltf.map(|f| f.display().to_string()).unwrap_or_default();
+            return Err(Error::usage(format!(
+                "--camera {n}: {file} has {} cameras{}",
+                x.cameras.len(),
+                if x.cameras.is_empty() { String::new() } else { format!(" (0 to {})", x.cameras.len() - 1) }
+            )));
+        }
+        (Some(x), n) => x.cameras.get(n.unwrap_or(0)),
+        (None, _) => None,
+    };
+    let lights = extras.as_ref().map_or(&[][..], |x| x.lights.as_slice());
+    let toml = model_scene_text(files, &meshes, &bounds, options, camera, lights);
     let path = scene_path(&files[0]);
     let scene = Scene::parse_with_meshes(&path, &toml, meshes)?;
     Ok(ModelScene { toml, scene })
@@ -224,30 +264,90 @@ fn quoted(s: &str) -> String {
     toml::Value::String(s.to_owned()).to_string()
 }
 
-/// The scene text for the models `files` whose bounds together are `bounds`.
-fn model_scene_text(files: &[PathBuf], bounds: &Aabb, options: &ModelOptions) -> String {
-    let (centre, radius) = bounding_sphere(bounds);
-    let (width, height) = FRAME_SIZE;
-    let aspect = f64::from(width) / f64::from(height);
-    let toward = three_quarter_direction();
-    let (eye, look_at) = frame_camera(centre, radius, toward, FRAME_FOV, aspect);
-    let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-    let mut s = String::new();
-    s += &format!("# A scene around {} (written by glint: edit it freely).\n", names.join(", "));
-    s += &format!("# The models' bounding sphere: centre {}, radius {}.\n\n", vec3(centre), num(radius));
-
-    s += "[camera]\n";
-    s += "# A three-quarter view that fits the bounding sphere\n";
-    s += &format!(
-        "position = {}\nlook_at = {}\nfov = {}\nwidth = {width}\nheight = {height}\n\n",
+/// The `[camera]` table of a glTF camera, for a model whose bounding
+/// sphere is `centre`, `radius`.
+fn file_camera(camera: &GltfCamera, centre: DVec3, radius: f64) -> String {
+    let m = camera.world_from_camera;
+    let eye = m.transform_point3(DVec3::ZERO);
+    let forward = m.transform_vector3(-DVec3::Z).normalize_or(-DVec3::Z);
+    let up = m.transform_vector3(DVec3::Y).normalize_or(DVec3::Y);
+    // Look at the point level with the model's centre along the view
+    let distance = (centre - eye).dot(forward).max(radius * 1e-3).max(1e-6);
+    let look_at = eye + forward * distance;
+    let (fov, aspect, projection) = match camera.projection {
+        GltfProjection::Perspective { yfov, aspect_ratio } => (yfov.to_degrees(), aspect_ratio, ""),
+        // The orthographic view is as tall as the pinhole's at the look-at distance
+        GltfProjection::Orthographic { xmag, ymag } => (
+            2.0 * (ymag.abs() / distance).atan().to_degrees(),
+            (ymag != 0.0).then(|| (xmag / ymag).abs()),
+            "projection = \"orthographic\"\n",
+        ),
+    };
+    let (width, height) = match aspect {
+        Some(a) if a.is_finite() && a > 0.0 => {
+            // FRAME_SIZE's height, the file's aspect ratio
+            let height = FRAME_SIZE.1;
+            let width = (f64::from(height) * a).round().clamp(1.0, f64::from(MAX_IMAGE_SIDE));
+            #[expect(clippy::cast_possible_truncation, reason = "clamped to 1..=MAX_IMAGE_SIDE")]
+            let width = width as u32;
+            (width, height)
+        }
+        _ => FRAME_SIZE,
+    };
+    let name = if camera.name.is_empty() { String::new() } else { format!(" `{}`", camera.name) };
+    format!(
+        "[camera]\n# The file's camera{name}\nposition = {}\nlook_at = {}\nup = {}\nfov = {}\n{projection}width = {width}\nheight = {height}\n\n",
         vec3(eye),
         vec3(look_at),
-        num(FRAME_FOV)
-    );
+        vec3(up),
+        num(fov.clamp(1e-3, 179.0))
+    )
+}
 
-    s += "[render]\nmax_depth = 6\nbackground = [0.62, 0.66, 0.72]\nambient_light = 1.0\n\n";
+/// The `[[light]]` tables of a glTF file's lights, for a model whose
+/// bounding sphere is `centre`, `radius`: their colours, cones and
+/// directions as the file gives them, and their strengths in the ratio in
+/// which they light the model's centre (intensity over squared distance for
+/// point and spot lights, lux for directional ones), the strongest 0.9:
+/// glint's point lights do not fade with distance.
+fn file_lights(lights: &[GltfLight], centre: DVec3, radius: f64) -> String {
+    let at_centre = |l: &GltfLight| match l.kind {
+        GltfLightKind::Directional => l.intensity,
+        _ => l.intensity / (centre - l.position).length_squared().max((1e-2 * radius).powi(2)),
+    };
+    let strongest = lights.iter().map(at_centre).fold(0.0, f64::max);
+    let scale = if strongest > 0.0 { 0.9 / strongest } else { 0.0 };
+    let mut s = String::new();
+    for l in lights {
+        let name = if l.name.is_empty() { String::new() } else { format!(" `{}`", l.name) };
+        let color = format!("color = {}\nintensity = {}\n", vec3(l.color.max(DVec3::ZERO)), num(at_centre(l) * scale));
+        let direction = l.direction.normalize_or(-DVec3::Y);
+        s += &match l.kind {
+            GltfLightKind::Point => {
+                format!("[[light]]  # the file's point light{name}\nposition = {}\n{color}\n", vec3(l.position))
+            }
+            GltfLightKind::Directional => {
+                format!("[[light]]  # the file's directional light{name}\ndirection = {}\n{color}\n", vec3(direction))
+            }
+            GltfLightKind::Spot { inner_cone_angle, outer_cone_angle } => {
+                let falloff = outer_cone_angle.to_degrees().clamp(0.0, 90.0);
+                let radius = inner_cone_angle.to_degrees().clamp(0.0, falloff);
+                format!(
+                    "[[light]]  # the file's spot light{name}\ntype = \"spot\"\nposition = {}\npoint_at = {}\nradius = {}\nfalloff = {}\n{color}\n",
+                    vec3(l.position),
+                    vec3(l.position + direction),
+                    num(radius),
+                    num(falloff)
+                )
+            }
+        };
+    }
+    s
+}
 
-    // The light rig, around the view: key, fill and rim
+/// The key, fill and rim lights around the view from `eye` to `look_at`
+/// of a model whose bounding sphere is `centre`, `radius`.
+fn light_rig(eye: DVec3, look_at: DVec3, centre: DVec3, radius: f64) -> String {
     let forward = (look_at - eye).normalize();
     let right = forward.cross(DVec3::Y).normalize_or(DVec3::X);
     let around = |azimuth_deg: f64, elevation_deg: f64| {
@@ -257,6 +357,7 @@ fn model_scene_text(files: &[PathBuf], bounds: &Aabb, options: &ModelOptions) ->
         let horizontal = back * a.cos() + right * a.sin();
         centre + (horizontal * e.cos() + DVec3::Y * e.sin()) * 4.0 * radius
     };
+    let mut s = String::new();
     for (what, azimuth, elevation, tint, intensity) in [
         ("key light, left of the camera", -45.0, 45.0, Vec3::new(1.0, 0.96, 0.9), 0.75),
         ("fill light, right of the camera", 60.0, 15.0, Vec3::new(0.85, 0.9, 1.0), 0.3),
@@ -269,15 +370,66 @@ fn model_scene_text(files: &[PathBuf], bounds: &Aabb, options: &ModelOptions) ->
             num(intensity)
         );
     }
+    s
+}
+
+/// The scene text for the models `files` (loaded as `meshes`) whose bounds
+/// together are `bounds`, with a glTF file's camera and lights if it has
+/// them.
+fn model_scene_text(
+    files: &[PathBuf],
+    meshes: &[(PathBuf, Option<usize>, Mesh)],
+    bounds: &Aabb,
+    options: &ModelOptions,
+    camera: Option<&GltfCamera>,
+    lights: &[GltfLight],
+) -> String {
+    let (centre, radius) = bounding_sphere(bounds);
+    let (width, height) = FRAME_SIZE;
+    let aspect = f64::from(width) / f64::from(height);
+    let toward = three_quarter_direction();
+    let (eye, look_at) = frame_camera(centre, radius, toward, FRAME_FOV, aspect);
+    let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    let triangles: usize = meshes.iter().map(|m| m.2.triangles.len()).sum();
+    let mut s = String::new();
+    s += &format!("# A scene around {} (written by glint: edit it freely).\n", names.join(", "));
+    s += &format!(
+        "# {triangles} triangles; their bounding sphere: centre {}, radius {}.\n\n",
+        vec3(centre),
+        num(radius)
+    );
+
+    match camera {
+        Some(camera) => s += &file_camera(camera, centre, radius),
+        None => {
+            s += "[camera]\n# A three-quarter view that fits the bounding sphere\n";
+            s += &format!(
+                "position = {}\nlook_at = {}\nfov = {}\nwidth = {width}\nheight = {height}\n\n",
+                vec3(eye),
+                vec3(look_at),
+                num(FRAME_FOV)
+            );
+        }
+    }
+    s += "[render]\nmax_depth = 6\nbackground = [0.62, 0.66, 0.72]\nambient_light = 1.0\n\n";
+    if lights.is_empty() {
+        s += &light_rig(eye, look_at, centre, radius);
+    } else {
+        s += &file_lights(lights, centre, radius);
+    }
 
     if options.floor {
         let y = f64::from(bounds.min.y) - radius / 500.0;
         s += "[[object]]\nname = \"floor\"\ntype = \"plane\"\n";
         s += &format!("distance = {}\nmaterial = {{ color = 0.7, specular = 0.1, reflection = 0.12 }}\n\n", num(y));
     }
-    for (file, name) in files.iter().zip(&names) {
+    for ((file, scene, _), name) in meshes.iter().zip(&names) {
         let label = file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| name.clone());
-        s += &format!("[[object]]\nname = {}\ntype = \"mesh\"\nfile = {}\n\n", quoted(&label), quoted(name));
+        s += &format!("[[object]]\nname = {}\ntype = \"mesh\"\nfile = {}\n", quoted(&label), quoted(name));
+        if let Some(n) = scene {
+            s += &format!("scene = {n}\n");
+        }
+        s += "\n";
     }
     s
 }

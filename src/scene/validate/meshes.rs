@@ -11,7 +11,7 @@ use super::settings::image_index;
 use super::{Ctx, Inherited, Materials, Placed};
 use crate::error::SceneError;
 use crate::mesh::patch::{load_patches, tessellate, BezierPatch, DEFAULT_FLATNESS};
-use crate::mesh::{Mesh, MeshTexture, TextureWrap};
+use crate::mesh::{LoadOptions, Mesh, MeshTexture, TextureWrap};
 use crate::scene::format::ObjectDesc;
 use crate::scene::transform::check_placement;
 use crate::scene::{MeshInstance, SceneMesh};
@@ -22,7 +22,7 @@ use crate::texture::{
 };
 
 /// The keys of a mesh beyond the common ones.
-const MESH_KEYS: &[&str] = &["file", "generate", "triangles", "bump"];
+const MESH_KEYS: &[&str] = &["file", "generate", "triangles", "bump", "scene"];
 
 /// The largest `triangles` a generated mesh may ask for.
 pub const MAX_GENERATED_TRIANGLES: i64 = 50_000_000;
@@ -46,6 +46,25 @@ pub(super) fn validate_mesh(
     if let Some(c) = &o.children {
         return ctx.err(c.span(), format!("{label}: `children` belongs to CSG nodes, not a mesh"));
     }
+    // A glTF file's scene, if the object picks one
+    let locate = |span: std::ops::Range<usize>, message: String| ctx.located(span, message);
+    let args = ShapeArgs { label, keys: &o.shape_keys, span: obj.span(), locate: &locate };
+    let scene = match args.integer("scene")? {
+        None => None,
+        Some((n, span)) => {
+            let is_gltf = o.file.as_ref().is_some_and(|f| {
+                let f = f.get_ref().to_ascii_lowercase();
+                f.ends_with(".gltf") || f.ends_with(".glb")
+            });
+            if !is_gltf {
+                return ctx.err(span, format!("{label}: `scene` picks a scene of a glTF file (.gltf, .glb)"));
+            }
+            match usize::try_from(n) {
+                Ok(n) => Some(n),
+                Err(_) => return ctx.err(span, format!("{label}: `scene` must be 0 or more, not {n}")),
+            }
+        }
+    };
     // Find the source: a file, or a generator with its parameters
     let (key, source) = match (&o.file, &o.generate) {
         (Some(f), None) => {
@@ -57,7 +76,7 @@ pub(super) fn validate_mesh(
                 }
             }
             let path = ctx.path.parent().unwrap_or(Path::new("")).join(f.get_ref());
-            (mesh_file_key(&path), MeshSource::File(path, f.span()))
+            (mesh_file_key(&path, scene), MeshSource::File(path, f.span()))
         }
         (None, Some(g)) => {
             let triangles = match &o.triangles {
@@ -104,7 +123,7 @@ pub(super) fn validate_mesh(
     let preloaded = ctx.preloaded.borrow_mut().remove(&key);
     place_mesh(ctx, label, obj, inherited, mats, placed, key, || match source {
         MeshSource::File(path, _) if preloaded.is_some() => Ok((preloaded.unwrap_or_default(), Some(path))),
-        MeshSource::File(path, span) => match crate::mesh::load(&path) {
+        MeshSource::File(path, span) => match crate::mesh::load_with(&path, &LoadOptions { gltf_scene: scene }) {
             Ok(m) => Ok((m, Some(path))),
             Err(e) => ctx.err(span, format!("{label}: {e}")).map_err(|err| err.caused_by(e)),
         },
@@ -112,10 +131,15 @@ pub(super) fn validate_mesh(
     })
 }
 
-/// The source key of the mesh file at `path` (as the scene resolves it):
-/// its canonical path, so that two spellings of one file share a mesh.
-pub(super) fn mesh_file_key(path: &Path) -> String {
-    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()).display().to_string()
+/// The source key of the mesh file at `path` (as the scene resolves it),
+/// and of its glTF scene `scene` if one is picked: the canonical path, so
+/// that two spellings of one file share a mesh.
+pub fn mesh_file_key(path: &Path, scene: Option<usize>) -> String {
+    let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()).display().to_string();
+    match scene {
+        Some(n) => format!("{canonical} scene {n}"),
+        None => canonical,
+    }
 }
 
 /// The keys of a bicubic patch object beyond the common ones.

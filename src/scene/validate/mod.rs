@@ -23,8 +23,9 @@ mod objects;
 mod settings;
 
 use csg::{place_leaf, validate_csg, validate_node_keys, NodeParts};
+pub use meshes::mesh_file_key;
 pub use meshes::MAX_GENERATED_TRIANGLES;
-use meshes::{mesh_file_key, validate_mesh, validate_patches};
+use meshes::{validate_mesh, validate_patches};
 use objects::validate_object;
 use settings::{validate_camera, validate_environment, validate_light, validate_material, validate_render};
 
@@ -106,16 +107,16 @@ pub fn validate(path: &Path, source: &str, file: SceneFile) -> Result<Scene, Sce
     validate_with_meshes(path, source, file, Vec::new())
 }
 
-/// Validates a parsed scene file whose mesh objects may name the files of
-/// `meshes`, already loaded (and checked): those are used as they are
-/// rather than read again.
+/// Validates a parsed scene file whose mesh objects may name the meshes of
+/// `meshes`, already loaded (and checked) from a file and its glTF scene
+/// if one was picked: those are used as they are rather than read again.
 pub fn validate_with_meshes(
     path: &Path,
     source: &str,
     file: SceneFile,
-    meshes: Vec<(PathBuf, Mesh)>,
+    meshes: Vec<(PathBuf, Option<usize>, Mesh)>,
 ) -> Result<Scene, SceneError> {
-    let preloaded = meshes.into_iter().map(|(file, mesh)| (mesh_file_key(&file), mesh)).collect();
+    let preloaded = meshes.into_iter().map(|(file, scene, mesh)| (mesh_file_key(&file, scene), mesh)).collect();
     let ctx = Ctx {
         path,
         source,
