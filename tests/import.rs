@@ -634,8 +634,77 @@ fn bench_generate_and_load() {
                 (process_cpu_seconds() - cpu_start) * 1e3
             );
             assert_eq!(loaded.triangles, m.triangles);
+
+            // And as a binary glTF: positions, normals and uvs, u32 indices
+            let path = dir.join("sphere.glb");
+            let glb = write_glb(&m);
+            rewrite(&path, &glb);
+            let (start, cpu_start) = (std::time::Instant::now(), process_cpu_seconds());
+            let loaded = mesh::load(&path).unwrap();
+            println!(
+                "load GLB ({:.0} MB): {:.0} ms wall, {:.0} ms CPU",
+                glb.len() as f64 / 1e6,
+                start.elapsed().as_secs_f64() * 1e3,
+                (process_cpu_seconds() - cpu_start) * 1e3
+            );
+            assert_eq!(loaded.triangles, m.triangles);
         }
     }
+}
+
+/// `m` as a binary glTF file: one mesh of one primitive whose positions,
+/// normals and texture coordinates are float accessors and whose indices
+/// are u32, in one buffer.
+fn write_glb(m: &Mesh) -> Vec<u8> {
+    let mut bin = Vec::new();
+    let floats = |bin: &mut Vec<u8>, values: &mut dyn Iterator<Item = f32>| {
+        values.for_each(|v| bin.extend_from_slice(&v.to_le_bytes()))
+    };
+    floats(&mut bin, &mut m.positions.iter().flat_map(|p| p.to_array()));
+    let normals = bin.len();
+    floats(&mut bin, &mut m.normals.iter().flat_map(|n| n.to_array()));
+    let uvs = bin.len();
+    floats(&mut bin, &mut m.uvs.iter().flat_map(|t| t.to_array()));
+    let indices = bin.len();
+    m.triangles.iter().flatten().for_each(|i| bin.extend_from_slice(&i.to_le_bytes()));
+    let end = bin.len();
+    let (lo, hi) = m.bounds();
+    let n = m.positions.len();
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3}}]}}],
+"buffers":[{{"byteLength":{end}}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{normals}}},{{"buffer":0,"byteOffset":{normals},"byteLength":{}}},
+{{"buffer":0,"byteOffset":{uvs},"byteLength":{}}},{{"buffer":0,"byteOffset":{indices},"byteLength":{}}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":{n},"type":"VEC3","min":[{},{},{}],"max":[{},{},{}]}},
+{{"bufferView":1,"componentType":5126,"count":{n},"type":"VEC3"}},{{"bufferView":2,"componentType":5126,"count":{n},"type":"VEC2"}},
+{{"bufferView":3,"componentType":5125,"count":{},"type":"SCALAR"}}]}}"#,
+        uvs - normals,
+        indices - uvs,
+        end - indices,
+        lo.x,
+        lo.y,
+        lo.z,
+        hi.x,
+        hi.y,
+        hi.z,
+        3 * m.triangles.len()
+    );
+    // The chunks are 4-byte aligned: the JSON padded with spaces
+    let mut json = json.into_bytes();
+    json.resize(json.len().next_multiple_of(4), b' ');
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut glb = Vec::with_capacity(total);
+    glb.extend_from_slice(b"glTF");
+    glb.extend_from_slice(&2u32.to_le_bytes());
+    glb.extend_from_slice(&u32::try_from(total).unwrap().to_le_bytes());
+    glb.extend_from_slice(&u32::try_from(json.len()).unwrap().to_le_bytes());
+    glb.extend_from_slice(b"JSON");
+    glb.extend_from_slice(&json);
+    glb.extend_from_slice(&u32::try_from(bin.len()).unwrap().to_le_bytes());
+    glb.extend_from_slice(b"BIN\0");
+    glb.extend_from_slice(&bin);
+    glb
 }
 
 /// A scene whose mesh is missing or broken is refused with one located
