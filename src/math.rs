@@ -342,6 +342,17 @@ pub fn cubic_range(c: [f64; 4], h: f64) -> (f64, f64) {
     (lo, hi)
 }
 
+/// The linear value of the sRGB-encoded value `x` in `[0, 1]` (IEC
+/// 61966-2-1, in f64; values outside `[0, 1]` are clamped): for vertex
+/// colours given as numbers.
+pub fn srgb_to_linear(x: f64) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    let linear = if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
+    #[expect(clippy::cast_possible_truncation, reason = "textures are read in f32")]
+    let linear = linear as f32;
+    linear
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

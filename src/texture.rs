@@ -110,18 +110,7 @@ pub fn srgb_table() -> [Vec4; 64] {
 
 /// The linear value of the sRGB-encoded byte `c` (IEC 61966-2-1, in f64).
 pub fn srgb_decode(c: u8) -> f32 {
-    srgb_to_linear(f64::from(c) / 255.0)
-}
-
-/// The linear value of the sRGB-encoded value `x` in `[0, 1]` (IEC
-/// 61966-2-1, in f64; values outside `[0, 1]` are clamped): for vertex
-/// colours given as numbers.
-pub fn srgb_to_linear(x: f64) -> f32 {
-    let x = x.clamp(0.0, 1.0);
-    let linear = if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
-    #[expect(clippy::cast_possible_truncation, reason = "textures are read in f32")]
-    let linear = linear as f32;
-    linear
+    crate::math::srgb_to_linear(f64::from(c) / 255.0)
 }
 
 /// `MaterialRecord::pattern` of a material without a pattern.

@@ -13,11 +13,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::{DMat4, DQuat, DVec3, Vec2, Vec3};
+use glint::math::srgb_to_linear;
 use glint::mesh::gltf::{GltfLightKind, GltfProjection};
 use glint::mesh::{self, LoadOptions, Mesh, MeshMaterial};
 use glint::shared::Material;
 use glint::testing::{Rng, Scratch};
-use glint::texture::srgb_to_linear;
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes").join(name)

@@ -60,6 +60,7 @@ const FIXED_TWINS: &[Twins] = &[
             ("round_up", Side::Rust, "rounds the f64 radii of shape bounds on the host"),
             ("round_down", Side::Rust, "rounds the f64 corners of world bounds on the host"),
             ("cubic_range", Side::Rust, "bounds the f64 spline cubics of sor and lathe records on the host"),
+            ("srgb_to_linear", Side::Rust, "the host's decode of sRGB numbers (vertex colours, texture::srgb_decode)"),
         ],
     },
     Twins {
@@ -161,7 +162,6 @@ const FIXED_TWINS: &[Twins] = &[
         one_sided: &[
             ("srgb_table", Side::Rust, "the decode table the host writes into texture_data"),
             ("srgb_decode", Side::Rust, "an entry of that table, and the host's decode of 8-bit environments"),
-            ("srgb_to_linear", Side::Rust, "the host's decode of sRGB numbers (vertex colours, srgb_decode)"),
             ("has_pattern", Side::Wgsl, "folds away the branches of pattern kinds a scene does not use"),
             ("encode", Side::Rust, "writes a pattern's record on the host"),
             ("uses_uv", Side::Rust, "reads a pattern's options on the host; WGSL reads the record's bit with pattern_reads_uv"),

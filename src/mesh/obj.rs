@@ -73,8 +73,8 @@ use glam::{Vec2, Vec3};
 
 use super::polygon::Triangulator;
 use super::{index_u32, warn, Mesh, MeshError, MeshMaterial, MeshTexture};
+use crate::math::srgb_to_linear;
 use crate::shared::Material;
-use crate::texture::srgb_to_linear;
 
 /// An absent index (a corner without uv or normal, a face without `usemtl`).
 const NONE: u32 = u32::MAX;

@@ -38,8 +38,8 @@ use glam::{Vec2, Vec3};
 
 use super::polygon::Triangulator;
 use super::{index_u32, warn, Mesh, MeshError, MeshMaterial};
+use crate::math::srgb_to_linear;
 use crate::shared::Material;
-use crate::texture::srgb_to_linear;
 
 /// Loads the PLY file at `path` (without the shared checks of [`Mesh::validate`]).
 pub fn load(path: &Path) -> Result<Mesh, MeshError> {
