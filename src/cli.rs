@@ -12,14 +12,13 @@ use glint::cpu;
 use glint::error::Error;
 use glint::gpu::context::{self, GpuContext};
 use glint::gpu::renderer::GpuRenderer;
-use glint::image::{save_rgba8_png, Image, ToneMap, OUTPUT_EXTENSIONS};
-use glint::render::render_gpu_checked;
-use glint::scene::build::{self, frame_record, RenderOptions, SceneData};
+use glint::gpu::renderer::TILE_SIZE;
+use glint::image::{save_rgba8_png, Band, ImageWriter, ToneMap, OUTPUT_EXTENSIONS};
+use glint::render::{render_gpu_checked, render_gpu_checked_bands};
+use glint::scene::build::{self, frame_record, RenderOptions};
 use glint::scene::model::{model_scene, ModelOptions, SceneSource};
 use glint::scene::validate::MAX_IMAGE_SIDE;
 use glint::scene::{Scene, MAX_TRACE_DEPTH};
-use glint::shared::FrameRecord;
-use glint::shared::RayCounts;
 use glint::viewer::{self, ViewOptions};
 
 /// Largest samples-per-pixel count accepted.
@@ -487,44 +486,75 @@ fn gpu_context(required: bool) -> Result<Option<GpuContext>, Error> {
     }
 }
 
-/// Renders on the GPU (pixels the driver cut short traced again on the CPU
-/// path, with a warning), returning the image, the counts, the pipeline
-/// creation seconds and the tracing seconds (the re-tracing included).
-fn render_gpu(
-    ctx: &GpuContext,
-    data: &SceneData,
-    frame: &FrameRecord,
-    bar: &indicatif::ProgressBar,
-) -> Result<(Image, RayCounts, f64, f64), Error> {
-    let t = Instant::now();
-    // The driver compiles the program of a new combination of shape kinds
-    // from nothing (seconds on lavapipe); a spinner says so on a terminal
-    let spinner = indicatif::ProgressBar::new_spinner();
-    spinner.set_message("compiling shaders (first run for these shape kinds)");
-    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
-    let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, data);
-    spinner.finish_and_clear();
-    let renderer = renderer?;
-    let pipeline_secs = t.elapsed().as_secs_f64();
-    let out = render_gpu_checked(&renderer, &ctx.device, &ctx.queue, data, frame, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })?;
-    if let Some(warning) = out.warning() {
-        bar.suspend(|| eprintln!("warning: {warning}"));
-    }
-    let mut counts = out.gpu.counts;
-    counts.add(&out.retrace_counts);
-    Ok((out.gpu.image, counts, pipeline_secs, out.gpu.trace_secs + out.retrace_secs))
+/// The progress of a render on stderr: a bar on a terminal, and otherwise
+/// a line at every tenth of the work and at least every 10 seconds
+/// (percent, rays per second, time left), so logs of long renders show it.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    terminal: bool,
+    start: Instant,
+    /// Rays traced so far (set as bands finish).
+    rays: std::sync::atomic::AtomicU64,
+    /// The tenth last reported, and when.
+    last: std::sync::Mutex<(u64, Instant)>,
 }
 
-fn render_cpu(data: &SceneData, frame: &FrameRecord, bar: &indicatif::ProgressBar) -> (Image, RayCounts, f64) {
-    let t = Instant::now();
-    let (image, counts) = cpu::render(data, frame, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    });
-    (image, counts, t.elapsed().as_secs_f64())
+impl Progress {
+    fn new(what: &str) -> Self {
+        use std::io::IsTerminal;
+        let now = Instant::now();
+        Progress {
+            bar: progress_bar(what),
+            terminal: std::io::stderr().is_terminal(),
+            start: now,
+            rays: std::sync::atomic::AtomicU64::new(0),
+            last: std::sync::Mutex::new((0, now)),
+        }
+    }
+
+    /// `done` of `total` units of work are done.
+    fn update(&self, done: u32, total: u32) {
+        self.bar.set_length(u64::from(total));
+        self.bar.set_position(u64::from(done));
+        if self.terminal || total == 0 {
+            return;
+        }
+        // Quiet for the first two seconds: a short render needs no log
+        let now = Instant::now();
+        let elapsed = now.duration_since(self.start).as_secs_f64();
+        if elapsed < 2.0 {
+            return;
+        }
+        let tenth = u64::from(done) * 10 / u64::from(total);
+        let Ok(mut last) = self.last.lock() else { return };
+        if tenth > last.0 || now.duration_since(last.1).as_secs_f64() >= 10.0 {
+            *last = (tenth, now);
+            let fraction = f64::from(done) / f64::from(total);
+            let left = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { f64::NAN };
+            // The rays are counted as bands finish
+            let rays = self.rays.load(std::sync::atomic::Ordering::Relaxed) as f64;
+            let speed = if rays > 0.0 { format!(", {:.2} Mrays/s", rays / elapsed / 1e6) } else { String::new() };
+            eprintln!(
+                "tracing: {:.0}% ({done}/{total}){speed}, {elapsed:.1} s elapsed, about {left:.0} s left",
+                100.0 * fraction
+            );
+        }
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// The flag a Ctrl-C sets (installed once; `None` where no handler could
+/// be installed): a render stops at its next band and removes its
+/// temporary file.
+fn interrupted() -> Option<&'static std::sync::atomic::AtomicBool> {
+    static FLAG: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    static INSTALLED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok =
+        *INSTALLED.get_or_init(|| ctrlc::set_handler(|| FLAG.store(true, std::sync::atomic::Ordering::SeqCst)).is_ok());
+    ok.then_some(&FLAG)
 }
 
 fn render(args: &RenderArgs) -> Result<i32, Error> {
@@ -552,23 +582,66 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
     let (data, frame) = build::build(&scene, &options);
     let load_secs = t.elapsed().as_secs_f64();
 
+    // Each band of rows goes to the image file as soon as it is done: memory
+    // is one band whatever the size, and an interrupt or an error leaves no
+    // file (the writer removes its temporary file when dropped)
     let ctx = if args.cpu { None } else { gpu_context(args.gpu)? };
-    let bar = progress_bar("tracing");
-    let (image, counts, pipeline_secs, trace_secs, adapter) = match &ctx {
+    let stop = interrupted();
+    let mut writer = ImageWriter::create(&output, frame.width, frame.height, args.exposure, tone)?;
+    let progress = Progress::new("tracing");
+    let mut write_secs = 0.0;
+    let mut sink = |band: Band<'_>| {
+        if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst)) {
+            return Err(Error::Interrupted);
+        }
+        progress.rays.store(band.rays, std::sync::atomic::Ordering::Relaxed);
+        let t = Instant::now();
+        writer.write_rows(band.pixels)?;
+        write_secs += t.elapsed().as_secs_f64();
+        Ok(())
+    };
+    let (counts, pipeline_secs, trace_secs, adapter) = match &ctx {
         Some(ctx) => {
-            let (image, counts, p, tr) = render_gpu(ctx, &data, &frame, &bar)?;
-            (image, counts, p, tr, context::describe(&ctx.info))
+            // The driver compiles the program of a new combination of shape kinds
+            // from nothing (seconds on lavapipe); a spinner says so on a terminal
+            let t = Instant::now();
+            let spinner = indicatif::ProgressBar::new_spinner();
+            spinner.set_message("compiling shaders (first run for these shape kinds)");
+            spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+            let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, &data);
+            spinner.finish_and_clear();
+            let renderer = renderer?;
+            let pipeline_secs = t.elapsed().as_secs_f64();
+            let done = render_gpu_checked_bands(
+                &renderer,
+                &ctx.device,
+                &ctx.queue,
+                &data,
+                &frame,
+                &|done, total| progress.update(done, total),
+                &mut sink,
+            )?;
+            if let Some(warning) = done.warning((frame.width * frame.height) as usize) {
+                progress.bar.suspend(|| eprintln!("warning: {warning}"));
+            }
+            let mut counts = done.counts;
+            counts.add(&done.retrace_counts);
+            (counts, pipeline_secs, done.trace_secs + done.retrace_secs, context::describe(&ctx.info))
         }
         None => {
-            let (image, counts, tr) = render_cpu(&data, &frame, &bar);
-            (image, counts, 0.0, tr, format!("CPU reference path ({} threads)", rayon::current_num_threads()))
+            let t = Instant::now();
+            let counts =
+                cpu::render_bands(&data, &frame, TILE_SIZE, &|done, total| progress.update(done, total), &mut sink)?;
+            let adapter = format!("CPU reference path ({} threads)", rayon::current_num_threads());
+            (counts, 0.0, t.elapsed().as_secs_f64(), adapter)
         }
     };
-    bar.finish_and_clear();
-
+    progress.finish();
     let t = Instant::now();
-    image.save(&output, args.exposure, tone)?;
-    let write_secs = t.elapsed().as_secs_f64();
+    writer.finish()?;
+    write_secs += t.elapsed().as_secs_f64();
+    // The bands were written between the tiles
+    let trace_secs = (trace_secs - write_secs).max(0.0);
 
     println!("adapter: {adapter}");
     println!(

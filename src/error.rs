@@ -45,6 +45,10 @@ pub enum Error {
         #[source]
         source: Option<Cause>,
     },
+    /// The render was interrupted (Ctrl-C) before it finished: no output
+    /// was written.
+    #[error("interrupted: no output written")]
+    Interrupted,
     /// An I/O failure writing output (the I/O, image or mesh error behind it).
     #[error("{message}")]
     Io {
@@ -88,6 +92,8 @@ impl Error {
         match self {
             Error::Scene(_) | Error::Usage { .. } | Error::NoAdapter(_) | Error::DeviceLimits(_) => 2,
             Error::Gpu { .. } | Error::Io { .. } => 1,
+            // 128 + SIGINT, as shells report a process a Ctrl-C ended
+            Error::Interrupted => 130,
         }
     }
 }

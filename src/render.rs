@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use crate::cpu::trace::render_pixel;
 use crate::error::Error;
 use crate::gpu::renderer::{GpuRender, GpuRenderer};
+use crate::image::{Band, Image};
 use crate::scene::build::SceneData;
 use crate::shared::{FrameRecord, RayCounts};
 
@@ -31,6 +32,20 @@ pub struct CheckedRender {
     pub retrace_secs: f64,
 }
 
+impl BandsRendered {
+    /// The one-line warning a render prints when pixels were traced again
+    /// (`None` when none were), for an image of `pixels` pixels.
+    pub fn warning(&self, pixels: usize) -> Option<String> {
+        (self.retraced > 0).then(|| {
+            format!(
+                "{} of {pixels} pixels reached the GPU driver's loop limit (lavapipe's 65535 iterations an invocation) \
+                 and were traced again on the CPU path ({:.3} s)",
+                self.retraced, self.retrace_secs
+            )
+        })
+    }
+}
+
 impl CheckedRender {
     /// How many pixels were traced again.
     pub fn retraced(&self) -> usize {
@@ -40,15 +55,8 @@ impl CheckedRender {
     /// The one-line warning a render prints when pixels were traced again
     /// (`None` when none were).
     pub fn warning(&self) -> Option<String> {
-        (self.retraced() > 0).then(|| {
-            format!(
-                "{} of {} pixels reached the GPU driver's loop limit (lavapipe's 65535 iterations an invocation) \
-                 and were traced again on the CPU path ({:.3} s)",
-                self.retraced(),
-                self.gpu.image.pixels.len(),
-                self.retrace_secs
-            )
-        })
+        let bands = BandsRendered { retraced: self.retraced(), retrace_secs: self.retrace_secs, ..Default::default() };
+        bands.warning(self.gpu.image.pixels.len())
     }
 }
 
@@ -63,22 +71,70 @@ pub fn render_gpu_checked(
     frame: &FrameRecord,
     progress: &dyn Fn(u32, u32),
 ) -> Result<CheckedRender, Error> {
-    let mut gpu = renderer.render(device, queue, data, frame, progress)?;
-    let t = Instant::now();
+    let (width, height) = (frame.width, frame.height);
+    let mut pixels = Vec::with_capacity((width * height) as usize);
+    let mut cut = Vec::new();
+    let checked = render_gpu_checked_bands(renderer, device, queue, data, frame, progress, &mut |band| {
+        cut.extend(band.cut.iter().map(|&i| band.y0 * width + i));
+        pixels.extend_from_slice(band.pixels);
+        Ok(())
+    })?;
+    let image = Image { width, height, pixels };
+    let gpu = GpuRender { image, counts: checked.counts, trace_secs: checked.trace_secs, cut };
+    Ok(CheckedRender { gpu, retrace_counts: checked.retrace_counts, retrace_secs: checked.retrace_secs })
+}
+
+/// What [`render_gpu_checked_bands`] did, besides the bands.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BandsRendered {
+    /// Rays the GPU traced.
+    pub counts: RayCounts,
+    /// Seconds from the first submission to the last readback.
+    pub trace_secs: f64,
+    /// Pixels traced again on the CPU path.
+    pub retraced: usize,
+    /// Rays the CPU path traced for them.
+    pub retrace_counts: RayCounts,
+    /// Seconds the CPU path took for them.
+    pub retrace_secs: f64,
+}
+
+/// [`render_gpu_checked`] a band at a time: each band's cut pixels are
+/// traced again on the CPU path before `sink` gets it (with `cut` still
+/// naming them), so an image of any size renders checked in the memory of
+/// one band.
+pub fn render_gpu_checked_bands(
+    renderer: &GpuRenderer,
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    data: &SceneData,
+    frame: &FrameRecord,
+    progress: &dyn Fn(u32, u32),
+    sink: &mut dyn FnMut(Band<'_>) -> Result<(), Error>,
+) -> Result<BandsRendered, Error> {
     let width = frame.width;
-    let traced: Vec<([f32; 4], RayCounts)> = gpu
-        .cut
-        .par_iter()
-        .map(|&i| {
-            let mut counts = RayCounts::default();
-            let pixel = render_pixel(data, frame, i % width, i / width, &mut counts);
-            (pixel.extend(1.0).to_array(), counts)
-        })
-        .collect();
-    let mut retrace_counts = RayCounts::default();
-    for (&i, (pixel, counts)) in gpu.cut.iter().zip(&traced) {
-        gpu.image.pixels[i as usize] = *pixel;
-        retrace_counts.add(counts);
-    }
-    Ok(CheckedRender { gpu, retrace_counts, retrace_secs: t.elapsed().as_secs_f64() })
+    let mut done = BandsRendered::default();
+    let (counts, trace_secs) = renderer.render_bands(device, queue, data, frame, progress, &mut |band| {
+        let t = Instant::now();
+        let traced: Vec<([f32; 4], RayCounts)> = band
+            .cut
+            .par_iter()
+            .map(|&i| {
+                let mut counts = RayCounts::default();
+                let pixel = render_pixel(data, frame, i % width, band.y0 + i / width, &mut counts);
+                (pixel.extend(1.0).to_array(), counts)
+            })
+            .collect();
+        for (&i, (pixel, counts)) in band.cut.iter().zip(&traced) {
+            band.pixels[i as usize] = *pixel;
+            done.retrace_counts.add(counts);
+        }
+        done.retraced += band.cut.len();
+        done.retrace_secs += t.elapsed().as_secs_f64();
+        sink(band)
+    })?;
+    done.counts = counts;
+    // The re-tracing ran between the GPU's tiles: it is not GPU time
+    done.trace_secs = trace_secs - done.retrace_secs;
+    Ok(done)
 }

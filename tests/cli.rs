@@ -270,3 +270,29 @@ fn info_lists_adapters() {
         assert!(text.contains("no Vulkan adapters"), "{text}");
     }
 }
+
+#[test]
+fn an_interrupted_render_leaves_no_file_and_logs_progress() {
+    // A render far longer than the wait, stopped by SIGINT: exit 130, no
+    // image and no temporary file, and progress lines on a stderr that is
+    // not a terminal
+    let dir = Scratch::new("cli-interrupt");
+    let out = dir.join("big.png");
+    let child = glint()
+        .args(["render", "--cpu", "--width", "8192", "--height", "8192", "-o"])
+        .arg(&out)
+        .arg(common::scenes_dir().join("showcase.toml"))
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(4500));
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("tracing: ") && err.contains("% ("), "no progress line: {err}");
+    assert!(err.trim_end().ends_with("error: interrupted: no output written"), "{err}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "a file was left behind");
+}

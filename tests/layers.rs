@@ -30,7 +30,7 @@ const LAYERS: &[(&str, &[&str], &[&str])] = &[
     // Test support: seeded streams, scratch folders, f64 oracles
     ("testing",  &["sampling"], &[]),
     ("error",    &[], &[]),
-    ("image",    &["error"], &[]),
+    ("image",    &["error"], &["testing"]),
     // The records both renderers read
     ("shared",   &["math"], &[]),
     // Colour patterns over the records' vocabulary

@@ -16,7 +16,7 @@ use bytemuck::Zeroable;
 use super::bindings::{self, BufferBinding};
 use super::shader::{self, ProgramKinds, WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y};
 use crate::error::Error;
-use crate::image::Image;
+use crate::image::{Band, Image};
 use crate::scene::build::SceneData;
 use crate::shared::{
     FrameRecord, LightRecord, MaterialRecord, PrimitiveRecord, RayCounterRecord, RayCounts, SceneRecord,
@@ -335,7 +335,8 @@ impl GpuRenderer {
     }
 
     /// Renders `frame` of the scene `data`, calling `progress(done, total)`
-    /// after each tile.
+    /// after each tile: the whole image (see [`GpuRenderer::render_bands`]
+    /// for an image of any size in bounded memory).
     pub fn render(
         &self,
         device: &wgpu::Device,
@@ -344,29 +345,59 @@ impl GpuRenderer {
         frame: &FrameRecord,
         progress: &dyn Fn(u32, u32),
     ) -> Result<GpuRender, Error> {
+        let (width, height) = (frame.width, frame.height);
+        let mut pixels = Vec::with_capacity((width * height) as usize);
+        let mut cut = Vec::new();
+        let (counts, trace_secs) = self.render_bands(device, queue, data, frame, progress, &mut |band| {
+            let base = band.y0 * width;
+            cut.extend(band.cut.iter().map(|&i| base + i));
+            pixels.extend_from_slice(band.pixels);
+            Ok(())
+        })?;
+        Ok(GpuRender { image: Image { width, height, pixels }, counts, trace_secs, cut })
+    }
+
+    /// Renders `frame` of the scene `data` a band of [`TILE_SIZE`] rows at
+    /// a time (the last band shorter), handing each band to `sink` as soon
+    /// as its tiles are in, with the pixels the driver cut short in it;
+    /// `progress(done, total)` after each tile. Returns the rays traced and
+    /// the seconds from the first submission to the last readback. Memory
+    /// is one band, whatever the image size.
+    pub fn render_bands(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        data: &SceneData,
+        frame: &FrameRecord,
+        progress: &dyn Fn(u32, u32),
+        sink: &mut dyn FnMut(Band<'_>) -> Result<(), Error>,
+    ) -> Result<(RayCounts, f64), Error> {
         let image_frame = frame;
         let (width, height) = (frame.width, frame.height);
         let tile = TILE_SIZE.min(width.max(height));
         let buffers = self.upload(device, data, (tile as u64) * (tile as u64) * 16)?;
 
         // Render tile by tile, one sample per dispatch, reading each tile's
-        // sums back into the image once its last sample is in
+        // sums back into its band once its last sample is in
         let tiles_x = width.div_ceil(tile);
         let tiles_y = height.div_ceil(tile);
         let spp = image_frame.spp;
         let passes = spp.div_ceil(SAMPLES_PER_DISPATCH);
         let total = tiles_x * tiles_y * passes;
         let inv_spp = 1.0 / spp as f32;
-        let mut pixels = vec![[0f32; 4]; (width * height) as usize];
+        let mut band_pixels = vec![[0f32; 4]; (width * tile.min(height)) as usize];
         let mut cut = Vec::new();
         let start = Instant::now();
         for ty in 0..tiles_y {
+            let y0 = ty * tile;
+            let rows = tile.min(height - y0);
+            cut.clear();
             for tx in 0..tiles_x {
                 let mut frame = *image_frame;
                 frame.tile_x = tx * tile;
-                frame.tile_y = ty * tile;
+                frame.tile_y = y0;
                 frame.tile_width = tile.min(width - frame.tile_x);
-                frame.tile_height = tile.min(height - frame.tile_y);
+                frame.tile_height = rows;
                 for pass in 0..passes {
                     let first = pass * SAMPLES_PER_DISPATCH;
                     frame.sample_base = image_frame.sample_base + first;
@@ -386,13 +417,13 @@ impl GpuRenderer {
                     // Divide the sums by spp exactly as the CPU path does
                     for row in 0..frame.tile_height {
                         let src = (row * frame.tile_width) as usize;
-                        let dst = ((frame.tile_y + row) * width + frame.tile_x) as usize;
+                        let dst = (row * width + frame.tile_x) as usize;
                         for k in 0..frame.tile_width as usize {
                             let [r, g, b, passes_cut] = tile_data[src + k];
-                            pixels[dst + k] = [r * inv_spp, g * inv_spp, b * inv_spp, 1.0];
+                            band_pixels[dst + k] = [r * inv_spp, g * inv_spp, b * inv_spp, 1.0];
                             if passes_cut != 0.0 {
-                                // An index of an image of at most 16384^2 pixels
-                                #[expect(clippy::cast_possible_truncation, reason = "below 2^28")]
+                                // An index within a band of at most 16384 x 256 pixels
+                                #[expect(clippy::cast_possible_truncation, reason = "below 2^22")]
                                 cut.push((dst + k) as u32);
                             }
                         }
@@ -400,14 +431,15 @@ impl GpuRenderer {
                 }
                 buffers.tile_readback.unmap();
             }
+            // Tiles finish in their own order: the band's cut pixels in order
+            cut.sort_unstable();
+            let rays = self.read_counts(device, queue, &buffers)?.total();
+            sink(Band { y0, pixels: &mut band_pixels[..(rows * width) as usize], cut: &cut, rays })?;
         }
 
         // Read the ray counters back
         let counts = self.read_counts(device, queue, &buffers)?;
-        let trace_secs = start.elapsed().as_secs_f64();
-        // Tiles finish in their own order: the cut pixels in image order
-        cut.sort_unstable();
-        Ok(GpuRender { image: Image { width, height, pixels }, counts, trace_secs, cut })
+        Ok((counts, start.elapsed().as_secs_f64()))
     }
 }
 
