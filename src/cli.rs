@@ -15,10 +15,11 @@ use glint::gpu::renderer::GpuRenderer;
 use glint::gpu::renderer::TILE_SIZE;
 use glint::image::{save_rgba8_png, Band, ImageWriter, ToneMap, OUTPUT_EXTENSIONS};
 use glint::render::{render_gpu_checked, render_gpu_checked_bands};
-use glint::scene::build::{self, frame_record, RenderOptions};
+use glint::scene::build::{self, frame_record, RenderOptions, SceneData};
 use glint::scene::model::{model_scene, ModelOptions, SceneSource};
 use glint::scene::validate::MAX_IMAGE_SIDE;
 use glint::scene::{Scene, MAX_TRACE_DEPTH};
+use glint::shared::FrameRecord;
 use glint::viewer::{self, ViewOptions};
 
 /// Largest samples-per-pixel count accepted.
@@ -160,6 +161,10 @@ pub struct RenderArgs {
     /// Print the time split, ray counts and Mrays/s.
     #[arg(long)]
     pub stats: bool,
+    /// When the GPU fails (out of memory, lost, a scene beyond its limits),
+    /// render on the CPU path with a warning rather than stop.
+    #[arg(long, conflicts_with = "cpu")]
+    pub fallback: bool,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub model: ModelArgs,
@@ -557,6 +562,111 @@ fn interrupted() -> Option<&'static std::sync::atomic::AtomicBool> {
     ok.then_some(&FLAG)
 }
 
+/// Where a render goes: the output file and how values are written.
+struct Target<'a> {
+    output: &'a Path,
+    exposure: f32,
+    tone: ToneMap,
+}
+
+/// What a render did, for the summary and `--stats`.
+struct Rendered {
+    counts: glint::shared::RayCounts,
+    pipeline_secs: f64,
+    /// Tracing, the image writing between the bands excluded.
+    trace_secs: f64,
+    write_secs: f64,
+    adapter: String,
+}
+
+/// The sink of a render's bands: each band of rows goes to the image file as
+/// soon as it is done, so memory is one band whatever the size; a Ctrl-C
+/// stops the render at the next band (the writer, dropped unfinished,
+/// removes its temporary file: no file is left).
+fn band_sink<'a>(
+    writer: &'a mut ImageWriter,
+    progress: &'a Progress,
+    write_secs: &'a mut f64,
+) -> impl FnMut(Band<'_>) -> Result<(), Error> + 'a {
+    let stop = interrupted();
+    move |band: Band<'_>| {
+        if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst)) {
+            return Err(Error::Interrupted);
+        }
+        progress.rays.store(band.rays, std::sync::atomic::Ordering::Relaxed);
+        let t = Instant::now();
+        writer.write_rows(band.pixels)?;
+        *write_secs += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+}
+
+/// Renders `frame` on the GPU into the target file, pixels the driver cut
+/// short traced again on the CPU path (with a warning).
+fn render_gpu_to(
+    ctx: &GpuContext,
+    data: &SceneData,
+    frame: &FrameRecord,
+    target: &Target<'_>,
+) -> Result<Rendered, Error> {
+    // The driver compiles the program of a new combination of shape kinds
+    // from nothing (seconds on lavapipe); a spinner says so on a terminal
+    let t = Instant::now();
+    let spinner = indicatif::ProgressBar::new_spinner();
+    spinner.set_message("compiling shaders (first run for these shape kinds)");
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, data);
+    spinner.finish_and_clear();
+    let renderer = renderer?;
+    let pipeline_secs = t.elapsed().as_secs_f64();
+
+    let mut writer = ImageWriter::create(target.output, frame.width, frame.height, target.exposure, target.tone)?;
+    let progress = Progress::new("tracing");
+    let mut write_secs = 0.0;
+    let done = render_gpu_checked_bands(
+        &renderer,
+        &ctx.device,
+        &ctx.queue,
+        data,
+        frame,
+        &|done, total| progress.update(done, total),
+        &mut band_sink(&mut writer, &progress, &mut write_secs),
+    )?;
+    progress.finish();
+    if let Some(warning) = done.warning((frame.width * frame.height) as usize) {
+        eprintln!("warning: {warning}");
+    }
+    let t = Instant::now();
+    writer.finish()?;
+    write_secs += t.elapsed().as_secs_f64();
+    let mut counts = done.counts;
+    counts.add(&done.retrace_counts);
+    let trace_secs = (done.trace_secs + done.retrace_secs - write_secs).max(0.0);
+    Ok(Rendered { counts, pipeline_secs, trace_secs, write_secs, adapter: context::describe(&ctx.info) })
+}
+
+/// Renders `frame` on the CPU path into the target file.
+fn render_cpu_to(data: &SceneData, frame: &FrameRecord, target: &Target<'_>) -> Result<Rendered, Error> {
+    let mut writer = ImageWriter::create(target.output, frame.width, frame.height, target.exposure, target.tone)?;
+    let progress = Progress::new("tracing");
+    let mut write_secs = 0.0;
+    let t = Instant::now();
+    let counts = cpu::render_bands(
+        data,
+        frame,
+        TILE_SIZE,
+        &|done, total| progress.update(done, total),
+        &mut band_sink(&mut writer, &progress, &mut write_secs),
+    )?;
+    let secs = t.elapsed().as_secs_f64();
+    progress.finish();
+    let t = Instant::now();
+    writer.finish()?;
+    write_secs += t.elapsed().as_secs_f64();
+    let adapter = format!("CPU reference path ({} threads)", rayon::current_num_threads());
+    Ok(Rendered { counts, pipeline_secs: 0.0, trace_secs: (secs - write_secs).max(0.0), write_secs, adapter })
+}
+
 fn render(args: &RenderArgs) -> Result<i32, Error> {
     let source = args.model.source(&args.scene)?;
     if args.print_scene {
@@ -582,66 +692,21 @@ fn render(args: &RenderArgs) -> Result<i32, Error> {
     let (data, frame) = build::build(&scene, &options);
     let load_secs = t.elapsed().as_secs_f64();
 
-    // Each band of rows goes to the image file as soon as it is done: memory
-    // is one band whatever the size, and an interrupt or an error leaves no
-    // file (the writer removes its temporary file when dropped)
     let ctx = if args.cpu { None } else { gpu_context(args.gpu)? };
-    let stop = interrupted();
-    let mut writer = ImageWriter::create(&output, frame.width, frame.height, args.exposure, tone)?;
-    let progress = Progress::new("tracing");
-    let mut write_secs = 0.0;
-    let mut sink = |band: Band<'_>| {
-        if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst)) {
-            return Err(Error::Interrupted);
-        }
-        progress.rays.store(band.rays, std::sync::atomic::Ordering::Relaxed);
-        let t = Instant::now();
-        writer.write_rows(band.pixels)?;
-        write_secs += t.elapsed().as_secs_f64();
-        Ok(())
-    };
-    let (counts, pipeline_secs, trace_secs, adapter) = match &ctx {
-        Some(ctx) => {
-            // The driver compiles the program of a new combination of shape kinds
-            // from nothing (seconds on lavapipe); a spinner says so on a terminal
-            let t = Instant::now();
-            let spinner = indicatif::ProgressBar::new_spinner();
-            spinner.set_message("compiling shaders (first run for these shape kinds)");
-            spinner.enable_steady_tick(std::time::Duration::from_millis(120));
-            let renderer = GpuRenderer::for_scene(&ctx.device, &ctx.queue, &data);
-            spinner.finish_and_clear();
-            let renderer = renderer?;
-            let pipeline_secs = t.elapsed().as_secs_f64();
-            let done = render_gpu_checked_bands(
-                &renderer,
-                &ctx.device,
-                &ctx.queue,
-                &data,
-                &frame,
-                &|done, total| progress.update(done, total),
-                &mut sink,
-            )?;
-            if let Some(warning) = done.warning((frame.width * frame.height) as usize) {
-                progress.bar.suspend(|| eprintln!("warning: {warning}"));
+    let target = Target { output: &output, exposure: args.exposure, tone };
+    let done = match &ctx {
+        Some(ctx) => match render_gpu_to(ctx, &data, &frame, &target) {
+            Err(e)
+                if args.fallback && matches!(e, Error::Device { .. } | Error::DeviceLimits(_) | Error::Gpu { .. }) =>
+            {
+                eprintln!("warning: {e}; rendering on the CPU path instead (--fallback)");
+                render_cpu_to(&data, &frame, &target)?
             }
-            let mut counts = done.counts;
-            counts.add(&done.retrace_counts);
-            (counts, pipeline_secs, done.trace_secs + done.retrace_secs, context::describe(&ctx.info))
-        }
-        None => {
-            let t = Instant::now();
-            let counts =
-                cpu::render_bands(&data, &frame, TILE_SIZE, &|done, total| progress.update(done, total), &mut sink)?;
-            let adapter = format!("CPU reference path ({} threads)", rayon::current_num_threads());
-            (counts, 0.0, t.elapsed().as_secs_f64(), adapter)
-        }
+            other => other?,
+        },
+        None => render_cpu_to(&data, &frame, &target)?,
     };
-    progress.finish();
-    let t = Instant::now();
-    writer.finish()?;
-    write_secs += t.elapsed().as_secs_f64();
-    // The bands were written between the tiles
-    let trace_secs = (trace_secs - write_secs).max(0.0);
+    let Rendered { counts, pipeline_secs, trace_secs, write_secs, adapter } = done;
 
     println!("adapter: {adapter}");
     println!(

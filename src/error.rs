@@ -45,6 +45,15 @@ pub enum Error {
         #[source]
         source: Option<Cause>,
     },
+    /// The device failed while rendering: out of memory, lost, or a buffer
+    /// that cannot be mapped (the stage and sizes in the message).
+    #[error("GPU device failed {stage}: {message}")]
+    Device {
+        /// What was being done (`mapping the tile readback buffer (65536 bytes)`).
+        stage: String,
+        /// What the driver said.
+        message: String,
+    },
     /// The render was interrupted (Ctrl-C) before it finished: no output
     /// was written.
     #[error("interrupted: no output written")]
@@ -91,6 +100,7 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Scene(_) | Error::Usage { .. } | Error::NoAdapter(_) | Error::DeviceLimits(_) => 2,
+            Error::Device { .. } => 2,
             Error::Gpu { .. } | Error::Io { .. } => 1,
             // 128 + SIGINT, as shells report a process a Ctrl-C ended
             Error::Interrupted => 130,

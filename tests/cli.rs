@@ -296,3 +296,72 @@ fn an_interrupted_render_leaves_no_file_and_logs_progress() {
     assert!(err.trim_end().ends_with("error: interrupted: no output written"), "{err}");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "a file was left behind");
 }
+
+/// Runs `glint render` of `scene` on the GPU into `dir/out.png` with the
+/// extra `args` and environment `env`.
+fn render_gpu_with(dir: &Path, scene: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = glint();
+    c.args(["render", "--gpu", "--width", "64", "--height", "36", "-o"]).arg(dir.join("out.png")).arg(scene).args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+#[test]
+fn a_failing_device_is_one_line_and_fallback_renders_on_the_cpu() {
+    // A readback that fails (injected: the first tile's), then the same with --fallback
+    let dir = Scratch::new("cli-device-fault");
+    let scene = common::scenes_dir().join("showcase.toml");
+    let o = render_gpu_with(dir.path(), &scene, &[], &[("GLINT_FAULT", "map:2")]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.starts_with("error: GPU device failed mapping the tile readback buffer (65536 bytes): "), "{err}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "a file was left behind");
+
+    let o = render_gpu_with(dir.path(), &scene, &["--fallback"], &[("GLINT_FAULT", "map:2")]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("warning: GPU device failed") && err.contains("rendering on the CPU path instead"), "{err}");
+    assert!(stdout(&o).contains("CPU reference path"));
+    let fallback = std::fs::read(dir.join("out.png")).unwrap();
+    let cpu = glint()
+        .args(["render", "--cpu", "--width", "64", "--height", "36", "-o"])
+        .arg(dir.join("cpu.png"))
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert!(cpu.status.success());
+    assert_eq!(fallback, std::fs::read(dir.join("cpu.png")).unwrap());
+}
+
+#[test]
+fn a_scene_beyond_the_device_limits_is_refused_with_its_sizes() {
+    // An environment image whose texels (16 bytes each) pass the adapter's largest storage binding
+    let Some(gpu) = common::gpu() else { return };
+    let limit = gpu.ctx.device.limits().max_storage_buffer_binding_size;
+    if limit > 1 << 30 {
+        println!("not run: {} allows {limit} bytes per binding, more than this test writes", gpu.ctx.info.name);
+        return;
+    }
+    let texels = limit / 16 + 1;
+    let width = 4096u32;
+    let height = u32::try_from(texels.div_ceil(u64::from(width))).unwrap();
+    let dir = Scratch::new("cli-device-limits");
+    image::RgbImage::from_pixel(width, height, image::Rgb([90, 120, 200])).save(dir.join("sky.png")).unwrap();
+    let scene = dir.join("big.toml");
+    std::fs::write(&scene, GOOD.replace("[[light]]", "[render]\nenvironment = \"sky.png\"\n\n[[light]]")).unwrap();
+    let o = render_gpu_with(dir.path(), &scene, &[], &[]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let needs =
+        format!("the texture buffer needs {} bytes; this device allows {limit}", 16 * u64::from(width * height));
+    assert!(err.contains(&needs), "{err}");
+    assert!(!dir.join("out.png").exists());
+    // With --fallback the CPU path renders it
+    let o = render_gpu_with(dir.path(), &scene, &["--fallback"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(dir.join("out.png").exists());
+}

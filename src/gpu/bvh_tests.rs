@@ -211,7 +211,7 @@ fn run_kernel(
     }
     encoder.copy_buffer_to_buffer(&hit_buf, 0, &readback, 0, size);
     ctx.queue.submit([encoder.finish()]);
-    crate::gpu::renderer::map_read(device, &readback).unwrap_or_else(|e| panic!("{e}"));
+    crate::gpu::renderer::map_read(device, &readback, "walk readback").unwrap_or_else(|e| panic!("{e}"));
     let out = bytemuck::cast_slice::<u8, [u32; 2]>(&readback.slice(..).get_mapped_range().expect("mapped")).to_vec();
     readback.unmap();
     out

@@ -84,7 +84,48 @@ pub fn acquire() -> Result<GpuContext, Error> {
     };
     let (device, queue) = pollster::block_on(adapter.request_device(&desc))
         .map_err(|e| Error::gpu_caused(format!("cannot open device on {}: {e}", infos[index].name), e))?;
+    watch(&device);
     Ok(GpuContext { device, queue, info: infos[index].clone() })
+}
+
+/// The first failure the device reported outside an error scope (an
+/// uncaptured error, or the device lost), as one line: wgpu's default
+/// handler would panic; glint keeps it here and the next readback ends
+/// the render with it (see `renderer::map_read`).
+static DEVICE_FAULT: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// The failure the device reported, if any (see [`DEVICE_FAULT`]).
+pub fn device_fault() -> Option<String> {
+    DEVICE_FAULT.lock().ok().and_then(|f| f.clone())
+}
+
+/// Records the first failure of the device.
+fn record_fault(message: String) {
+    if let Ok(mut fault) = DEVICE_FAULT.lock() {
+        fault.get_or_insert(message.replace('\n', " ").trim().to_string());
+    }
+}
+
+/// Routes `device`'s uncaptured errors and its loss to [`device_fault`]
+/// rather than to a panic.
+fn watch(device: &wgpu::Device) {
+    device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| record_fault(e.to_string())));
+    device.set_device_lost_callback(|reason, message| {
+        // Dropping the device at exit is not a failure
+        if reason != wgpu::DeviceLostReason::Destroyed {
+            record_fault(format!("the device was lost ({reason:?}): {message}"));
+        }
+    });
+}
+
+/// A mapping failure injected by `GLINT_FAULT=map:N` (the N-th readback of
+/// the process fails), for the tests of what a failing device does.
+pub(crate) fn injected_map_failure() -> Option<String> {
+    static COUNT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let fault = std::env::var("GLINT_FAULT").ok()?;
+    let n: u32 = fault.strip_prefix("map:")?.parse().ok()?;
+    let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+    (k == n).then(|| format!("injected failure (GLINT_FAULT={fault})"))
 }
 
 /// A one-line description of an adapter: name, backend, type, driver.
@@ -139,6 +180,7 @@ pub fn acquire_for_window(
     };
     let (device, queue) = pollster::block_on(adapter.request_device(&desc))
         .map_err(|e| Error::gpu_caused(format!("cannot open device on {}: {e}", infos[index].name), e))?;
+    watch(&device);
     Ok(WindowContext { gpu: GpuContext { device, queue, info: infos[index].clone() }, surface, adapter })
 }
 

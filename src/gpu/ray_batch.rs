@@ -143,7 +143,7 @@ impl RayBatch {
         }
         encoder.copy_buffer_to_buffer(&hits, 0, &readback, 0, size);
         queue.submit([encoder.finish()]);
-        map_read(device, &readback)?;
+        map_read(device, &readback, "hit readback")?;
         let out = {
             let view = readback.slice(..).get_mapped_range().map_err(|e| Error::gpu_caused(e.to_string(), e))?;
             bytemuck::cast_slice::<u8, BatchHitRecord>(&view).to_vec()

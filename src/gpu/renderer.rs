@@ -56,18 +56,26 @@ pub struct GpuRender {
     pub cut: Vec<u32>,
 }
 
-/// Blocks until `buffer` is mapped for reading.
-pub(crate) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<(), Error> {
+/// Blocks until `buffer` (the `what` buffer) is mapped for reading. A
+/// device that failed (out of memory, lost: see `context::device_fault`) or
+/// a mapping that fails is an [`Error::Device`] naming the buffer and its
+/// size.
+pub(crate) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer, what: &str) -> Result<(), Error> {
+    let stage = || format!("mapping the {what} buffer ({} bytes)", buffer.size());
+    let failed = |message: String| Error::Device { stage: stage(), message };
+    if let Some(message) = super::context::injected_map_failure() {
+        return Err(failed(message));
+    }
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::gpu_caused(format!("waiting for the device: {e}"), e))?;
-    rx.recv()
-        .map_err(|e| Error::gpu_caused("buffer mapping was dropped", e))?
-        .map_err(|e| Error::gpu_caused(format!("cannot map readback buffer: {e}"), e))
+    let polled = device.poll(wgpu::PollType::wait_indefinitely());
+    if let Some(fault) = super::context::device_fault() {
+        return Err(failed(fault));
+    }
+    polled.map_err(|e| failed(format!("waiting for the device: {e}")))?;
+    rx.recv().map_err(|_| failed("the mapping was dropped".to_string()))?.map_err(|e| failed(e.to_string()))
 }
 
 impl GpuRenderer {
@@ -212,7 +220,11 @@ impl GpuRenderer {
             mapped_at_creation: false,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::DeviceLimits(format!("cannot allocate the scene's GPU buffers: {e}")));
+            let total: u64 = sizes.iter().map(|s| s.1).sum();
+            return Err(Error::Device {
+                stage: format!("allocating the scene's buffers ({total} bytes)"),
+                message: e.to_string().replace('\n', " "),
+            });
         }
         let scene_buffers = vec![
             ("frame", frame),
@@ -291,7 +303,7 @@ impl GpuRenderer {
         let used = ((frame.tile_width * frame.tile_height) as u64 * 16).max(16);
         encoder.copy_buffer_to_buffer(&buffers.tile_pixels, 0, &buffers.tile_readback, 0, used);
         queue.submit([encoder.finish()]);
-        map_read(device, &buffers.tile_readback)
+        map_read(device, &buffers.tile_readback, "tile readback")
     }
 
     /// Traces one pass of `frame` (its tile, `frame.pass_samples` samples
@@ -320,7 +332,7 @@ impl GpuRenderer {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("counters") });
         encoder.copy_buffer_to_buffer(buffers.buffer("ray_counters"), 0, &buffers.counters_readback, 0, None);
         queue.submit([encoder.finish()]);
-        map_read(device, &buffers.counters_readback)?;
+        map_read(device, &buffers.counters_readback, "ray counter readback")?;
         let c: RayCounterRecord = {
             let view = buffers
                 .counters_readback

@@ -236,7 +236,7 @@ impl Resources {
         let mut encoder = self.device().create_command_encoder(&Default::default());
         encoder.copy_buffer_to_buffer(&self.sums, 0, &readback, 0, bytes);
         self.queue().submit([encoder.finish()]);
-        map_read(self.device(), &readback)?;
+        map_read(self.device(), &readback, "image readback")?;
         let mut pixels = Vec::with_capacity((w * h) as usize);
         {
             let view = readback.slice(..).get_mapped_range().map_err(|e| Error::gpu_caused(e.to_string(), e))?;
