@@ -146,7 +146,7 @@ pub struct ImageWriter {
 
 /// The encoders of [`ImageWriter`].
 enum Encoder {
-    Png(png::StreamWriter<'static, std::io::BufWriter<std::fs::File>>),
+    Png(Box<png::StreamWriter<'static, std::io::BufWriter<std::fs::File>>>),
     Exr(std::io::BufWriter<std::fs::File>),
     Hdr(std::io::BufWriter<std::fs::File>),
 }
@@ -189,7 +189,7 @@ impl ImageWriter {
                 encoder.set_depth(png::BitDepth::Eight);
                 let png_error = |e: png::EncodingError| Error::io(format!("cannot write {}: {e}", path.display()), e);
                 let stream = encoder.write_header().and_then(|w| w.into_stream_writer()).map_err(png_error)?;
-                Encoder::Png(stream)
+                Encoder::Png(Box::new(stream))
             }
         };
         writer.encoder = Some(encoder);
@@ -330,11 +330,11 @@ fn encode_rgbe_row(line: &[[f32; 4]], scale: f32, out: &mut Vec<u8>) {
     let rgbe = |p: &[f32; 4]| -> [u8; 4] {
         let [r, g, b] = [p[0] * scale, p[1] * scale, p[2] * scale].map(|c| if c > 0.0 { c } else { 0.0 });
         let v = r.max(g).max(b);
-        if !(v >= 1e-32) || !v.is_finite() {
+        if v.is_nan() || v < 1e-32 || !v.is_finite() {
             return [0; 4];
         }
-        // v = m 2^e with m in [0.5, 1)
-        let e = ((v.to_bits() >> 23) & 0xff) as i32 - 126;
+        // v = m 2^e with m in [0.5, 1): the biased exponent field is below 255 for a finite v
+        let e = i32::try_from((v.to_bits() >> 23) & 0xff).unwrap_or(0) - 126;
         let k = 256.0 * (-e as f32).exp2();
         #[expect(clippy::cast_possible_truncation, reason = "each product is below 256")]
         let byte = |c: f32| (c * k) as u8;
