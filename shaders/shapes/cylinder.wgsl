@@ -5,10 +5,11 @@
 // construction, even at the rims.
 
 fn intersect_cylinder(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
-    // Compute the side quadratic x^2 + z^2 - 1 (half-b form)
+    // Compute the side quadratic x^2 + z^2 - 1 (half-b form; c summed in
+    // the order a GPU compiler may impose, see shapes.wgsl)
     let a = d.x * d.x + d.z * d.z;
     let half_b = o.x * d.x + o.z * d.z;
-    let c = o.x * o.x + o.z * o.z - 1.0;
+    let c = (o.x * o.x - 1.0) + o.z * o.z;
     // Compute the discriminant as a - (o x d)_y^2 (Lagrange's identity),
     // which keeps its digits for distant rays
     let cross = o.x * d.z - o.z * d.x;

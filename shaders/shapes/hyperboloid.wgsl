@@ -102,7 +102,7 @@ fn hyperboloid_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurfa
         }
         q = vec3<f32>(p.x * scale, y, p.z * scale);
     } else {
-        let y = sqrt(p.x * p.x + p.z * p.z - k);
+        let y = sqrt((p.x * p.x - k) + p.z * p.z);
         q.y = select(-y, y, p.y >= 0.0);
     }
     return ShapeSurface(q, vec3<f32>(q.x, -q.y, q.z));

@@ -5,11 +5,12 @@
 // by construction, even at the rim.
 
 fn intersect_paraboloid(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
-    // Compute the surface quadratic x^2 + z^2 - y (half-b form)
+    // Compute the surface quadratic x^2 + z^2 - y (half-b form; c summed in
+    // the order a GPU compiler may impose, see shapes.wgsl)
     let a = d.x * d.x + d.z * d.z;
     let m = o.x * d.x + o.z * d.z;
     let half_b = m - 0.5 * d.y;
-    let c = o.x * o.x + o.z * o.z - o.y;
+    let c = (o.x * o.x - o.y) + o.z * o.z;
     // Compute the discriminant as (dy / 4 - m) dy + a oy - (o x d)_y^2
     // (Lagrange's identity), which keeps its digits for distant rays
     let cross = o.x * d.z - o.z * d.x;

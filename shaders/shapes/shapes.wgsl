@@ -1,4 +1,10 @@
 // Hit lists and dispatch on the shape kind tag. Twin: src/shapes/mod.rs.
+//
+// A sum of two products and a third term, x * x + z * z - k, is written
+// (x * x - k) + z * z here and in the Rust twins: lavapipe (Mesa 25)
+// reassociates the first form into the second (SPIR-V allows it for
+// arithmetic not marked NoContraction, which WGSL cannot ask for), and the
+// CPU twin must round alike (see src/shapes/mod.rs).
 
 struct HitList {
     count: u32,

@@ -190,11 +190,13 @@ fn sor_cap_r2(part: u32, params: vec4<f32>, data_offset: u32) -> f32 {
 }
 
 // The value and the derivative along u of F(p) = x^2 + z^2 - P(y - y0)
+// (F summed as (x^2 - P) + z^2, the order a GPU compiler may impose: see
+// shapes.wgsl)
 fn sor_implicit(p: vec3<f32>, u: vec3<f32>, seg: vec4<f32>, y0: f32) -> vec2<f32> {
     let v = p.y - y0;
     let pv = ((seg.x * v + seg.y) * v + seg.z) * v + seg.w;
     let dp = (3.0 * seg.x * v + 2.0 * seg.y) * v + seg.z;
-    return vec2<f32>(p.x * p.x + p.z * p.z - pv, 2.0 * (p.x * u.x + p.z * u.z) - u.y * dp);
+    return vec2<f32>((p.x * p.x - pv) + p.z * p.z, 2.0 * (p.x * u.x + p.z * u.z) - u.y * dp);
 }
 
 // The smallest x^2 + z^2 on oc + s u for s in [s_a, s_b]: at the vertex of
@@ -312,6 +314,6 @@ fn sor_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> 
         return ShapeSurface(p, vec3<f32>(0.0, 1.0, 0.0));
     }
     // Step onto F = 0 along grad F = 2 n: p - F grad F / |grad F|^2
-    let f = p.x * p.x + p.z * p.z - pv;
+    let f = (p.x * p.x - pv) + p.z * p.z;
     return ShapeSurface(p - (0.5 * f / n2) * n, n);
 }

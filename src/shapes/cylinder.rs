@@ -30,10 +30,11 @@ use crate::math::{disk_uv, longitude, quadratic_roots, T_FAR};
 /// entering and leaving ends of its span inside the solid, or for the open
 /// cylinder the side roots between the cap planes.
 pub fn intersect_cylinder(o: Vec3, d: Vec3, flags: u32) -> HitList {
-    // Compute the side quadratic x^2 + z^2 - 1 (half-b form)
+    // Compute the side quadratic x^2 + z^2 - 1 (half-b form; c summed in
+    // the order a GPU compiler may impose, see `shapes`)
     let a = d.x * d.x + d.z * d.z;
     let half_b = o.x * d.x + o.z * d.z;
-    let c = o.x * o.x + o.z * o.z - 1.0;
+    let c = (o.x * o.x - 1.0) + o.z * o.z;
     // Compute the discriminant as a - (o x d)_y^2 (Lagrange's identity): the
     // textbook half_b^2 - a c subtracts two terms of size |o|^2 |d|^2 and
     // loses its digits for distant rays, as for the sphere

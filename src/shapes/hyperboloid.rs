@@ -134,7 +134,7 @@ pub fn hyperboloid_surface(p: Vec3, part: u32, params: Vec4) -> ShapeSurface {
         let scale = if len > 0.0 { (k + y * y).sqrt() / len } else { 1.0 };
         q = Vec3::new(p.x * scale, y, p.z * scale);
     } else {
-        let y = (p.x * p.x + p.z * p.z - k).sqrt();
+        let y = ((p.x * p.x - k) + p.z * p.z).sqrt();
         q.y = if p.y >= 0.0 { y } else { -y };
     }
     ShapeSurface { p: q, n: Vec3::new(q.x, -q.y, q.z) }

@@ -17,6 +17,17 @@
 //! the shapes are in the twin `shaders/shapes/shapes.wgsl`. Shapes with more parameters than fit in
 //! `PrimitiveRecord::params` keep them in the shape-data buffer, at
 //! `PrimitiveRecord::data_offset`.
+//!
+//! The twins round alike only if the GPU's compiler evaluates what they
+//! write as written, and SPIR-V lets a driver reassociate arithmetic that
+//! is not marked `NoContraction`, which WGSL cannot ask for. lavapipe
+//! (Mesa 25) turns a sum of two products and a third term, `x * x + z * z -
+//! k`, into `(x * x - k) + z * z`, which rounds differently (GPU and CPU
+//! then disagreed by up to hundreds of ulps on rays starting near a
+//! cylinder's, paraboloid's or surface of revolution's side,
+//! `tests/transform_props.rs`); so such sums are written in that order on
+//! both paths. Sums of products alone, longer sums and the other orders of
+//! three terms it leaves as written (probed on random operands).
 
 pub mod args;
 // The shapes' modules, declared outside the registry macro so that cargo fmt

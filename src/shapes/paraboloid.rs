@@ -24,11 +24,12 @@ use crate::math::{disk_uv, longitude, quadratic_roots, T_FAR};
 /// the entering and leaving ends of its span inside the solid, or for the
 /// open paraboloid the surface roots below the cap plane.
 pub fn intersect_paraboloid(o: Vec3, d: Vec3, flags: u32) -> HitList {
-    // Compute the surface quadratic x^2 + z^2 - y (half-b form)
+    // Compute the surface quadratic x^2 + z^2 - y (half-b form; c summed in
+    // the order a GPU compiler may impose, see `shapes`)
     let a = d.x * d.x + d.z * d.z;
     let m = o.x * d.x + o.z * d.z;
     let half_b = m - 0.5 * d.y;
-    let c = o.x * o.x + o.z * o.z - o.y;
+    let c = (o.x * o.x - o.y) + o.z * o.z;
     // Compute the discriminant as (dy / 4 - m) dy + a oy - (o x d)_y^2: by
     // Lagrange's identity m^2 - a (ox^2 + oz^2) = -(o x d)_y^2, which removes
     // the two terms of size |o|^2 |d|^2 that cancel for distant rays

@@ -325,12 +325,14 @@ fn sor_cap_r2(part: u32, params: Vec4, data: &[Vec4]) -> f32 {
 }
 
 /// The value and the derivative along the unit direction `u` of `F(p) =
-/// x^2 + z^2 - P(y - y0)`, with `seg = (a, b, c, d)` the segment's cubic.
+/// x^2 + z^2 - P(y - y0)`, with `seg = (a, b, c, d)` the segment's cubic
+/// (F summed as `(x^2 - P) + z^2`, the order a GPU compiler may impose: see
+/// `shapes`).
 fn sor_implicit(p: Vec3, u: Vec3, seg: Vec4, y0: f32) -> Vec2 {
     let v = p.y - y0;
     let pv = ((seg.x * v + seg.y) * v + seg.z) * v + seg.w;
     let dp = (3.0 * seg.x * v + 2.0 * seg.y) * v + seg.z;
-    Vec2::new(p.x * p.x + p.z * p.z - pv, 2.0 * (p.x * u.x + p.z * u.z) - u.y * dp)
+    Vec2::new((p.x * p.x - pv) + p.z * p.z, 2.0 * (p.x * u.x + p.z * u.z) - u.y * dp)
 }
 
 /// The smallest `x^2 + z^2` on the line `oc + s u` for `s` in `[s_a, s_b]`:
@@ -468,7 +470,7 @@ pub fn sor_surface(p: Vec3, part: u32, params: Vec4, data: &[Vec4]) -> ShapeSurf
         return ShapeSurface { p, n: Vec3::Y };
     }
     // Step onto F = 0 along grad F = 2 n: p - F grad F / |grad F|^2
-    let f = p.x * p.x + p.z * p.z - pv;
+    let f = (p.x * p.x - pv) + p.z * p.z;
     ShapeSurface { p: p - (0.5 * f / n2) * n, n }
 }
 

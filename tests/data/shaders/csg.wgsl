@@ -477,6 +477,12 @@ fn shading_seed(x: u32, y: u32, s: u32) -> u32 {
 
 // ---- shaders/shapes/shapes.wgsl ----
 // Hit lists and dispatch on the shape kind tag. Twin: src/shapes/mod.rs.
+//
+// A sum of two products and a third term, x * x + z * z - k, is written
+// (x * x - k) + z * z here and in the Rust twins: lavapipe (Mesa 25)
+// reassociates the first form into the second (SPIR-V allows it for
+// arithmetic not marked NoContraction, which WGSL cannot ask for), and the
+// CPU twin must round alike (see src/shapes/mod.rs).
 
 struct HitList {
     count: u32,
@@ -915,10 +921,11 @@ fn disk_surface(p: vec3<f32>) -> ShapeSurface {
 // construction, even at the rims.
 
 fn intersect_cylinder(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
-    // Compute the side quadratic x^2 + z^2 - 1 (half-b form)
+    // Compute the side quadratic x^2 + z^2 - 1 (half-b form; c summed in
+    // the order a GPU compiler may impose, see shapes.wgsl)
     let a = d.x * d.x + d.z * d.z;
     let half_b = o.x * d.x + o.z * d.z;
-    let c = o.x * o.x + o.z * o.z - 1.0;
+    let c = (o.x * o.x - 1.0) + o.z * o.z;
     // Compute the discriminant as a - (o x d)_y^2 (Lagrange's identity),
     // which keeps its digits for distant rays
     let cross = o.x * d.z - o.z * d.x;
@@ -1108,11 +1115,12 @@ fn cone_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurface {
 // by construction, even at the rim.
 
 fn intersect_paraboloid(o: vec3<f32>, d: vec3<f32>, flags: u32) -> HitList {
-    // Compute the surface quadratic x^2 + z^2 - y (half-b form)
+    // Compute the surface quadratic x^2 + z^2 - y (half-b form; c summed in
+    // the order a GPU compiler may impose, see shapes.wgsl)
     let a = d.x * d.x + d.z * d.z;
     let m = o.x * d.x + o.z * d.z;
     let half_b = m - 0.5 * d.y;
-    let c = o.x * o.x + o.z * o.z - o.y;
+    let c = (o.x * o.x - o.y) + o.z * o.z;
     // Compute the discriminant as (dy / 4 - m) dy + a oy - (o x d)_y^2
     // (Lagrange's identity), which keeps its digits for distant rays
     let cross = o.x * d.z - o.z * d.x;
@@ -1282,7 +1290,7 @@ fn hyperboloid_surface(p: vec3<f32>, part: u32, params: vec4<f32>) -> ShapeSurfa
         }
         q = vec3<f32>(p.x * scale, y, p.z * scale);
     } else {
-        let y = sqrt(p.x * p.x + p.z * p.z - k);
+        let y = sqrt((p.x * p.x - k) + p.z * p.z);
         q.y = select(-y, y, p.y >= 0.0);
     }
     return ShapeSurface(q, vec3<f32>(q.x, -q.y, q.z));
@@ -2443,11 +2451,13 @@ fn sor_cap_r2(part: u32, params: vec4<f32>, data_offset: u32) -> f32 {
 }
 
 // The value and the derivative along u of F(p) = x^2 + z^2 - P(y - y0)
+// (F summed as (x^2 - P) + z^2, the order a GPU compiler may impose: see
+// shapes.wgsl)
 fn sor_implicit(p: vec3<f32>, u: vec3<f32>, seg: vec4<f32>, y0: f32) -> vec2<f32> {
     let v = p.y - y0;
     let pv = ((seg.x * v + seg.y) * v + seg.z) * v + seg.w;
     let dp = (3.0 * seg.x * v + 2.0 * seg.y) * v + seg.z;
-    return vec2<f32>(p.x * p.x + p.z * p.z - pv, 2.0 * (p.x * u.x + p.z * u.z) - u.y * dp);
+    return vec2<f32>((p.x * p.x - pv) + p.z * p.z, 2.0 * (p.x * u.x + p.z * u.z) - u.y * dp);
 }
 
 // The smallest x^2 + z^2 on oc + s u for s in [s_a, s_b]: at the vertex of
@@ -2565,7 +2575,7 @@ fn sor_surface(p: vec3<f32>, part: u32, params: vec4<f32>, data_offset: u32) -> 
         return ShapeSurface(p, vec3<f32>(0.0, 1.0, 0.0));
     }
     // Step onto F = 0 along grad F = 2 n: p - F grad F / |grad F|^2
-    let f = p.x * p.x + p.z * p.z - pv;
+    let f = (p.x * p.x - pv) + p.z * p.z;
     return ShapeSurface(p - (0.5 * f / n2) * n, n);
 }
 
