@@ -513,7 +513,8 @@ impl Progress {
             terminal: std::io::stderr().is_terminal(),
             start: now,
             rays: std::sync::atomic::AtomicU64::new(0),
-            last: std::sync::Mutex::new((0, now)),
+            // No line yet: the first comes when the quiet time ends
+            last: std::sync::Mutex::new((u64::MAX, now)),
         }
     }
 
@@ -532,7 +533,7 @@ impl Progress {
         }
         let tenth = u64::from(done) * 10 / u64::from(total);
         let Ok(mut last) = self.last.lock() else { return };
-        if tenth > last.0 || now.duration_since(last.1).as_secs_f64() >= 10.0 {
+        if last.0 == u64::MAX || tenth > last.0 || now.duration_since(last.1).as_secs_f64() >= 10.0 {
             *last = (tenth, now);
             let fraction = f64::from(done) / f64::from(total);
             let left = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { f64::NAN };
