@@ -12,7 +12,11 @@
 //!   forms that the f32 routines and the rendered images are checked against;
 //!   [`lathe_reference`], a line against a lathe's profile; and
 //!   [`prism::PrismOracle`], the prism's (in its own file).
+//! - [`fuzz`]: structured mutators of scene files and mesh files, and the
+//!   runners that check the loaders never panic, hang or print more than
+//!   one line per error (in this process and through the binary).
 
+pub mod fuzz;
 pub mod prism;
 
 use std::path::{Path, PathBuf};
@@ -33,6 +37,17 @@ impl Rng {
     pub fn unit(&mut self) -> f32 {
         self.0 = pcg_hash(self.0);
         hash_to_unit(self.0)
+    }
+
+    /// The next state itself: 32 uniform bits.
+    pub fn bits(&mut self) -> u32 {
+        self.0 = pcg_hash(self.0);
+        self.0
+    }
+
+    /// True with probability `p`.
+    pub fn chance(&mut self, p: f32) -> bool {
+        self.unit() < p
     }
 
     /// Uniform in [lo, hi).
