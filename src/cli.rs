@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand};
 
 use glint::compare::{self, Diff};
 use glint::cpu;
-use glint::error::Error;
+use glint::error::{one_line, Error};
 use glint::gpu::context::{self, GpuContext};
 use glint::gpu::renderer::GpuRenderer;
 use glint::image::{save_rgba8_png, Image, ToneMap, OUTPUT_EXTENSIONS};
@@ -239,7 +239,7 @@ pub fn main() -> i32 {
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", one_line(&e.to_string()));
             e.exit_code()
         }
     }

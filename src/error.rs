@@ -1,5 +1,6 @@
 //! Errors a user can cause, and the exit codes the CLI gives them.
 
+use std::borrow::Cow;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -137,11 +138,25 @@ impl Eq for SceneError {}
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // The path and the message quote what the file says: keep them on one line
+        let path = self.path.display().to_string();
+        let (path, message) = (one_line(&path), one_line(&self.message));
         match self.location {
-            Some((line, col)) => write!(f, "{}:{}:{}: {}", self.path.display(), line, col, self.message),
-            None => write!(f, "{}: {}", self.path.display(), self.message),
+            Some((line, col)) => write!(f, "{path}:{line}:{col}: {message}"),
+            None => write!(f, "{path}: {message}"),
         }
     }
+}
+
+/// `text` on one line: line breaks and other control characters (which a
+/// name, key or string quoted from a file may hold) written as escapes,
+/// `\n` for a newline.
+pub fn one_line(text: &str) -> Cow<'_, str> {
+    let breaks = |c: char| c.is_control() || c == '\u{2028}' || c == '\u{2029}';
+    if !text.contains(breaks) {
+        return Cow::Borrowed(text);
+    }
+    Cow::Owned(text.chars().map(|c| if breaks(c) { c.escape_default().to_string() } else { c.to_string() }).collect())
 }
 
 impl std::error::Error for SceneError {
@@ -173,6 +188,14 @@ mod tests {
         assert_eq!(line_column(s, 0), (1, 1));
         assert_eq!(line_column(s, 6), (2, 1));
         assert_eq!(line_column(s, 9), (2, 4));
+    }
+
+    #[test]
+    fn errors_quoting_line_breaks_stay_on_one_line() {
+        let e = SceneError::at(Path::new("a\nb.toml"), "x = 1\n", Some(6), "unknown object type `line\r\none`\u{2028}");
+        assert_eq!(e.to_string(), "a\\nb.toml:2:1: unknown object type `line\\r\\none`\\u{2028}");
+        assert_eq!(one_line("tab\tand \u{1b}[31m"), "tab\\tand \\u{1b}[31m");
+        assert!(matches!(one_line("plain `text`, é"), Cow::Borrowed(_)));
     }
 
     #[test]

@@ -113,7 +113,7 @@ use std::sync::Arc;
 
 use glam::{DVec3, Vec2, Vec3};
 
-use crate::error::SharedCause;
+use crate::error::{one_line, SharedCause};
 use crate::shared::Material;
 
 /// An indexed triangle mesh in the object space of its file.
@@ -244,7 +244,8 @@ impl Eq for MeshError {}
 
 impl fmt::Display for MeshError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.path.display(), self.message)
+        // The path and the message quote what the file says: keep them on one line
+        write!(f, "{}", one_line(&format!("{}: {}", self.path.display(), self.message)))
     }
 }
 
@@ -270,7 +271,7 @@ pub(crate) fn vertex_base(so_far: usize, adding: usize) -> Result<u32, String> {
 
 /// Prints a one-line warning about `path` on stderr.
 pub(crate) fn warn(path: &Path, message: &str) {
-    eprintln!("warning: {}: {message}", path.display());
+    eprintln!("warning: {}", one_line(&format!("{}: {message}", path.display())));
 }
 
 /// Choices for [`load_with`] that only some formats read; the default is
@@ -322,7 +323,7 @@ impl Mesh {
     /// Runs the checks every importer shares, printing warnings on stderr:
     /// see [`Mesh::validate_with`].
     pub fn validate(&mut self) -> Result<(), String> {
-        self.validate_with(&mut |message| eprintln!("warning: {message}"))
+        self.validate_with(&mut |message| eprintln!("warning: {}", one_line(&message)))
     }
 
     /// Checks the mesh and repairs what can be repaired, reporting each

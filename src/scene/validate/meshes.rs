@@ -9,7 +9,7 @@ use toml::Spanned;
 use super::objects::{describe, object_material, shape_keys, transform_matrix};
 use super::settings::image_index;
 use super::{Ctx, Inherited, Materials, Placed};
-use crate::error::SceneError;
+use crate::error::{one_line, SceneError};
 use crate::mesh::patch::{load_patches, tessellate, BezierPatch, DEFAULT_FLATNESS};
 use crate::mesh::{LoadOptions, Mesh, MeshTexture, TextureWrap};
 use crate::scene::format::ObjectDesc;
@@ -246,7 +246,8 @@ fn place_mesh(
         None => {
             let (mesh, file) = load()?;
             if mesh.dropped_degenerate > 0 {
-                eprintln!("{label}: dropped {} degenerate triangles of {key}", mesh.dropped_degenerate);
+                let note = format!("{label}: dropped {} degenerate triangles of {key}", mesh.dropped_degenerate);
+                eprintln!("{}", one_line(&note));
             }
             let material_base = ctx.index(mats.list.len(), obj.span(), "materials")?;
             for m in &mesh.materials {
@@ -327,11 +328,12 @@ fn texture_pattern(ctx: &Ctx, mesh_file: &Path, texture: &MeshTexture, tint: Vec
     let image = match found.map(u32::try_from) {
         Ok(Ok(image)) => image,
         Ok(Err(_)) => {
-            eprintln!("warning: {}: more images than a scene can index", mesh_file.display());
+            eprintln!("warning: {}", one_line(&format!("{}: more images than a scene can index", mesh_file.display())));
             return None;
         }
         Err(problem) => {
-            eprintln!("warning: {}: {problem}; the material shows its colour instead", mesh_file.display());
+            let warning = format!("{}: {problem}; the material shows its colour instead", mesh_file.display());
+            eprintln!("warning: {}", one_line(&warning));
             return None;
         }
     };
