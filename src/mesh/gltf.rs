@@ -303,6 +303,13 @@ fn parse(path: &Path) -> Result<(::gltf::Document, Option<Vec<u8>>), MeshError> 
         if bytes.get(4..8) == Some(&1u32.to_le_bytes()[..]) {
             return Err(error(format!("a binary glTF version 1 header: {GLTF_1}")));
         }
+        // The crate takes the header's 12 bytes from its length unchecked
+        let length = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        if let Some(length @ 0..12) = length {
+            return Err(error(format!(
+                "cannot parse glTF: the GLB header gives a length of {length} bytes, less than its own 12"
+            )));
+        }
         let glb = ::gltf::Glb::from_slice(&bytes).map_err(|e| cannot_parse(&e).caused_by(e))?;
         (glb.json, glb.bin.map(Cow::into_owned))
     } else {
