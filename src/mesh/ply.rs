@@ -208,6 +208,10 @@ fn parse_header(bytes: &[u8], warn: &mut dyn FnMut(String)) -> Result<Header, St
                 let count = count
                     .parse::<u64>()
                     .map_err(|_| format!("line {line_number}: element count '{count}' is not a whole number"))?;
+                // The vertices are read by the layout of the first 'vertex' element
+                if name == "vertex" && elements.iter().any(|e| e.name == "vertex") {
+                    return Err(format!("line {line_number}: a second 'vertex' element (a mesh has one)"));
+                }
                 elements.push(Element { name: name.to_string(), count, properties: Vec::new() });
             }
             "property" => {
