@@ -388,7 +388,11 @@ fn model_scene_text(
     let (width, height) = FRAME_SIZE;
     let aspect = f64::from(width) / f64::from(height);
     let toward = three_quarter_direction();
-    let (eye, look_at) = frame_camera(centre, radius, toward, FRAME_FOV, aspect);
+    // A speck (or one far from the origin) is framed as a sphere big enough
+    // that the eye stays apart from the centre in the six digits `num`
+    // writes, and by more than validation's 1e-12
+    let framed = radius.max(1e-4 * centre.abs().max_element()).max(1e-6);
+    let (eye, look_at) = frame_camera(centre, framed, toward, FRAME_FOV, aspect);
     let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
     let triangles: usize = meshes.iter().map(|m| m.2.triangles.len()).sum();
     let mut s = String::new();
@@ -413,7 +417,7 @@ fn model_scene_text(
     }
     s += "[render]\nmax_depth = 6\nbackground = [0.62, 0.66, 0.72]\nambient_light = 1.0\n\n";
     if lights.is_empty() {
-        s += &light_rig(eye, look_at, centre, radius);
+        s += &light_rig(eye, look_at, centre, framed);
     } else {
         s += &file_lights(lights, centre, radius);
     }
