@@ -304,7 +304,9 @@ pub fn parse_patches(text: &str) -> Result<Vec<BezierPatch>, String> {
     if num_patches == 0 {
         return Err("the file has no patches".to_owned());
     }
-    let mut indices = Vec::with_capacity(num_patches);
+    // Every patch and point takes a line of the text: a count that says more
+    // would reserve memory the text cannot fill (or more than there is)
+    let mut indices = Vec::with_capacity(num_patches.min(text.len()));
     for k in 0..num_patches {
         let (number, line) = next_line(&format!("patch {} of {num_patches}", k + 1))?;
         let w: Vec<&str> = words(line).collect();
@@ -321,7 +323,7 @@ pub fn parse_patches(text: &str) -> Result<Vec<BezierPatch>, String> {
         indices.push((number, parsed?));
     }
     let num_points = count(next_line("the number of points")?, "points")?;
-    let mut points = Vec::with_capacity(num_points);
+    let mut points = Vec::with_capacity(num_points.min(text.len()));
     for k in 0..num_points {
         let (number, line) = next_line(&format!("point {} of {num_points}", k + 1))?;
         let w: Vec<&str> = words(line).collect();
