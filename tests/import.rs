@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use glint::mesh::{self, generate, Mesh};
-use glint::testing::Scratch;
+use glint::testing::{mutate_bytes, Rng, Scratch};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes").join(name)
@@ -373,50 +373,6 @@ fn degenerates_dropped_and_bad_normals_dropped() {
     assert_eq!(m.triangles, vec![[0, 1, 2]]);
 }
 
-/// A seeded xorshift generator for the mutation test.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        usize::try_from(self.next() % n.max(1) as u64).unwrap()
-    }
-}
-
-/// Truncates `bytes` or overwrites a few bytes with values a parser is
-/// likely to trip on, describing the change.
-fn mutate(rng: &mut Rng, bytes: &[u8]) -> (Vec<u8>, String) {
-    let mut out = bytes.to_vec();
-    let digits: Vec<usize> = (0..out.len()).filter(|&i| out[i].is_ascii_digit()).collect();
-    if !digits.is_empty() && rng.below(3) == 0 {
-        // Numbers in text formats: indices, counts and lengths that no longer agree
-        let at = digits[rng.below(digits.len())];
-        out[at] = b'0' + u8::try_from(rng.below(10)).unwrap();
-        let change = format!("digit at byte {at} = {}", out[at] as char);
-        return (out, change);
-    }
-    if rng.below(4) == 0 {
-        let cut = rng.below(bytes.len());
-        out.truncate(cut);
-        return (out, format!("truncated to {cut} bytes"));
-    }
-    let mut changes = Vec::new();
-    for _ in 0..1 + rng.below(4) {
-        let at = rng.below(out.len());
-        const SPECIAL: &[u8] = b"0-9 \n/.e\xff\x00\x7f\x80";
-        let value = if rng.below(2) == 0 { SPECIAL[rng.below(SPECIAL.len())] } else { rng.next().to_le_bytes()[0] };
-        out[at] = value;
-        changes.push(format!("byte {at} = {value:#04x}"));
-    }
-    (out, changes.join(", "))
-}
-
 #[test]
 fn mutated_files_never_panic() {
     let dir = Scratch::new("import-fuzz");
@@ -435,7 +391,7 @@ fn mutated_files_never_panic() {
         "hierarchy.bin",
         "hierarchy.glb",
     ];
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Rng(0x9e37_79b9);
     let (mut ok, mut err) = (0, 0);
     for file in targets {
         let original = std::fs::read(data(file)).unwrap();
@@ -446,7 +402,7 @@ fn mutated_files_never_panic() {
             other => other,
         };
         for round in 0..1000 {
-            let (bytes, change) = mutate(&mut rng, &original);
+            let (bytes, change) = mutate_bytes(&mut rng, &original, b"0-9 \n/.e\xff\x00\x7f\x80");
             rewrite(&dir.join(file), &bytes);
             let path = dir.join(loaded);
             match std::panic::catch_unwind(|| mesh::load(&path)) {

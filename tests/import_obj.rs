@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use glint::mesh::{self, obj, Mesh, MeshMaterial};
-use glint::testing::{Rng, Scratch};
+use glint::testing::{mutate_bytes, Rng, Scratch};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes/obj").join(name)
@@ -436,22 +436,6 @@ fn obj_errors_name_the_line() {
     }
 }
 
-/// Overwrites a few bytes (or truncates) with values a text parser is
-/// likely to trip on.
-fn mutate(rng: &mut Rng, bytes: &[u8]) -> Vec<u8> {
-    let mut out = bytes.to_vec();
-    if rng.below(5) == 0 {
-        out.truncate(rng.below(bytes.len()));
-        return out;
-    }
-    for _ in 0..1 + rng.below(4) {
-        const SPECIAL: &[u8] = b"0-+9 \t\r\n/\\.eE#\xff\xe9\x00";
-        let at = rng.below(out.len());
-        out[at] = SPECIAL[rng.below(SPECIAL.len())];
-    }
-    out
-}
-
 #[test]
 fn obj_mutations_never_panic() {
     let dir = Scratch::new("import-obj-fuzz");
@@ -468,7 +452,7 @@ fn obj_mutations_never_panic() {
     for name in files.iter().filter(|name| name.ends_with(".obj")) {
         let original = std::fs::read(data(name)).unwrap();
         for round in 0..200 {
-            let bytes = mutate(&mut rng, &original);
+            let (bytes, _) = mutate_bytes(&mut rng, &original, b"0-+9 \t\r\n/\\.eE#\xff\xe9\x00");
             std::fs::write(dir.join(name), &bytes).unwrap();
             let path = dir.join(name);
             match std::panic::catch_unwind(|| load_path(&path)) {
@@ -487,7 +471,7 @@ fn obj_mutations_never_panic() {
     for name in files.iter().filter(|name| name.ends_with(".mtl")) {
         let original = std::fs::read(data(name)).unwrap();
         for round in 0..200 {
-            let bytes = mutate(&mut rng, &original);
+            let (bytes, _) = mutate_bytes(&mut rng, &original, b"0-+9 \t\r\n/\\.eE#\xff\xe9\x00");
             std::fs::write(dir.join("fuzz.mtl"), &bytes).unwrap();
             let path = dir.join("fuzz.obj");
             match std::panic::catch_unwind(|| load_path(&path)) {

@@ -17,7 +17,7 @@ use glint::math::srgb_to_linear;
 use glint::mesh::gltf::{GltfLightKind, GltfProjection};
 use glint::mesh::{self, LoadOptions, Mesh, MeshMaterial};
 use glint::shared::Material;
-use glint::testing::{Rng, Scratch};
+use glint::testing::{mutate_bytes, Rng, Scratch};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes").join(name)
@@ -484,34 +484,6 @@ fn gltf_cameras_and_lights() {
     assert_eq!(load("gltf/cameras_and_lights.gltf").triangles.len(), 1);
 }
 
-/// Truncates `bytes` or overwrites a few of them (often a digit: indices,
-/// counts and lengths that no longer agree), describing the change.
-fn mutate(rng: &mut Rng, bytes: &[u8]) -> (Vec<u8>, String) {
-    let mut out = bytes.to_vec();
-    let digits: Vec<usize> = (0..out.len()).filter(|&i| out[i].is_ascii_digit()).collect();
-    if !digits.is_empty() && rng.below(2) == 0 {
-        let at = digits[rng.below(digits.len())];
-        out[at] = b'0' + u8::try_from(rng.below(10)).unwrap();
-        let change = format!("digit at byte {at} = {}", out[at] as char);
-        return (out, change);
-    }
-    if rng.below(4) == 0 {
-        let cut = rng.below(bytes.len());
-        out.truncate(cut);
-        return (out, format!("truncated to {cut} bytes"));
-    }
-    let mut changes = Vec::new();
-    for _ in 0..1 + rng.below(3) {
-        let at = rng.below(out.len());
-        const SPECIAL: &[u8] = b"0-9 \n.e{}[]\"\xff\x00\x80";
-        let value =
-            if rng.below(2) == 0 { SPECIAL[rng.below(SPECIAL.len())] } else { u8::try_from(rng.below(256)).unwrap() };
-        out[at] = value;
-        changes.push(format!("byte {at} = {value:#04x}"));
-    }
-    (out, changes.join(", "))
-}
-
 #[test]
 fn mutated_cases_never_panic() {
     let dir = Scratch::new("import-ply-gltf-fuzz");
@@ -532,7 +504,7 @@ fn mutated_cases_never_panic() {
         let original = std::fs::read(data(case)).unwrap();
         let path = dir.join(Path::new(case).file_name().unwrap());
         for round in 0..300 {
-            let (bytes, change) = mutate(&mut rng, &original);
+            let (bytes, change) = mutate_bytes(&mut rng, &original, b"0-9 \n.e{}[]\"\xff\x00\x80");
             let _ = std::fs::remove_file(&path);
             std::fs::write(&path, &bytes).unwrap();
             let outcome = std::panic::catch_unwind(|| {
