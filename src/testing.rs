@@ -779,6 +779,38 @@ fn xz_len(p: DVec3) -> f64 {
     (p.x * p.x + p.z * p.z).sqrt()
 }
 
+/// `bytes` truncated, or with a digit replaced (indices, counts and lengths
+/// that no longer agree), or with one to four bytes overwritten by one of
+/// `special` or a random byte: a parser's byte-level mutation, with a
+/// description of the change for the failure message.
+pub fn mutate_bytes(rng: &mut Rng, bytes: &[u8], special: &[u8]) -> (Vec<u8>, String) {
+    let mut out = bytes.to_vec();
+    let digits: Vec<usize> = (0..out.len()).filter(|&i| out[i].is_ascii_digit()).collect();
+    if !digits.is_empty() && rng.below(3) == 0 {
+        let at = digits[rng.below(digits.len())];
+        out[at] = b'0' + u8::try_from(rng.below(10)).unwrap_or(0);
+        let change = format!("digit at byte {at} = {}", out[at] as char);
+        return (out, change);
+    }
+    if out.is_empty() || rng.below(4) == 0 {
+        let cut = rng.below(bytes.len());
+        out.truncate(cut);
+        return (out, format!("truncated to {cut} bytes"));
+    }
+    let mut changes = Vec::new();
+    for _ in 0..1 + rng.below(4) {
+        let at = rng.below(out.len());
+        let value = if !special.is_empty() && rng.below(2) == 0 {
+            special[rng.below(special.len())]
+        } else {
+            u8::try_from(rng.below(256)).unwrap_or(0)
+        };
+        out[at] = value;
+        changes.push(format!("byte {at} = {value:#04x}"));
+    }
+    (out, changes.join(", "))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -861,36 +893,4 @@ mod tests {
         assert_eq!(unit_cube_chord(-o, d), None);
         assert_eq!(torus_sd(DVec3::new(2.0, 0.0, 0.0), 1.5, 0.25), 0.25);
     }
-}
-
-/// `bytes` truncated, or with a digit replaced (indices, counts and lengths
-/// that no longer agree), or with one to four bytes overwritten by one of
-/// `special` or a random byte: a parser's byte-level mutation, with a
-/// description of the change for the failure message.
-pub fn mutate_bytes(rng: &mut Rng, bytes: &[u8], special: &[u8]) -> (Vec<u8>, String) {
-    let mut out = bytes.to_vec();
-    let digits: Vec<usize> = (0..out.len()).filter(|&i| out[i].is_ascii_digit()).collect();
-    if !digits.is_empty() && rng.below(3) == 0 {
-        let at = digits[rng.below(digits.len())];
-        out[at] = b'0' + u8::try_from(rng.below(10)).unwrap_or(0);
-        let change = format!("digit at byte {at} = {}", out[at] as char);
-        return (out, change);
-    }
-    if out.is_empty() || rng.below(4) == 0 {
-        let cut = rng.below(bytes.len());
-        out.truncate(cut);
-        return (out, format!("truncated to {cut} bytes"));
-    }
-    let mut changes = Vec::new();
-    for _ in 0..1 + rng.below(4) {
-        let at = rng.below(out.len());
-        let value = if !special.is_empty() && rng.below(2) == 0 {
-            special[rng.below(special.len())]
-        } else {
-            u8::try_from(rng.below(256)).unwrap_or(0)
-        };
-        out[at] = value;
-        changes.push(format!("byte {at} = {value:#04x}"));
-    }
-    (out, changes.join(", "))
 }
