@@ -121,13 +121,14 @@ pub(super) fn validate_mesh(
     };
 
     let preloaded = ctx.preloaded.borrow_mut().remove(&key);
-    place_mesh(ctx, label, obj, inherited, mats, placed, key, || match source {
-        MeshSource::File(path, _) if preloaded.is_some() => Ok((preloaded.unwrap_or_default(), Some(path))),
-        MeshSource::File(path, span) => match crate::mesh::load_with(&path, &LoadOptions { gltf_scene: scene }) {
+    place_mesh(ctx, label, obj, inherited, mats, placed, key, || match (source, preloaded) {
+        (MeshSource::File(path, _), Some(mesh)) => Ok((mesh, Some(path))),
+        (MeshSource::File(path, span), None) => match crate::mesh::load_with(&path, &LoadOptions { gltf_scene: scene })
+        {
             Ok(m) => Ok((m, Some(path))),
             Err(e) => ctx.err(span, format!("{label}: {e}")).map_err(|err| err.caused_by(e)),
         },
-        MeshSource::Generated(kind, n, bump) => Ok((generated_mesh(kind, n, bump), None)),
+        (MeshSource::Generated(kind, n, bump), _) => Ok((generated_mesh(kind, n, bump), None)),
     })
 }
 
